@@ -1,0 +1,39 @@
+# One tracked object, as estimated by the global tracker.
+
+# Track states (DeepSORT life cycle). Deleted tracks are not published.
+uint8 TENTATIVE = 0   # fewer than n_init associated detections so far
+uint8 CONFIRMED = 1   # at least n_init associated detections
+
+# Track id, unique within one tracker instance (counted from 1, never reused).
+uint64 id
+
+# Class name of the detections associated with this track, e.g. "person".
+string label
+
+# TENTATIVE or CONFIRMED.
+uint8 state
+
+# Estimated position (m) and velocity (m/s) in the frame of the enclosing Tracks header, at that
+# header's stamp.
+geometry_msgs/Point position
+geometry_msgs/Vector3 velocity
+
+# Row-major 6x6 covariance of (x, y, z, vx, vy, vz); units m^2, m^2/s, (m/s)^2.
+float64[36] covariance
+
+# Heading of the object (torso direction for people) as a rotation of the frame's x axis, in the
+# same frame. Meaningful only when has_orientation is true.
+bool has_orientation
+geometry_msgs/Quaternion orientation
+
+# Number of detections associated with this track.
+uint32 hits
+
+# Time since the track was created (s), at the header stamp.
+float64 age
+
+# Time since the last associated detection (s), at the header stamp.
+float64 time_since_update
+
+# Camera of the last associated detection (gate camera name).
+string last_camera

@@ -1,0 +1,8 @@
+# Python package layout for catkin (do not run directly; catkin_python_setup() uses it).
+from setuptools import setup
+from catkin_pkg.python_setup import generate_distutils_setup
+
+setup(**generate_distutils_setup(
+    packages=['map_tracking', 'map_tracking.gate'],
+    package_dir={'': 'src'},
+))

@@ -1,0 +1,236 @@
+"""ROS-free core of the camera gate.
+
+The gate keeps, per camera, the list of detectors that receive its frames. It decides when the
+adapter must subscribe to a camera (its first detector arrives) and unsubscribe (its last one
+leaves), validates frames, and counts what it forwarded and dropped per connection. It holds no
+ROS objects and no clock; the adapter calls it under one lock.
+"""
+from dataclasses import dataclass, field
+from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
+
+COLOR_ENCODINGS = ('rgb8', 'bgr8')
+DEPTH_ENCODINGS = ('16UC1', '32FC1')
+_BYTES_PER_PIXEL = {'rgb8': 3, 'bgr8': 3, '16UC1': 2, '32FC1': 4}
+
+SYNC_MODES = ('exact', 'approximate')
+
+
+class ConfigError(ValueError):
+    """A parameter has a value the gate cannot use; the message names key, value and what is allowed."""
+
+
+@dataclass(frozen=True)
+class CameraTopics:
+    """Input topics of one camera (relative names resolve in the gate's namespace)."""
+    color: str
+    depth: str
+    color_info: str
+    # Empty when depth is registered to colour and has no info topic of its own: the colour
+    # camera info is then forwarded as depth_info too.
+    depth_info: str = ''
+
+    @classmethod
+    def realsense_defaults(cls, camera: str) -> 'CameraTopics':
+        """The topic names of realsense2_camera with align_depth enabled, for camera namespace `camera`."""
+        return cls(color=f'{camera}/color/image_raw',
+                   depth=f'{camera}/aligned_depth_to_color/image_raw',
+                   color_info=f'{camera}/color/camera_info',
+                   depth_info=f'{camera}/aligned_depth_to_color/camera_info')
+
+
+@dataclass(frozen=True)
+class GateConfig:
+    cameras: Dict[str, CameraTopics]
+    detectors: Tuple[str, ...]
+    connections: Tuple[Tuple[str, str], ...] = ()
+    sync: str = 'approximate'
+    slop: float = 0.03          # s, approximate sync only
+    queue_size: int = 5         # per input topic of the synchroniser
+
+
+_TOPIC_KEYS = ('color', 'depth', 'color_info', 'depth_info')
+
+
+def _camera_topics(name: str, value) -> CameraTopics:
+    defaults = CameraTopics.realsense_defaults(name)
+    if value is None:
+        return defaults
+    if not isinstance(value, Mapping):
+        raise ConfigError(f"~cameras/{name}: expected a map with keys {', '.join(_TOPIC_KEYS)} "
+                          f"(each optional), got {value!r}")
+    unknown = sorted(set(value) - set(_TOPIC_KEYS))
+    if unknown:
+        raise ConfigError(f"~cameras/{name}: unknown key(s) {unknown}; allowed: {', '.join(_TOPIC_KEYS)}")
+    topics = {k: value.get(k, getattr(defaults, k)) for k in _TOPIC_KEYS}
+    for key, topic in topics.items():
+        if not isinstance(topic, str) or (not topic and key != 'depth_info'):
+            raise ConfigError(f"~cameras/{name}/{key}: expected a topic name, got {topic!r}")
+    return CameraTopics(**topics)
+
+
+def gate_config_from_params(params: Mapping) -> GateConfig:
+    """Validate the gate's private parameters (a plain dict) into a GateConfig."""
+    cameras_param = params.get('cameras')
+    if isinstance(cameras_param, (list, tuple)):
+        cameras_param = {name: None for name in cameras_param}
+    if not isinstance(cameras_param, Mapping) or not cameras_param:
+        raise ConfigError(f"~cameras: expected a non-empty map camera name -> topics (or a list of "
+                          f"names for the RealSense defaults), got {cameras_param!r}")
+    cameras = {}
+    for name, value in cameras_param.items():
+        if not isinstance(name, str) or not name or '/' in name:
+            raise ConfigError(f"~cameras: camera name {name!r} must be a non-empty string without '/'")
+        cameras[name] = _camera_topics(name, value)
+
+    detectors = params.get('detectors')
+    if (not isinstance(detectors, (list, tuple)) or not detectors
+            or not all(isinstance(d, str) and d for d in detectors)):
+        raise ConfigError(f"~detectors: expected a non-empty list of detector names, got {detectors!r}")
+    if len(set(detectors)) != len(detectors):
+        raise ConfigError(f"~detectors: names must be unique, got {list(detectors)!r}")
+
+    connections = []
+    for entry in params.get('connections') or []:
+        if not isinstance(entry, Mapping) or set(entry) != {'camera', 'detector'}:
+            raise ConfigError(f"~connections: each entry must be {{camera: NAME, detector: NAME}}, got {entry!r}")
+        connections.append((entry['camera'], entry['detector']))
+
+    sync = params.get('sync', 'approximate')
+    if sync not in SYNC_MODES:
+        raise ConfigError(f"~sync: got {sync!r}, allowed: {', '.join(SYNC_MODES)}")
+    slop = params.get('slop', 0.03)
+    if not isinstance(slop, (int, float)) or isinstance(slop, bool) or not slop > 0:
+        raise ConfigError(f"~slop: expected seconds > 0, got {slop!r}")
+    queue_size = params.get('queue_size', 5)
+    if not isinstance(queue_size, int) or isinstance(queue_size, bool) or queue_size < 1:
+        raise ConfigError(f"~queue_size: expected an integer >= 1, got {queue_size!r}")
+    return GateConfig(cameras=cameras, detectors=tuple(detectors), connections=tuple(connections),
+                      sync=sync, slop=float(slop), queue_size=queue_size)
+
+
+@dataclass(frozen=True)
+class ImageFacts:
+    """What the gate checks of a sensor_msgs/Image, without the message type."""
+    encoding: str
+    width: int
+    height: int
+    step: int
+    data_size: int
+
+    @classmethod
+    def of(cls, image) -> 'ImageFacts':
+        return cls(image.encoding, image.width, image.height, image.step, len(image.data))
+
+
+def _image_problem(kind: str, image: ImageFacts, allowed: Sequence[str]) -> Optional[str]:
+    if image.width == 0 or image.height == 0 or image.data_size == 0:
+        return f'empty {kind} image ({image.width}x{image.height}, {image.data_size} bytes)'
+    if image.encoding not in allowed:
+        return f"unsupported {kind} encoding '{image.encoding}' (expected {' or '.join(allowed)})"
+    row = image.width * _BYTES_PER_PIXEL[image.encoding]
+    if image.step < row or image.data_size < image.step * image.height:
+        return (f'{kind} image data too short: {image.data_size} bytes, step {image.step} for '
+                f'{image.width}x{image.height} {image.encoding}')
+    return None
+
+
+def frame_problem(color: ImageFacts, depth: ImageFacts) -> Optional[str]:
+    """Why a colour/depth pair cannot be forwarded, or None when it is fine."""
+    problem = (_image_problem('colour', color, COLOR_ENCODINGS)
+               or _image_problem('depth', depth, DEPTH_ENCODINGS))
+    if problem:
+        return problem
+    if (color.width, color.height) != (depth.width, depth.height):
+        return (f'colour {color.width}x{color.height} and depth {depth.width}x{depth.height} '
+                f'differ in size')
+    return None
+
+
+@dataclass
+class ConnectionCounters:
+    forwarded: int = 0
+    dropped: int = 0
+    last_drop_reason: str = ''
+
+
+@dataclass(frozen=True)
+class Decision:
+    """The outcome of a service request, and what the adapter must do about subscriptions."""
+    success: bool
+    message: str
+    subscribe: bool = False     # the camera got its first detector: create its subscribers
+    unsubscribe: bool = False   # the camera lost its last detector: unregister its subscribers
+
+
+@dataclass(frozen=True)
+class ConnectionState:
+    camera: str
+    detector: str
+    counters: ConnectionCounters
+
+
+class GateCore:
+    """Camera -> detector connection table with per-connection counters."""
+
+    def __init__(self, cameras: Iterable[str], detectors: Iterable[str]):
+        self._cameras = tuple(sorted(cameras))
+        self._detectors = tuple(detectors)
+        # camera -> {detector: counters}; insertion order = order of opening.
+        self._connections: Dict[str, Dict[str, ConnectionCounters]] = {c: {} for c in self._cameras}
+
+    @property
+    def cameras(self) -> Tuple[str, ...]:
+        return self._cameras
+
+    @property
+    def detectors(self) -> Tuple[str, ...]:
+        return self._detectors
+
+    def _unknown(self, camera: str, detector: str) -> Optional[str]:
+        if camera not in self._connections:
+            return f"unknown camera '{camera}' (configured: {', '.join(self._cameras)})"
+        if detector not in self._detectors:
+            return f"unknown detector '{detector}' (configured: {', '.join(self._detectors)})"
+        return None
+
+    def add(self, camera: str, detector: str) -> Decision:
+        problem = self._unknown(camera, detector)
+        if problem:
+            return Decision(False, problem)
+        targets = self._connections[camera]
+        if detector in targets:
+            return Decision(False, f"connection {camera} -> {detector} already open")
+        first = not targets
+        targets[detector] = ConnectionCounters()
+        return Decision(True, f"opened {camera} -> {detector}", subscribe=first)
+
+    def remove(self, camera: str, detector: str) -> Decision:
+        problem = self._unknown(camera, detector)
+        if problem:
+            return Decision(False, problem)
+        targets = self._connections[camera]
+        if detector not in targets:
+            return Decision(False, f"connection {camera} -> {detector} not open")
+        del targets[detector]
+        last = not targets
+        suffix = f"; unsubscribed from camera '{camera}'" if last else ''
+        return Decision(True, f"closed {camera} -> {detector}{suffix}", unsubscribe=last)
+
+    def detectors_of(self, camera: str) -> Tuple[str, ...]:
+        return tuple(self._connections.get(camera, ()))
+
+    def count_forwarded(self, camera: str, detector: str) -> None:
+        counters = self._connections.get(camera, {}).get(detector)
+        if counters is not None:
+            counters.forwarded += 1
+
+    def count_dropped(self, camera: str, reason: str) -> None:
+        for counters in self._connections.get(camera, {}).values():
+            counters.dropped += 1
+            counters.last_drop_reason = reason
+
+    def connections(self) -> List[ConnectionState]:
+        """Open connections, sorted by camera then detector, with a snapshot of their counters."""
+        return [ConnectionState(camera, detector, ConnectionCounters(**vars(counters)))
+                for camera in self._cameras
+                for detector, counters in sorted(self._connections[camera].items())]
