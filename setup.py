@@ -3,6 +3,6 @@ from setuptools import setup
 from catkin_pkg.python_setup import generate_distutils_setup
 
 setup(**generate_distutils_setup(
-    packages=['map_tracking', 'map_tracking.gate'],
+    packages=['map_tracking', 'map_tracking.gate', 'map_tracking.sim'],
     package_dir={'': 'src'},
 ))

@@ -1,0 +1,160 @@
+"""rospy adapter of the camera gate: parameters, services, subscriptions and publishers.
+
+All decisions are the core's (map_tracking.gate.core); this module only turns them into ROS
+subscriptions, publications, service responses and diagnostics. Service callbacks and subscriber
+callbacks run in different rospy threads, so every access to the core holds one lock.
+"""
+import threading
+
+import message_filters
+import rospy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from sensor_msgs.msg import CameraInfo, Image
+from std_msgs.msg import Header
+
+from map_tracking.gate.core import ConfigError, GateCore, ImageFacts, frame_problem, gate_config_from_params
+from map_tracking.msg import Connection, RGBDFrame
+from map_tracking.srv import (AddConnection, AddConnectionResponse, ListConnections,
+                              ListConnectionsResponse, RemoveConnection, RemoveConnectionResponse)
+
+_PARAM_KEYS = ('cameras', 'detectors', 'connections', 'sync', 'slop', 'queue_size')
+_WARN_PERIOD = 5.0  # s between repeated warnings about the same bad stream
+
+
+class _CameraInput:
+    """The synchronised subscribers of one camera; exists only while the camera has a detector."""
+
+    def __init__(self, camera, topics, config, callback):
+        registered = not topics.depth_info
+        self.subscribers = [
+            message_filters.Subscriber(topics.color, Image, queue_size=config.queue_size),
+            message_filters.Subscriber(topics.depth, Image, queue_size=config.queue_size),
+            message_filters.Subscriber(topics.color_info, CameraInfo, queue_size=config.queue_size),
+        ]
+        if not registered:
+            self.subscribers.append(
+                message_filters.Subscriber(topics.depth_info, CameraInfo, queue_size=config.queue_size))
+        if config.sync == 'exact':
+            self.sync = message_filters.TimeSynchronizer(self.subscribers, config.queue_size)
+        else:
+            self.sync = message_filters.ApproximateTimeSynchronizer(
+                self.subscribers, config.queue_size, config.slop)
+        self.sync.registerCallback(callback, camera)
+
+    def close(self):
+        for subscriber in self.subscribers:
+            subscriber.unregister()
+        self.subscribers = []
+
+
+class CameraGateNode:
+    def __init__(self):
+        params = {key: rospy.get_param('~' + key) for key in _PARAM_KEYS if rospy.has_param('~' + key)}
+        self.config = gate_config_from_params(params)  # ConfigError propagates to main()
+        self._lock = threading.Lock()
+        self._core = GateCore(self.config.cameras, self.config.detectors)
+        self._inputs = {}
+        # One latched-free publisher per detector, created up front: a detector that starts (or
+        # restarts) later connects to it by itself, without any service call.
+        self._publishers = {d: rospy.Publisher(d + '/rgbd', RGBDFrame, queue_size=2)
+                            for d in self.config.detectors}
+        for camera, detector in self.config.connections:
+            result = self._add(camera, detector)
+            if not result.success:
+                raise ConfigError(f'~connections: cannot open {camera} -> {detector}: {result.message}')
+            rospy.loginfo('camera_gate: %s', result.message)
+        self._services = [
+            rospy.Service('~add_connection', AddConnection, self._on_add),
+            rospy.Service('~remove_connection', RemoveConnection, self._on_remove),
+            rospy.Service('~list_connections', ListConnections, self._on_list),
+        ]
+        self._diagnostics = rospy.Publisher('/diagnostics', DiagnosticArray, queue_size=1)
+        self._diagnostics_timer = rospy.Timer(rospy.Duration(1.0), self._publish_diagnostics)
+        rospy.loginfo('camera_gate: cameras %s, detectors %s, %s sync',
+                      ', '.join(self._core.cameras), ', '.join(self._core.detectors), self.config.sync)
+
+    # --- services -------------------------------------------------------------------------------
+    def _add(self, camera, detector):
+        with self._lock:
+            decision = self._core.add(camera, detector)
+            if decision.subscribe:
+                self._inputs[camera] = _CameraInput(camera, self.config.cameras[camera], self.config,
+                                                    self._on_frame)
+        return decision
+
+    def _on_add(self, request):
+        decision = self._add(request.camera, request.detector)
+        log = rospy.loginfo if decision.success else rospy.logwarn
+        log('camera_gate: add_connection: %s', decision.message)
+        return AddConnectionResponse(success=decision.success, message=decision.message)
+
+    def _on_remove(self, request):
+        with self._lock:
+            decision = self._core.remove(request.camera, request.detector)
+            if decision.unsubscribe:
+                self._inputs.pop(request.camera).close()
+        log = rospy.loginfo if decision.success else rospy.logwarn
+        log('camera_gate: remove_connection: %s', decision.message)
+        return RemoveConnectionResponse(success=decision.success, message=decision.message)
+
+    def _on_list(self, _request):
+        with self._lock:
+            states = self._core.connections()
+        return ListConnectionsResponse(
+            connections=[Connection(camera=s.camera, detector=s.detector,
+                                    frames_forwarded=s.counters.forwarded,
+                                    frames_dropped=s.counters.dropped,
+                                    last_drop_reason=s.counters.last_drop_reason) for s in states],
+            cameras=list(self._core.cameras), detectors=list(self._core.detectors))
+
+    # --- frames ---------------------------------------------------------------------------------
+    def _on_frame(self, color, depth, color_info, *rest):
+        camera = rest[-1]
+        depth_info = rest[0] if len(rest) == 2 else color_info
+        problem = frame_problem(ImageFacts.of(color), ImageFacts.of(depth))
+        with self._lock:
+            # A callback already queued when the last detector left finds no targets: nothing to do.
+            targets = self._core.detectors_of(camera)
+            if targets and problem:
+                self._core.count_dropped(camera, problem)
+        if not targets:
+            return
+        if problem:
+            rospy.logwarn_throttle_identical(
+                _WARN_PERIOD, f"camera_gate: dropping frames of camera '{camera}': {problem}")
+            return
+        frame = RGBDFrame(header=color.header, camera=camera, color=color, depth=depth,
+                          color_info=color_info, depth_info=depth_info)
+        for detector in targets:
+            self._publishers[detector].publish(frame)
+        with self._lock:
+            for detector in targets:
+                self._core.count_forwarded(camera, detector)
+
+    # --- diagnostics ----------------------------------------------------------------------------
+    def _publish_diagnostics(self, _event):
+        with self._lock:
+            states = self._core.connections()
+        status = DiagnosticStatus(name=f'{rospy.get_name()}: connections', hardware_id='camera_gate',
+                                  level=DiagnosticStatus.OK,
+                                  message=f'{len(states)} connection(s) open')
+        for s in states:
+            key = f'{s.camera} -> {s.detector}'
+            status.values.append(KeyValue(key + ' forwarded', str(s.counters.forwarded)))
+            status.values.append(KeyValue(key + ' dropped', str(s.counters.dropped)))
+            if s.counters.dropped:
+                status.level = DiagnosticStatus.WARN
+                status.message = f'{len(states)} connection(s) open; frames dropped (see values)'
+                status.values.append(KeyValue(key + ' last drop', s.counters.last_drop_reason))
+        self._diagnostics.publish(DiagnosticArray(header=Header(stamp=rospy.Time.now()),
+                                                  status=[status]))
+
+
+def main():
+    rospy.init_node('camera_gate')
+    try:
+        CameraGateNode()
+    except ConfigError as error:
+        rospy.logfatal('camera_gate: invalid parameter: %s', error)
+        raise SystemExit(2)
+    rospy.spin()
