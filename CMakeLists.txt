@@ -18,6 +18,10 @@ find_package(catkin REQUIRED COMPONENTS
   rospy
   sensor_msgs
   std_msgs
+  tf2
+  tf2_geometry_msgs
+  tf2_ros
+  visualization_msgs
 )
 
 # Before generate_messages(): the Python package in src/map_tracking/ shares its name with the
@@ -44,7 +48,41 @@ catkin_package(
   INCLUDE_DIRS include
   CATKIN_DEPENDS
     diagnostic_msgs geometry_msgs message_filters message_runtime roscpp rospy sensor_msgs std_msgs
+    tf2 tf2_geometry_msgs tf2_ros visualization_msgs
 )
+
+# ---------------------------------------------------------------------------------------------
+# Tracker core (issue 3): the ROS-free C++/Eigen DeepSORT in the map frame and its Python bindings.
+#   ${PROJECT_NAME}_tracking_core  static (PIC) library, links ONLY Eigen; defined before the global
+#                                 include_directories() below so no ROS include dir reaches it
+#   _tracking_core                 pybind11 module -> `from map_tracking.tracking import Tracker`
+# ---------------------------------------------------------------------------------------------
+find_package(Eigen3 REQUIRED)
+add_library(${PROJECT_NAME}_tracking_core STATIC
+  src/tracking/detection.cpp
+  src/tracking/kalman_filter.cpp
+  src/tracking/linear_assignment.cpp
+  src/tracking/matching.cpp
+  src/tracking/nn_matching.cpp
+  src/tracking/reorder_buffer.cpp
+  src/tracking/track.cpp
+  src/tracking/tracker.cpp
+)
+set_target_properties(${PROJECT_NAME}_tracking_core PROPERTIES POSITION_INDEPENDENT_CODE ON)
+target_include_directories(${PROJECT_NAME}_tracking_core PUBLIC
+  $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+target_link_libraries(${PROJECT_NAME}_tracking_core PUBLIC Eigen3::Eigen)
+target_compile_options(${PROJECT_NAME}_tracking_core PRIVATE ${MAP_TRACKING_WARNINGS})
+
+find_package(pybind11 CONFIG REQUIRED)
+pybind11_add_module(_tracking_core src/bindings/tracking_bindings.cpp)
+target_link_libraries(_tracking_core PRIVATE ${PROJECT_NAME}_tracking_core)
+target_compile_options(_tracking_core PRIVATE ${MAP_TRACKING_WARNINGS})
+# Next to the generated message modules, so `map_tracking._tracking_core` imports from devel space.
+set_target_properties(_tracking_core PROPERTIES
+  LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_PACKAGE_PYTHON_DESTINATION})
+install(TARGETS ${PROJECT_NAME}_tracking_core ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS _tracking_core LIBRARY DESTINATION ${CATKIN_PACKAGE_PYTHON_DESTINATION})
 
 include_directories(include ${catkin_INCLUDE_DIRS})
 
@@ -55,10 +93,58 @@ catkin_install_python(PROGRAMS
   scripts/camera_gate
   scripts/gate_demo_monitor
   scripts/synthetic_camera
+  scripts/bench_tracker
+  scripts/bench_detector
+  scripts/detector
+  scripts/evaluate_mot
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
+
+# ---------------------------------------------------------------------------------------------
+# ROS nodes (issue 3): map_transformer and tracker, thin roscpp adapters over ROS-free cores.
+#   ${PROJECT_NAME}_transform_core  the transform math of map_transformer (links only Eigen)
+#   ${PROJECT_NAME}_ros_common      parameter reading and the message-level Detections transform
+#   ${PROJECT_NAME}_tracker_ros     the tracker adapter: conversions, markers, node class
+#   map_transformer, tracker        `rosrun map_tracking map_transformer` / `... tracker`
+# ---------------------------------------------------------------------------------------------
+add_library(${PROJECT_NAME}_transform_core src/transform/rigid_transform.cpp)
+# ROS-free: only the package's include dir and Eigen (drop the directory-wide ROS include dirs).
+set_property(TARGET ${PROJECT_NAME}_transform_core PROPERTY INCLUDE_DIRECTORIES "")
+target_include_directories(${PROJECT_NAME}_transform_core PUBLIC $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>)
+target_link_libraries(${PROJECT_NAME}_transform_core PUBLIC Eigen3::Eigen)
+target_compile_options(${PROJECT_NAME}_transform_core PRIVATE ${MAP_TRACKING_WARNINGS})
+
+add_library(${PROJECT_NAME}_ros_common src/ros/params.cpp src/ros/detections_transform.cpp)
+target_link_libraries(${PROJECT_NAME}_ros_common PUBLIC ${PROJECT_NAME}_transform_core ${catkin_LIBRARIES})
+target_compile_options(${PROJECT_NAME}_ros_common PRIVATE ${MAP_TRACKING_WARNINGS})
+add_dependencies(${PROJECT_NAME}_ros_common ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+
+add_executable(${PROJECT_NAME}_map_transformer src/map_transformer_node.cpp src/ros/map_transformer.cpp)
+set_target_properties(${PROJECT_NAME}_map_transformer PROPERTIES OUTPUT_NAME map_transformer PREFIX "")
+target_link_libraries(${PROJECT_NAME}_map_transformer ${PROJECT_NAME}_ros_common ${catkin_LIBRARIES})
+target_compile_options(${PROJECT_NAME}_map_transformer PRIVATE ${MAP_TRACKING_WARNINGS})
+add_dependencies(${PROJECT_NAME}_map_transformer ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+
+add_library(${PROJECT_NAME}_tracker_ros src/ros/tracker_ros.cpp src/ros/tracker_conversions.cpp src/ros/track_markers.cpp)
+target_link_libraries(${PROJECT_NAME}_tracker_ros PUBLIC ${PROJECT_NAME}_ros_common ${PROJECT_NAME}_tracking_core
+  ${catkin_LIBRARIES})
+target_compile_options(${PROJECT_NAME}_tracker_ros PRIVATE ${MAP_TRACKING_WARNINGS})
+add_dependencies(${PROJECT_NAME}_tracker_ros ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+
+add_executable(${PROJECT_NAME}_tracker src/tracker_node.cpp)
+set_target_properties(${PROJECT_NAME}_tracker PROPERTIES OUTPUT_NAME tracker PREFIX "")
+target_link_libraries(${PROJECT_NAME}_tracker ${PROJECT_NAME}_tracker_ros ${catkin_LIBRARIES})
+target_compile_options(${PROJECT_NAME}_tracker PRIVATE ${MAP_TRACKING_WARNINGS})
+add_dependencies(${PROJECT_NAME}_tracker ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
+
+install(TARGETS ${PROJECT_NAME}_transform_core ${PROJECT_NAME}_ros_common ${PROJECT_NAME}_map_transformer
+  ${PROJECT_NAME}_tracker_ros ${PROJECT_NAME}_tracker
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
+)
 
 # ---------------------------------------------------------------------------------------------
 # Tests: four tiers (gtest, pytest, rostest; bag regression arrives with the tracker).
@@ -79,6 +165,32 @@ if(CATKIN_ENABLE_TESTING)
   target_link_libraries(test_messages GTest::gtest_main ${catkin_LIBRARIES})
   add_dependencies(test_messages ${PROJECT_NAME}_generate_messages_cpp)
 
+  # gtest tier, ROS nodes (issue 3): transform math, the message-level Detections transform, the
+  # tracker node's conversions and markers (no master needed).
+  catkin_add_gtest(test_rigid_transform test/gtest/transform/test_rigid_transform.cpp)
+  target_compile_options(test_rigid_transform PRIVATE ${MAP_TRACKING_WARNINGS})
+  target_link_libraries(test_rigid_transform GTest::gtest_main ${PROJECT_NAME}_transform_core)
+  catkin_add_gtest(test_detections_transform test/gtest/transform/test_detections_transform.cpp)
+  target_compile_options(test_detections_transform PRIVATE ${MAP_TRACKING_WARNINGS})
+  target_link_libraries(test_detections_transform GTest::gtest_main ${PROJECT_NAME}_ros_common)
+  catkin_add_gtest(test_tracker_adapter test/gtest/ros/test_tracker_adapter.cpp)
+  target_compile_options(test_tracker_adapter PRIVATE ${MAP_TRACKING_WARNINGS})
+  target_link_libraries(test_tracker_adapter GTest::gtest_main ${PROJECT_NAME}_tracker_ros)
+
+  # gtest tier, tracker core (issue 3): one test file per core class, one binary.
+  catkin_add_gtest(test_tracking_core
+    test/gtest/tracking/test_detection.cpp
+    test/gtest/tracking/test_kalman_filter.cpp
+    test/gtest/tracking/test_linear_assignment.cpp
+    test/gtest/tracking/test_matching.cpp
+    test/gtest/tracking/test_nn_matching.cpp
+    test/gtest/tracking/test_reorder_buffer.cpp
+    test/gtest/tracking/test_track.cpp
+    test/gtest/tracking/test_tracker.cpp
+  )
+  target_compile_options(test_tracking_core PRIVATE ${MAP_TRACKING_WARNINGS})
+  target_link_libraries(test_tracking_core GTest::gtest_main ${PROJECT_NAME}_tracking_core)
+
   # pytest tier: the ROS-free Python cores (no master needed).
   set(_pytest_xml ${CATKIN_TEST_RESULTS_DIR}/${PROJECT_NAME}/pytest-python.xml)
   catkin_run_tests_target(pytest python pytest-python.xml
@@ -88,4 +200,10 @@ if(CATKIN_ENABLE_TESTING)
 
   # rostest tier: the real nodes against a real master.
   add_rostest(test/rostest/camera_gate.test)
+  # Detector node (issue 4): random-weight CenterNet fed synthetic RGBDFrames.
+  add_rostest(test/rostest/detector.test)
+  # map_transformer + tracker (issue 3): static tf tree, scripted walk, tracks and markers out.
+  add_rostest(test/rostest/tracker.test)
+  # ... under sim time jumping back (looping bag): clean resets; invalid parameters exit 1.
+  add_rostest(test/rostest/tracker_time_jump.test)
 endif()

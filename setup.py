@@ -3,6 +3,7 @@ from setuptools import setup
 from catkin_pkg.python_setup import generate_distutils_setup
 
 setup(**generate_distutils_setup(
-    packages=['map_tracking', 'map_tracking.gate', 'map_tracking.sim'],
+    packages=['map_tracking', 'map_tracking.gate', 'map_tracking.sim', 'map_tracking.tracking',
+              'map_tracking.detection', 'map_tracking.detection.models', 'map_tracking.evaluation'],
     package_dir={'': 'src'},
 ))

@@ -1,6 +1,7 @@
 // gtest of the ROS-free transform math of map_transformer, against hand-computed values.
 #include "map_tracking/transform/rigid_transform.h"
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,0 +1,114 @@
+# detector -- private parameters (~). Loaded by launch/detector.launch.
+#
+# Topics (relative to the node's private namespace):
+#   ~rgbd         in   map_tracking/RGBDFrame   from the camera gate, which publishes <detector>/rgbd in its own
+#                                              namespace: name the node <detector> (e.g. bbox_detector) in the
+#                                              gate's namespace and the wiring needs no remap.
+#   ~detections   out  map_tracking/Detections  one message per processed frame; header = the frame's image stamp
+#                                              and colour optical frame; camera = the gate camera; detector = the
+#                                              node name. Positions/covariances are in that optical frame.
+#   ~debug_image  out  sensor_msgs/Image rgb8   annotated colour image, built only while someone subscribes.
+#   /diagnostics  out  diagnostic_msgs/DiagnosticArray, every ~diagnostics_period: counters (frames received,
+#                      superseded, bad, published; batches; detections dropped/flagged without depth; tf
+#                      failures) and the last frame's timings in ms (preprocess, inference, postprocess, lift,
+#                      crops, embed).
+
+# --- CenterNet ---------------------------------------------------------------------------------------------
+# model: backbone. resdcn18 (BBox-ResNet-18 with deformable upsampling), dla34 (BBox-/Pose-DLA-34) or
+#   mobilenetv2 (light CPU backbone; no official weights, trained in a later issue). Default: resdcn18.
+model: resdcn18
+
+# task: ctdet (boxes, 80 COCO classes for the official weights) or multi_pose (people with 17 COCO keypoints;
+#   gives torso directions). Default: ctdet.
+task: ctdet
+
+# weights: checkpoint file (official layout {'epoch', 'state_dict'} or a plain state_dict). REQUIRED: with no
+#   file the node stops at start-up and says which file is missing and where to get it. Official files come from
+#   the CenterNet model zoo (github.com/xingyizhou/CenterNet, readme/MODEL_ZOO.md): ctdet_coco_resdcn18.pth
+#   (model resdcn18, task ctdet), ctdet_coco_dla_2x.pth (dla34, ctdet), multi_pose_dla_3x.pth (dla34,
+#   multi_pose). Our own mobilenetv2 weights come in a later issue.
+#   "random": random initialisation (seeded by ~seed) -- for tests and benchmarks ONLY, the detections are
+#   meaningless.
+weights: ""
+
+# seed: torch seed of the random initialisation with weights: random. Default: 0.
+seed: 0
+
+# input_size: network input side in pixels (square, multiple of 32); frames are affine-resized into it keeping
+#   their aspect ratio, as the official code does. Default: 512 (the official configurations).
+input_size: 512
+
+# score_threshold: detections below this score (0..1) are dropped. Default: 0.3.
+score_threshold: 0.3
+
+# max_detections: top-K detections per frame before the threshold. Default: 100 (official K).
+max_detections: 100
+
+# labels: class names to keep, e.g. [person, chair] (COCO names for the official ctdet model); [] = all classes.
+#   An unknown name stops the node with the list of the model's classes. Default: [].
+labels: []
+
+# device: cpu, cuda or cuda:N. Default: cpu.
+device: cpu
+
+# num_threads: torch CPU threads (process-wide). 0 = all cores. Default: 0.
+num_threads: 0
+
+# batch_timeout: seconds (wall clock) to gather frames from several cameras after the first one arrives; all
+#   frames gathered run as ONE forward pass. While waiting or running, a newer frame of the same camera replaces
+#   the older one (counted as superseded), so nothing queues up. 0 = run what is there at once. Default: 0.05.
+batch_timeout: 0.05
+
+# --- 3D lift -----------------------------------------------------------------------------------------------
+# The 3D position of a box is the back-projection (colour K) of the box centre at the median of the valid depth
+# in a square around the centre. Depth: 16UC1 mm with 0 invalid, 32FC1 m with NaN invalid. Unregistered depth
+# (depth frame_id != colour frame_id) goes through depth_info K and the colour->depth transform from tf at the
+# frame stamp (a frame is dropped when tf has none within ~tf_timeout).
+
+# depth_window: side of the depth square as a fraction of min(box width, box height). Default: 0.2.
+depth_window: 0.2
+# depth_window_min / depth_window_max: clamp of that side in pixels (made odd). Defaults: 3 / 31.
+depth_window_min: 3
+depth_window_max: 31
+# keypoint_window: side in pixels of the depth square of each keypoint. Default: 5.
+keypoint_window: 5
+# min_depth / max_depth: valid depth range in metres; other values count as invalid. Defaults: 0.1 / 20.0.
+min_depth: 0.1
+max_depth: 20.0
+
+# drop_without_depth: true = a detection without valid depth in its square is dropped (and counted);
+#   false = it is published flagged: position (0, 0, 0) with the unknown covariance (-1 on the diagonal, 0
+#   elsewhere). A position is never made up. Default: true.
+drop_without_depth: true
+
+# Depth noise model of position_covariance: sigma_z = depth_noise_a + depth_noise_b * z^2 (m, z in m); the image
+#   position (box centre / keypoint) has pixel_sigma pixels of noise, i.e. a lateral noise of
+#   pixel_sigma * z / f metres. Both are propagated through the back-projection Jacobian (full 3x3 covariance).
+#   Defaults 0.005 m, 0.0025 1/m (about 1 cm at 1.4 m, 2.8 cm at 3 m: RealSense D4xx order), 2 px.
+depth_noise_a: 0.005
+depth_noise_b: 0.0025
+pixel_sigma: 2.0
+
+# --- pose ----------------------------------------------------------------------------------------------------
+# keypoint_score_threshold: keypoints at or above this score are lifted and used for the torso direction;
+#   the others are published with valid: false. Default: 0.3.
+keypoint_score_threshold: 0.3
+# up_frame: tf frame whose +z axis is "up" (e.g. base_link or map), looked up at the frame stamp to make the
+#   torso direction horizontal. "" = the camera is level: up is -y of the optical frame. When the lookup fails
+#   the frame is still processed with -y (throttled warning, counted in tf_failures). Default: "".
+up_frame: ""
+# tf_timeout: longest wait (s) for a tf lookup (extrinsic, up_frame). Default: 0.05.
+tf_timeout: 0.05
+
+# --- crops and embeddings -------------------------------------------------------------------------------------
+# crop_size: [width, height] in pixels of the rgb8 crop in each Detection; [0, 0] = no crops. Default: [64, 128].
+crop_size: [64, 128]
+# embedder: appearance embedding per detection. histogram (weight-free: HSV histograms of the upper and lower
+#   crop halves, 256-d), cnn (DeepSORT-style CNN, 128-d, needs ~embedder_weights; trained in a later issue) or
+#   none (empty embedding: the tracker associates on motion only). Default: histogram.
+embedder: histogram
+# embedder_weights: weights file of the cnn embedder; missing file stops the node. Default: "".
+embedder_weights: ""
+
+# diagnostics_period: seconds between /diagnostics messages. Default: 1.0.
+diagnostics_period: 1.0

@@ -1,0 +1,139 @@
+# tracker -- private parameters (~). Loaded by launch/tracker.launch.
+# Every key is optional; the values below are the defaults. All of them are read once at start-up; a
+# value of the wrong type or out of range stops the node with a FATAL message naming the key, the value
+# and what is allowed. Unknown keys under the node's namespace are reported as warnings (typos).
+#
+# Topics (relative, resolved in the node's namespace; wire them with <remap>):
+#   in:  detections   (map_tracking/Detections in target_frame, e.g. from map_transformer)
+#   out: tracks       (map_tracking/Tracks: stamp = time the states refer to, frame = target_frame)
+#        markers      (visualization_msgs/MarkerArray: body, label, velocity arrow, trajectory and
+#                      predicted path per confirmed track; DELETE markers for tracks that ended)
+#        /diagnostics (diagnostic_msgs/DiagnosticArray: the tracker core's counters)
+
+# ---- Frame -------------------------------------------------------------------------------------------
+# target_frame: the tracking frame. Detections in any other frame are dropped with a throttled warning
+#   and counted (messages_wrong_frame). "map" (default; identities survive robot motion) or "odom".
+target_frame: map
+
+# ---- Motion model: constant velocity in 3D, white acceleration noise ---------------------------------
+# accel_noise_xy: std of the random acceleration in x and y (m/s^2), >= 0. Default 1.5 (walking people
+#   start, stop and turn within about a second).
+accel_noise_xy: 1.5
+# accel_noise_z: std of the random acceleration in z (m/s^2), >= 0. Default 0.3.
+accel_noise_z: 0.3
+# initial_velocity_std_xy / _z: std of the velocity of a new track (m/s), > 0. Defaults 1.0 / 0.2.
+initial_velocity_std_xy: 1.0
+initial_velocity_std_z: 0.2
+
+# ---- Measurement model ---------------------------------------------------------------------------------
+# measurement_noise_floor: smallest measurement std in any direction (m), > 0: a detection's
+#   position_covariance is raised to at least this. Default 0.05.
+measurement_noise_floor: 0.05
+# unknown_variance: variance (m^2) used for a dimension the detector marks unknown (-1), > 0. Default 100.
+unknown_variance: 100.0
+# yaw_measurement_std: std of a detection's heading (rad), > 0 (messages carry no heading variance).
+#   Default 0.3.
+yaw_measurement_std: 0.3
+# yaw_process_noise: random walk of the heading (rad/sqrt(s)), >= 0. Default 0.5.
+yaw_process_noise: 0.5
+# max_yaw_std: a track reports a heading (has_orientation) only while its std is below this (rad), > 0.
+#   Default 0.8.
+max_yaw_std: 0.8
+
+# ---- Association (DeepSORT in metric space) --------------------------------------------------------------
+# gating_threshold: largest squared Mahalanobis distance of a detection from a track's predicted position
+#   (3 dof) for the pair to be admissible, > 0. Default 7.8147 = chi-square 0.95 quantile: a true match
+#   falls outside the gate 5 % of the time.
+gating_threshold: 7.8147
+# max_cosine_distance: largest appearance cost (smallest cosine distance to the track's gallery) of a
+#   cascade match, 0 .. 2. Default 0.25.
+max_cosine_distance: 0.25
+# nn_budget: embeddings kept per track (the gallery), >= 1. Default 100.
+nn_budget: 100
+# embedding_dim: expected embedding length; 0 (default) takes the length of the first embedding seen.
+#   Detections with another length are rejected and counted.
+embedding_dim: 0
+# cascade_step: width (s) of one level of the matching cascade (time since update), > 0. Default 0.1.
+cascade_step: 0.1
+# second_stage_metric: cost of the second stage for what the cascade left: "euclidean" (distance in m,
+#   up to max_euclidean_distance; default) or "mahalanobis" (up to gating_threshold).
+second_stage_metric: euclidean
+# max_euclidean_distance: largest distance (m) of a second-stage match, > 0. Default 1.0.
+max_euclidean_distance: 1.0
+
+# ---- Life cycle ----------------------------------------------------------------------------------------
+# n_init: hits (associated detections) that confirm a tentative track, >= 1. A tentative track is deleted
+#   at its first miss. Default 3.
+n_init: 3
+# max_age: seconds (stamp time, not frames: cameras run at different rates) a confirmed track survives
+#   without an update, > 0. Default 2.5.
+max_age: 2.5
+
+# ---- Multiple cameras ------------------------------------------------------------------------------------
+# duplicate_time_window: an unmatched detection does not start a new track when a track of its label was
+#   updated by another camera / detector within this many seconds and lies within duplicate_distance
+#   (s, >= 0; 0 disables the rule). Default 0.05.
+duplicate_time_window: 0.05
+# duplicate_distance: see duplicate_time_window (m, >= 0). Default 0.75.
+duplicate_distance: 0.75
+
+# ---- Input order -----------------------------------------------------------------------------------------
+# reorder_latency: a batch waits until ROS time is this many seconds past its stamp, so batches from other
+#   cameras with older stamps can still be processed before it (s, >= 0). A pipeline latency (capture to
+#   arrival) larger than this adds no wait. Batches arriving after a newer one was processed are dropped
+#   and counted (batches_late). Default 0.1.
+reorder_latency: 0.1
+# max_buffered_batches: bound of the reorder buffer; beyond it the oldest are processed early (>= 1).
+#   Default 1000.
+max_buffered_batches: 1000
+
+# ---- Output ------------------------------------------------------------------------------------------------
+# history_length: filtered positions kept per track for the trajectory marker (>= 0). Default 50.
+history_length: 50
+# publish_tentative: include tentative tracks in `tracks` (state TENTATIVE); markers always show confirmed
+#   tracks only. Default true.
+publish_tentative: true
+# publish_rate: when > 0, `tracks` and `markers` are also published at this rate (Hz) with every track
+#   predicted to the current ROS time (in addition to the publication after each update; the stamps of
+#   the two interleave). 0 (default): only after each update.
+publish_rate: 0.0
+# publish_markers: advertise and publish `markers`. Default true.
+publish_markers: true
+# prediction_horizon: length (s) of the predicted-path marker, from the core's prediction queries; 0: none.
+#   Allowed [0, 60]. Default 2.0.
+prediction_horizon: 2.0
+# prediction_step: time (s) between two points of the predicted path, [0.01, 10]. Default 0.2.
+prediction_step: 0.2
+
+# ---- Processing and robustness -----------------------------------------------------------------------
+# process_rate: rate (Hz, wall time) of the timer that processes the reorder buffer and deletes tracks
+#   older than max_age even when no detections arrive, (0, 1000]. Default 30.
+process_rate: 30.0
+# process_on_arrival: also process right after each Detections message (lower latency when
+#   reorder_latency is 0 or smaller than the pipeline latency). Default true.
+process_on_arrival: true
+# time_jump_threshold: a Detections stamp older than the last processed one by more than this, or ROS time
+#   going back by more than this (s, > 0), resets the tracker with a warning (looping bag, restarted
+#   simulator): tracks dropped, DELETEALL markers, empty tracks published; ids keep counting. Smaller
+#   backward steps are late batches (dropped, counted). Default 1.0.
+time_jump_threshold: 1.0
+# diagnostics_period: seconds (wall time) between two /diagnostics messages, (0, 60]. Default 1.
+diagnostics_period: 1.0
+# warn_throttle: seconds (wall time) between repeated warnings of one kind, [0, 3600]. Default 5.
+warn_throttle: 5.0
+
+# ---- Markers (rviz) --------------------------------------------------------------------------------------
+# marker_body_radius / marker_body_height: cylinder of a track, centred at its position (m). Defaults 0.25 / 1.7.
+marker_body_radius: 0.25
+marker_body_height: 1.7
+# marker_text_height: height of the "#id label" text above the body (m). Default 0.3.
+marker_text_height: 0.3
+# marker_velocity_arrow_time: the velocity arrow shows the distance covered in this time (s), [0, 60].
+#   Default 1.0.
+marker_velocity_arrow_time: 1.0
+# marker_line_width: width of the trajectory and predicted-path strips and the arrow shaft (m). Default 0.05.
+marker_line_width: 0.05
+# marker_body_alpha / marker_prediction_alpha: opacity 0..1 of the body and of the (fainter) predicted path.
+#   Defaults 0.6 / 0.35.
+marker_body_alpha: 0.6
+marker_prediction_alpha: 0.35

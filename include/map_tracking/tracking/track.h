@@ -1,0 +1,130 @@
+// One track: filter state, life cycle (DeepSORT), appearance gallery and a short history.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <deque>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include <map_tracking/tracking/detection.h>
+#include <map_tracking/tracking/kalman_filter.h>
+#include <map_tracking/tracking/nn_matching.h>
+
+namespace map_tracking
+{
+namespace tracking
+{
+
+/// DeepSORT life cycle. Values of Tentative and Confirmed equal map_tracking/Track's constants.
+enum class TrackStatus : uint8_t
+{
+  Tentative = 0,  ///< fewer than n_init hits; deleted at its first miss
+  Confirmed = 1,  ///< at least n_init hits; deleted after max_age seconds without an update
+  Deleted = 2,    ///< removed at the end of the update (never reported by the tracker)
+};
+
+/// What the tracker reports about one track, at one time (all that map_tracking/Track needs).
+struct TrackState
+{
+  uint64_t id = 0;               ///< unique within one tracker instance, counted from 1, never reused
+  std::string label;             ///< class name of its detections
+  TrackStatus status = TrackStatus::Tentative;
+  double stamp = 0.0;            ///< time (s) the state below refers to
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();  ///< m, tracking frame
+  Eigen::Vector3d velocity = Eigen::Vector3d::Zero();  ///< m/s
+  /// Covariance of (x, y, z, vx, vy, vz) (StateMembers order); m^2, m^2/s, (m/s)^2.
+  StateCovariance covariance = StateCovariance::Identity();
+  bool has_orientation = false;  ///< yaw valid (measured, and its std below max_yaw_std)
+  double yaw = 0.0;              ///< rad about the frame's z axis
+  double yaw_variance = 0.0;     ///< rad^2
+  uint32_t hits = 0;             ///< associated detections so far
+  double age = 0.0;              ///< s since the first detection, at `stamp`
+  double time_since_update = 0.0;  ///< s since the last associated detection, at `stamp`
+  std::string last_camera;       ///< camera of the last associated detection
+  std::string last_detector;     ///< detector of the last associated detection
+  /// Filtered positions after each update, oldest first, at most history_length of them, and
+  /// their stamps (s).
+  std::vector<Eigen::Vector3d> history;
+  std::vector<double> history_stamps;
+};
+
+/// Everything a Track needs from the configuration (filled by the Tracker).
+struct TrackParams
+{
+  int n_init = 3;
+  int nn_budget = 100;
+  std::size_t history_length = 50;
+  double yaw_process_noise = 0.5;  ///< rad/sqrt(s)
+  double max_yaw_std = 0.8;        ///< rad
+};
+
+class Track
+{
+public:
+  /// A new tentative track from its first (valid) detection. R is the floored measurement
+  /// covariance; unit_embedding (may be empty) the normalised embedding.
+  Track(uint64_t id, const Detection& detection, const Eigen::Matrix3d& R,
+        const std::vector<float>& unit_embedding, double yaw_variance, const KalmanFilter& kf,
+        const TrackParams& params);
+
+  /// Advances the state to time t (no-op when t <= stamp()).
+  void predict(const KalmanFilter& kf, double t);
+
+  /// Fuses a detection at the current stamp (predict() to its stamp first): Kalman update,
+  /// hit count, Tentative -> Confirmed after n_init hits, gallery, heading and history.
+  void update(const Detection& detection, const Eigen::Matrix3d& R,
+              const std::vector<float>& unit_embedding, double yaw_variance);
+
+  /// A batch from the source (camera and detector) that last updated this track did not
+  /// contain it: a tentative track is deleted.
+  void markMissed();
+
+  /// Marks the track deleted.
+  void markDeleted() { status_ = TrackStatus::Deleted; }
+
+  /// The state at time t, predicted without changing the track (t may also be earlier than
+  /// stamp(): the current state is then returned as is, with its own stamp).
+  TrackState stateAt(const KalmanFilter& kf, double t) const;
+
+  uint64_t id() const { return id_; }
+  const std::string& label() const { return label_; }
+  TrackStatus status() const { return status_; }
+  bool isTentative() const { return status_ == TrackStatus::Tentative; }
+  bool isConfirmed() const { return status_ == TrackStatus::Confirmed; }
+  bool isDeleted() const { return status_ == TrackStatus::Deleted; }
+  const StateVector& mean() const { return mean_; }
+  const StateCovariance& covariance() const { return covariance_; }
+  double stamp() const { return stamp_; }              ///< time of mean()/covariance()
+  double lastUpdateStamp() const { return last_update_; }
+  double firstStamp() const { return first_stamp_; }
+  uint32_t hits() const { return hits_; }
+  const std::string& lastCamera() const { return last_camera_; }
+  const std::string& lastDetector() const { return last_detector_; }
+  const AppearanceGallery& gallery() const { return gallery_; }
+  const YawFilter& yawFilter() const { return yaw_; }
+
+private:
+  void addToHistory();
+
+  uint64_t id_;
+  std::string label_;
+  TrackStatus status_ = TrackStatus::Tentative;
+  TrackParams params_;
+  StateVector mean_;
+  StateCovariance covariance_;
+  YawFilter yaw_;
+  double stamp_;
+  double first_stamp_;
+  double last_update_;
+  uint32_t hits_ = 1;
+  std::string last_camera_;
+  std::string last_detector_;
+  AppearanceGallery gallery_;
+  std::deque<std::pair<double, Eigen::Vector3d>> history_;
+};
+
+}  // namespace tracking
+}  // namespace map_tracking

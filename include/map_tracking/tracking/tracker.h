@@ -1,0 +1,200 @@
+// The global multi-camera tracker: DeepSORT in metric space (map frame), ROS-free.
+//
+// Costs: the gate visits only detections within reach of each track (x-sorted sweep) and keeps
+// the admissible pairs, so matching is sparse; 100 objects with 128-d embeddings update in well
+// under 1 ms (scripts/bench_tracker). Not thread-safe: call one Tracker from one thread (or lock).
+//
+// Usage (the roscpp adapter does exactly this):
+//   TrackerConfig config;                 // fill from parameters; config.validate() names bad keys
+//   Tracker tracker(config);              // throws std::invalid_argument on an invalid config
+//   tracker.addBatch(batch);              // per Detections message (false: dropped as late)
+//   UpdateResult r = tracker.process(now);  // now: stamp time (s), e.g. ros::Time::now().toSec()
+//   for (const TrackState& t : tracker.tracks()) ...   // states at the last processed stamp
+//   tracker.predict(t)                    // states at any time t (fixed-rate publishing, paths)
+// Or, without a reorder latency, tracker.update(batch) == addBatch + process(newest stamp seen).
+//
+// One update (one batch at stamp t from camera c, detector k):
+//  1. invalid detections are rejected and counted (validateDetection());
+//  2. every track is predicted to t;
+//  3. gate: a pair (track, detection) is admissible when the labels are equal and the squared
+//     Mahalanobis distance of the detection under S = HPH' + R is <= gating_threshold
+//     (chi-square 0.95 quantile, 3 dof: a true match falls outside 5% of the time);
+//  4. matching cascade over confirmed tracks, level = floor(time_since_update / cascade_step),
+//     on appearance cost (smallest cosine distance to the track's gallery) <= max_cosine_distance,
+//     for detections with embeddings and tracks with a non-empty gallery; each level is an
+//     optimal assignment (linear_assignment.h) against the detections still unmatched;
+//  5. second stage over every track left (tentative ones included) and the detections left, on
+//     metric distance (Euclidean distance in m <= max_euclidean_distance, or the squared
+//     Mahalanobis distance), also level by level (a recently seen track first), gated by a wider
+//     quantile, second_stage_gating_threshold (chi-square 0.999): with the 0.95 gate alone, 1 in
+//     20 true detections would start a spurious track;
+//  6. matched tracks are updated; a tentative track whose last source (camera c and detector k)
+//     produced this batch without it is deleted (a miss is only counted by the source that saw
+//     it: another camera not seeing it says nothing, it may be outside that camera's view);
+//  7. multi-camera duplicate rule: an unmatched detection does NOT start a new track when a
+//     track of the same label was updated within duplicate_time_window seconds of t by another
+//     source (other camera or other detector) and lies within duplicate_distance metres of it
+//     (or within the gate), unless both have appearance and it is more than max_cosine_distance
+//     from the track's gallery: it is the same object seen by two cameras whose extrinsics or
+//     depth disagree, and is reported as DetectionOutcome::Duplicate of that track;
+//  8. every other unmatched detection starts a tentative track;
+//  9. tracks not updated for more than max_age seconds (stamp time) are deleted; process(now)
+//     also ages them to now - reorder_latency when no batch comes.
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <map_tracking/tracking/detection.h>
+#include <map_tracking/tracking/track.h>
+
+namespace map_tracking
+{
+namespace tracking
+{
+
+enum class SecondStageMetric : uint8_t
+{
+  Euclidean = 0,    ///< cost = distance in m, admissible up to max_euclidean_distance
+  Mahalanobis = 1,  ///< cost = squared Mahalanobis distance, up to second_stage_gating_threshold
+};
+
+/// All parameters, physical units. Defaults suit people seen at ~15 Hz, in metres.
+struct TrackerConfig
+{
+  // Motion model.
+  double accel_noise_xy = 1.5;           ///< m/s^2, white acceleration in x, y (KalmanFilterConfig)
+  double accel_noise_z = 0.3;            ///< m/s^2, in z
+  double initial_velocity_std_xy = 1.0;  ///< m/s, velocity std of a new track, x and y
+  double initial_velocity_std_z = 0.2;   ///< m/s, in z
+  // Measurement model.
+  double measurement_noise_floor = 0.05;  ///< m, the smallest measurement std in any direction
+  double unknown_variance = 100.0;        ///< m^2, variance used for a dimension marked -1
+  double yaw_measurement_std = 0.3;       ///< rad, when a detection gives no yaw variance
+  double yaw_process_noise = 0.5;         ///< rad/sqrt(s), random walk of the heading
+  double max_yaw_std = 0.8;               ///< rad, heading reported while its std is below
+  // Association.
+  double gating_threshold = 7.8147;     ///< chi-square 0.95, 3 dof (squared Mahalanobis)
+  double max_cosine_distance = 0.25;    ///< appearance cost above which no match (0..2)
+  int nn_budget = 100;                  ///< embeddings kept per track (>= 1)
+  int embedding_dim = 0;                ///< expected embedding length; 0: the first one seen
+  double cascade_step = 0.1;            ///< s, time-since-update bin of one cascade level
+  SecondStageMetric second_stage_metric = SecondStageMetric::Euclidean;
+  double max_euclidean_distance = 1.5;  ///< m, second stage (Euclidean)
+  /// Squared Mahalanobis gate of the second stage (and its cost bound when Mahalanobis):
+  /// chi-square 0.999, 3 dof. Must be >= gating_threshold.
+  double second_stage_gating_threshold = 16.2662;
+  // Life cycle.
+  int n_init = 3;         ///< hits to confirm a track (>= 1)
+  double max_age = 2.5;   ///< s without an update before a confirmed track is deleted
+  // Multiple cameras (rule 7 above).
+  double duplicate_time_window = 0.05;  ///< s; 0 disables the rule
+  double duplicate_distance = 0.75;     ///< m
+  // Input order.
+  double reorder_latency = 0.1;             ///< s (stamp time) a batch waits for older ones
+  std::size_t max_buffered_batches = 1000;  ///< bound of the reorder buffer
+  // Output.
+  std::size_t history_length = 50;  ///< positions kept per track for trajectories (>= 0)
+
+  /// Empty when valid, else "key: value ... (allowed ...)" for the first bad parameter.
+  std::string validate() const;
+};
+
+/// What happened to one input detection.
+enum class AssociationOutcome : uint8_t
+{
+  Matched = 0,    ///< updated an existing track
+  NewTrack = 1,   ///< started a new (tentative) track
+  Duplicate = 2,  ///< suppressed as a second view of a track (multi-camera rule)
+  Invalid = 3,    ///< rejected (see reason); tracks untouched
+};
+
+struct DetectionOutcome
+{
+  double stamp = 0.0;
+  std::string camera;
+  std::string detector;
+  int64_t index = -1;       ///< Detection::index of the input
+  AssociationOutcome outcome = AssociationOutcome::Invalid;
+  uint64_t track_id = 0;    ///< track updated / created / duplicated; 0 when invalid
+  std::string reason;       ///< why it was invalid (empty otherwise)
+};
+
+/// Result of process() / update() / flush().
+struct UpdateResult
+{
+  std::size_t batches_processed = 0;
+  std::vector<DetectionOutcome> detections;  ///< in processing order
+  std::vector<uint64_t> deleted_track_ids;   ///< tracks deleted during this call
+  std::vector<uint64_t> created_track_ids;   ///< tracks created during this call
+};
+
+/// Counters since construction (reset() does not clear them).
+struct TrackerStats
+{
+  uint64_t batches_received = 0;
+  uint64_t batches_processed = 0;
+  uint64_t batches_late = 0;        ///< dropped: stamp older than the last processed one
+  uint64_t batches_invalid = 0;     ///< dropped: stamp not finite
+  uint64_t detections_processed = 0;  ///< valid detections associated or turned into tracks
+  uint64_t detections_invalid = 0;
+  uint64_t detections_duplicate = 0;
+  uint64_t tracks_created = 0;
+  uint64_t tracks_confirmed = 0;
+  uint64_t tracks_deleted = 0;
+  uint64_t resets = 0;
+};
+
+class Tracker
+{
+public:
+  /// Throws std::invalid_argument with TrackerConfig::validate()'s message on a bad config.
+  explicit Tracker(const TrackerConfig& config = TrackerConfig());
+  ~Tracker();
+  Tracker(Tracker&&) noexcept;
+  Tracker& operator=(Tracker&&) noexcept;
+
+  /// Queues a batch in the reorder buffer. Returns false when it is dropped: late (older than
+  /// the last processed stamp) or with a non-finite stamp; both are counted. Never throws.
+  bool addBatch(DetectionBatch batch);
+
+  /// Processes, in stamp order, every queued batch with stamp <= now - reorder_latency, then
+  /// deletes confirmed tracks older than max_age at now - reorder_latency. Never throws.
+  UpdateResult process(double now);
+
+  /// addBatch(batch), then process(newest stamp seen so far).
+  UpdateResult update(DetectionBatch batch);
+
+  /// Processes everything queued, whatever its stamp.
+  UpdateResult flush();
+
+  /// Live tracks at the last processed stamp (tentative ones unless confirmed_only).
+  std::vector<TrackState> tracks(bool confirmed_only = false) const;
+
+  /// Live tracks predicted to time t, without changing any filter. t earlier than a track's
+  /// state is not rolled back: that track is reported at its own stamp.
+  std::vector<TrackState> predict(double t, bool confirmed_only = false) const;
+
+  /// Drops every track and queued batch and forgets the last stamp (a sim-time jump back,
+  /// e.g. a looping bag). Ids keep counting up: they are never reused within one instance.
+  void reset();
+
+  const TrackerStats& stats() const;
+  const TrackerConfig& config() const;
+  /// Last processed stamp (s); -infinity before the first batch.
+  double lastStamp() const;
+  std::size_t bufferedBatches() const;
+  std::size_t numTracks() const;
+  /// Embedding length in use (configured or first seen; 0 before any).
+  int embeddingDim() const;
+
+private:
+  class Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace tracking
+}  // namespace map_tracking

@@ -1,0 +1,127 @@
+"""Forward-time benchmark of the CenterNet configurations (``rosrun map_tracking bench_detector``).
+
+For each configuration and camera count N, runs ``CenterNetDetector.detect`` on N synthetic 640x480
+frames as one batch (random weights: timing does not depend on them) and reports the median over
+``--repeats`` of the forward time per batch and per frame, the rate each camera is served at (Hz =
+1 / batch time, the paper's Table 2 quantity) and images/s; end-to-end adds pre- and post-processing.
+"""
+import argparse
+import os
+import platform
+import statistics
+import sys
+import time
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+import torch
+
+from .centernet import CenterNetConfig, CenterNetDetector, ConfigError, validate_config
+from .models.dcn import torchvision_available
+from .models.registry import ARCHS, TASKS, arch_spec
+
+DEFAULT_CONFIGS = ('resdcn18:ctdet', 'dla34:ctdet', 'dla34:multi_pose', 'mobilenetv2:ctdet')
+
+
+def cpu_model() -> str:
+    try:
+        with open('/proc/cpuinfo') as f:
+            for line in f:
+                if line.startswith('model name'):
+                    return line.split(':', 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
+
+def parse_config(text: str) -> Tuple[str, str]:
+    model, _, task = text.partition(':')
+    task = task or 'ctdet'
+    if model not in ARCHS or task not in TASKS:
+        raise argparse.ArgumentTypeError(f'configuration {text!r}: expected MODEL[:TASK] with MODEL in '
+                                         f'{tuple(ARCHS)} and TASK in {TASKS}')
+    return model, task
+
+
+def measure(model: str, task: str, input_size: int, cameras: Sequence[int], repeats: int, device: str,
+            threads: int, dcn_backend: str) -> List[dict]:
+    torch.manual_seed(0)
+    det = CenterNetDetector(CenterNetConfig(model=model, task=task, input_size=input_size, device=device,
+                                            num_threads=threads, dcn_backend=dcn_backend, score_threshold=0.3))
+    rng = np.random.default_rng(0)
+    frames = [rng.integers(0, 255, (480, 640, 3), dtype=np.uint8) for _ in range(max(cameras))]
+    det.detect(frames[:1])                  # warm-up (allocator, oneDNN/cuDNN kernel selection)
+    rows = []
+    for n in cameras:
+        fwd, total = [], []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            det.detect(frames[:n])
+            total.append(time.perf_counter() - t0)
+            fwd.append(det.last_timing['inference'])
+        f, t = statistics.median(fwd), statistics.median(total)
+        rows.append({'config': f'{model} {task}', 'input': input_size, 'cameras': n, 'forward_s': f,
+                     'forward_best_s': min(fwd),
+                     'per_frame_s': f / n, 'hz': 1.0 / f, 'images_s': n / f, 'end_to_end_s': t,
+                     'end_to_end_hz': 1.0 / t})
+    return rows
+
+
+def format_tables(rows: List[dict], cameras: Sequence[int]) -> str:
+    lines = ['| configuration | input | ' + ' | '.join(f'{n} cam{"s" if n > 1 else ""}: Hz (img/s)' for n in cameras)
+             + ' |', '|---|---|' + '---|' * len(cameras)]
+    for cfg in dict.fromkeys(r['config'] for r in rows):
+        rs = {r['cameras']: r for r in rows if r['config'] == cfg}
+        cells = [f"{rs[n]['hz']:.2f} ({rs[n]['images_s']:.2f})" for n in cameras]
+        lines.append(f"| {cfg} | {rs[cameras[0]]['input']} | " + ' | '.join(cells) + ' |')
+    lines += ['', '| configuration | input | cameras | forward / batch [ms] | best [ms] | forward / frame [ms] | '
+              'Hz | images/s | end-to-end / batch [ms] | end-to-end Hz |', '|---|---|---|---|---|---|---|---|---|---|']
+    for r in rows:
+        lines.append(f"| {r['config']} | {r['input']} | {r['cameras']} | {1e3 * r['forward_s']:.1f} | "
+                     f"{1e3 * r['forward_best_s']:.1f} | "
+                     f"{1e3 * r['per_frame_s']:.1f} | {r['hz']:.2f} | {r['images_s']:.2f} | "
+                     f"{1e3 * r['end_to_end_s']:.1f} | {r['end_to_end_hz']:.2f} |")
+    return '\n'.join(lines)
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    p = argparse.ArgumentParser(prog='bench_detector', description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument('--configs', nargs='+', type=parse_config, default=[parse_config(c) for c in DEFAULT_CONFIGS],
+                   metavar='MODEL[:TASK]', help=f'configurations (default: {" ".join(DEFAULT_CONFIGS)})')
+    p.add_argument('--cameras', nargs='+', type=int, default=[1, 2, 3, 4], help='batch sizes (default 1 2 3 4)')
+    p.add_argument('--input-size', type=int, default=None,
+                   help='network input for every configuration (default: 512 official, 384 mobilenetv2)')
+    p.add_argument('--repeats', type=int, default=2, help='timed runs per camera count, median reported (default 2)')
+    p.add_argument('--device', default='cpu', help='cpu | cuda | cuda:N (default cpu)')
+    p.add_argument('--threads', type=int, default=None, help='torch CPU threads (default: all cores)')
+    p.add_argument('--dcn-backend', default='auto', choices=('auto', 'torchvision', 'torch'),
+                   help='DCNv2 implementation (default auto = torchvision.ops when importable)')
+    args = p.parse_args(argv)
+    if any(n < 1 for n in args.cameras) or args.repeats < 1:
+        p.error('--cameras and --repeats must be >= 1')
+    if args.input_size is not None and (args.input_size < 32 or args.input_size % 32):
+        p.error(f'--input-size {args.input_size}: expected a positive multiple of 32')
+    threads = args.threads or os.cpu_count() or 1
+    try:
+        validate_config(CenterNetConfig(device=args.device, num_threads=threads))
+    except ConfigError as e:
+        p.error(str(e))
+    backend = args.dcn_backend if args.dcn_backend != 'auto' else (
+        'torchvision' if torchvision_available() else 'torch')
+    dev = args.device
+    if dev.startswith('cuda') and torch.cuda.is_available():
+        dev = f'{dev} ({torch.cuda.get_device_name(torch.device(dev))})'
+    print(f'machine: {cpu_model()}, {os.cpu_count()} logical CPUs; torch {torch.__version__} '
+          f'({threads} threads), device {dev}, DCN backend {backend}; random weights, 640x480 frames, '
+          f'median of {args.repeats}; load average before: {os.getloadavg()[0]:.2f}', flush=True)
+    start = time.perf_counter()
+    rows = []
+    for model, task in args.configs:
+        size = args.input_size or arch_spec(model).bench_input_size
+        t0 = time.perf_counter()
+        rows += measure(model, task, size, args.cameras, args.repeats, args.device, threads, args.dcn_backend)
+        print(f'  {model} {task} @ {size}: done in {time.perf_counter() - t0:.0f} s', file=sys.stderr, flush=True)
+    print(format_tables(rows, args.cameras))
+    print(f'total {time.perf_counter() - start:.0f} s; load average after: {os.getloadavg()[0]:.2f}')
+    return 0

@@ -1,0 +1,183 @@
+"""CenterNet detector core: configuration, one batched forward pass, decoded detections (no rospy).
+
+``CenterNetDetector(config).detect(images)`` runs ``preprocess -> infer -> postprocess`` on a list of
+RGB uint8 frames of any sizes as ONE forward pass and returns, per frame, the detections in original
+pixels. The model is built and loaded once, in eval mode, and run under ``torch.no_grad()``.
+"""
+import os
+import time
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+import torch
+
+from . import checkpoint as ckpt
+from .decode import ctdet_decode, multi_pose_decode
+from .labels import COCO_CLASSES
+from .models.registry import ARCHS, DOWN_RATIO, TASKS, build_model, official_weights
+from .preprocess import preprocess, transform_preds
+
+
+@dataclass
+class Detection2D:
+    box: Tuple[float, float, float, float]   # x1, y1, x2, y2 in original colour pixels
+    score: float
+    class_id: int                            # model class index (COCO 0-based for official models)
+    label: str                               # e.g. 'person'
+    keypoints: Optional[np.ndarray] = None   # (17, 3) float32: u, v, score in original pixels (multi_pose)
+
+
+@dataclass
+class CenterNetConfig:
+    model: str = 'resdcn18'          # resdcn18 | dla34 | mobilenetv2
+    task: str = 'ctdet'              # ctdet | multi_pose
+    weights: Optional[str] = None    # checkpoint path; None = random init (tests/benchmarks only)
+    input_size: int = 512            # network input (square, multiple of 32), affine-resized keeping aspect
+    score_threshold: float = 0.3
+    labels: Optional[Sequence[str]] = None   # class names to keep; None = all
+    max_detections: int = 100        # top-K
+    device: str = 'cpu'
+    num_classes: Optional[int] = None  # default from task (80 ctdet COCO, 1 multi_pose)
+    # torch intra-op threads for CPU inference (process-wide: torch.set_num_threads). None = all cores
+    # (os.cpu_count()); Debian's torch otherwise starts with 1. 0 = leave torch's setting alone.
+    num_threads: Optional[int] = None
+    dcn_backend: str = 'auto'        # auto | torchvision | torch (pure-torch DCNv2 sampling)
+
+
+class ConfigError(ValueError):
+    """A CenterNetConfig value is not usable; the message names the field, the value and what is allowed."""
+
+
+def class_names(task: str, num_classes: int) -> Tuple[str, ...]:
+    if task == 'ctdet' and num_classes == len(COCO_CLASSES):
+        return COCO_CLASSES
+    if task == 'multi_pose' and num_classes == 1:
+        return ('person',)
+    return tuple(f'class_{i}' for i in range(num_classes))
+
+
+def validate_config(config: CenterNetConfig) -> None:
+    if config.model not in ARCHS:
+        raise ConfigError(f'model {config.model!r}: expected one of {tuple(ARCHS)}')
+    if config.task not in TASKS:
+        raise ConfigError(f'task {config.task!r}: expected one of {TASKS}')
+    if not isinstance(config.input_size, int) or config.input_size < 32 or config.input_size % 32:
+        raise ConfigError(f'input_size {config.input_size!r}: expected a positive multiple of 32')
+    if not 0.0 <= float(config.score_threshold) <= 1.0:
+        raise ConfigError(f'score_threshold {config.score_threshold!r}: expected a value in [0, 1]')
+    if not isinstance(config.max_detections, int) or config.max_detections < 1:
+        raise ConfigError(f'max_detections {config.max_detections!r}: expected an integer >= 1')
+    if config.num_classes is not None and (not isinstance(config.num_classes, int) or config.num_classes < 1):
+        raise ConfigError(f'num_classes {config.num_classes!r}: expected None or an integer >= 1')
+    if config.num_threads is not None and (not isinstance(config.num_threads, int) or config.num_threads < 0):
+        raise ConfigError(f'num_threads {config.num_threads!r}: expected None, 0 or a positive integer')
+    if not (config.device == 'cpu' or config.device.startswith('cuda')):
+        raise ConfigError(f'device {config.device!r}: expected cpu, cuda or cuda:N')
+    if config.device.startswith('cuda') and not torch.cuda.is_available():
+        raise ConfigError(f'device {config.device!r}: CUDA is not available to this torch ({torch.__version__})')
+
+
+def missing_weights_message(config: CenterNetConfig) -> str:
+    off = official_weights(config.model, config.task)
+    where = (f'download the official {off.file} from {off.url}' if off is not None else
+             f'there is no official {config.model}/{config.task} checkpoint: train one (e.g. the mobilenetv2 '
+             f'training of issue 6) or pick one of the official configurations')
+    return f'CenterNet weights file {config.weights!r} not found ({config.model}/{config.task}): {where}'
+
+
+class CenterNetDetector:
+    def __init__(self, config: CenterNetConfig):
+        validate_config(config)
+        self.config = config
+        self.num_classes = config.num_classes or (80 if config.task == 'ctdet' else 1)
+        self.class_names = class_names(config.task, self.num_classes)
+        self.keep_classes: Optional[torch.Tensor] = None
+        if config.labels is not None:
+            labels = [config.labels] if isinstance(config.labels, str) else list(config.labels)
+            unknown = [l for l in labels if l not in self.class_names]
+            if unknown or not labels:
+                raise ConfigError(f'labels {labels!r}: unknown {unknown} '
+                                  f'(model classes: {", ".join(self.class_names)})')
+            self.keep_classes = torch.tensor(sorted({self.class_names.index(l) for l in labels}), dtype=torch.long)
+        if config.device == 'cpu' and config.num_threads != 0:
+            torch.set_num_threads(config.num_threads or os.cpu_count() or 1)
+        self.device = torch.device(config.device)
+        self.model = build_model(config.model, config.task, self.num_classes, dcn_backend=config.dcn_backend)
+        self.load_report: Optional[ckpt.LoadReport] = None
+        if config.weights is not None:
+            if not os.path.isfile(config.weights):
+                raise FileNotFoundError(missing_weights_message(config))
+            self.load_report = ckpt.load_checkpoint(self.model, config.weights)
+        self.model.to(self.device).eval()
+        if self.keep_classes is not None:
+            self.keep_classes = self.keep_classes.to(self.device)
+        self.last_timing: Dict[str, float] = {'preprocess': 0.0, 'inference': 0.0, 'postprocess': 0.0}
+
+    @property
+    def output_size(self) -> int:
+        return self.config.input_size // DOWN_RATIO
+
+    def _sync(self) -> None:
+        if self.device.type == 'cuda':   # timing only: CUDA ops are asynchronous
+            torch.cuda.synchronize(self.device)
+
+    def forward(self, batch: torch.Tensor) -> Dict[str, torch.Tensor]:
+        """Raw head outputs (logits) for a normalised NCHW batch."""
+        with torch.no_grad():
+            return self.model(batch.to(self.device))
+
+    def detect(self, images: Sequence[np.ndarray]) -> List[List[Detection2D]]:
+        t0 = time.perf_counter()
+        images = list(images)
+        if not images:
+            self.last_timing = {'preprocess': 0.0, 'inference': 0.0, 'postprocess': 0.0}
+            return []
+        batch, metas = preprocess(images, self.config.input_size)
+        x = torch.from_numpy(batch).to(self.device)
+        self._sync()
+        t1 = time.perf_counter()
+        out = self.forward(x)
+        self._sync()
+        t2 = time.perf_counter()
+        results = self.postprocess(out, metas)
+        t3 = time.perf_counter()
+        self.last_timing = {'preprocess': t1 - t0, 'inference': t2 - t1, 'postprocess': t3 - t2}
+        return results
+
+    def postprocess(self, out: Dict[str, torch.Tensor], metas) -> List[List[Detection2D]]:
+        with torch.no_grad():
+            hm = out['hm'].sigmoid()
+            if self.keep_classes is not None:
+                # Restrict the top-K to the kept classes (identical to the official top-K when all are kept).
+                hm = hm.index_select(1, self.keep_classes)
+            k = self.config.max_detections
+            kps = kp_scores = None
+            if self.config.task == 'multi_pose':
+                boxes, scores, clses, kps, kp_scores = multi_pose_decode(
+                    hm, out['wh'], out['hps'], out.get('reg'), out['hm_hp'].sigmoid(), out.get('hp_offset'), k=k)
+            else:
+                boxes, scores, clses = ctdet_decode(hm, out['wh'], out.get('reg'), k=k)
+            if self.keep_classes is not None:
+                clses = self.keep_classes[clses]
+            boxes, scores, clses = boxes.cpu().numpy(), scores.cpu().numpy(), clses.cpu().numpy()
+            if kps is not None:
+                kps, kp_scores = kps.cpu().numpy(), kp_scores.cpu().numpy()
+        out_size = self.output_size
+        results: List[List[Detection2D]] = []
+        for i, meta in enumerate(metas):
+            keep = np.nonzero(scores[i] >= self.config.score_threshold)[0]
+            b = transform_preds(boxes[i, keep].reshape(-1, 2, 2), meta, out_size, out_size).reshape(-1, 4)
+            kp = None
+            if kps is not None:
+                kp = transform_preds(kps[i, keep], meta, out_size, out_size)
+            dets = []
+            for n, idx in enumerate(keep):
+                cls = int(clses[i, idx])
+                keypoints = None
+                if kp is not None:
+                    keypoints = np.concatenate([kp[n], kp_scores[i, idx][:, None]], axis=1).astype(np.float32)
+                dets.append(Detection2D(box=tuple(float(v) for v in b[n]), score=float(scores[i, idx]),
+                                        class_id=cls, label=self.class_names[cls], keypoints=keypoints))
+            results.append(dets)
+        return results

@@ -1,0 +1,173 @@
+"""Appearance embeddings of object crops (ROS-free, pluggable).
+
+Every embedder follows the ``Embedder`` protocol: ``embed(crops) -> (N, D) float32`` with unit L2 rows, so the
+tracker's cosine distance is ``1 - dot``. Crops are RGB uint8 H x W x 3 arrays (any size; see crops.py).
+
+- ``HistogramEmbedder`` (no weights): joint HSV histograms of the crop's upper and lower halves (for a person:
+  upper body and legs). Each half's histogram is L1-normalised and square-rooted, the two are concatenated and
+  divided by sqrt(2): the dot product of two embeddings is then the mean Bhattacharyya coefficient of the halves.
+- ``CnnEmbedder``: a small DeepSORT-style residual CNN (the layout of nwojke/deep_sort's mars-small128 network:
+  two 3x3 convolutions, max-pool, six residual blocks 32-32-64-64-128-128, a 128-d fully connected layer and
+  batch-norm, L2-normalised), loaded from a torch weights file trained in a later issue.
+
+``make_embedder(name, weights)`` builds one from the node parameters ('histogram' | 'cnn' | 'none').
+"""
+import os
+from typing import List, Optional, Protocol, Sequence, Tuple
+
+import cv2
+import numpy as np
+
+
+class Embedder(Protocol):
+    dim: int
+
+    def embed(self, crops: List[np.ndarray]) -> np.ndarray:
+        """(N, dim) float32, unit L2 norm per row; N = len(crops) (0 rows for no crops)."""
+        ...
+
+
+def _check_crop(i: int, c: np.ndarray) -> None:
+    if c is None or c.ndim != 3 or c.shape[2] != 3 or c.shape[0] < 2 or c.shape[1] < 1 or c.dtype != np.uint8:
+        shape = None if c is None else (c.shape, c.dtype)
+        raise ValueError(f'crop {i}: expected an RGB uint8 image of at least 2 x 1 pixels, got {shape}')
+
+
+class HistogramEmbedder:
+    """Weight-free fallback: normalised HSV histograms of the upper and lower crop halves."""
+
+    def __init__(self, bins: Tuple[int, int, int] = (8, 4, 4)):
+        if len(bins) != 3 or min(bins) < 1:
+            raise ValueError(f'histogram bins must be 3 positive integers (H, S, V), got {bins!r}')
+        self.bins = tuple(int(b) for b in bins)
+        self.dim = 2 * self.bins[0] * self.bins[1] * self.bins[2]
+
+    def _half(self, hsv: np.ndarray) -> np.ndarray:
+        # OpenCV 8-bit HSV: H in [0, 180), S and V in [0, 256).
+        hist = cv2.calcHist([hsv], [0, 1, 2], None, list(self.bins), [0, 180, 0, 256, 0, 256]).reshape(-1)
+        total = float(hist.sum())
+        return np.sqrt(hist / total) if total > 0 else np.full(hist.size, 1.0 / np.sqrt(hist.size))
+
+    def embed(self, crops: List[np.ndarray]) -> np.ndarray:
+        out = np.zeros((len(crops), self.dim), np.float32)
+        for i, c in enumerate(crops):
+            _check_crop(i, c)
+            hsv = cv2.cvtColor(np.ascontiguousarray(c), cv2.COLOR_RGB2HSV)
+            mid = hsv.shape[0] // 2
+            v = np.concatenate([self._half(hsv[:mid]), self._half(hsv[mid:])]) / np.sqrt(2.0)
+            out[i] = v / np.linalg.norm(v)
+        return out
+
+
+# -- CNN -------------------------------------------------------------------------------------------------
+CNN_INPUT_SIZE = (64, 128)   # (width, height), as DeepSORT
+CNN_MEAN = (0.485, 0.456, 0.406)   # RGB, [0, 1] scale (ImageNet statistics)
+CNN_STD = (0.229, 0.224, 0.225)
+CNN_DIM = 128
+
+
+def _build_cnn():
+    import torch
+    from torch import nn
+
+    class Residual(nn.Module):
+        def __init__(self, cin: int, cout: int, downsample: bool):
+            super().__init__()
+            stride = 2 if downsample else 1
+            self.conv1 = nn.Conv2d(cin, cout, 3, stride, 1, bias=False)
+            self.bn1 = nn.BatchNorm2d(cout)
+            self.conv2 = nn.Conv2d(cout, cout, 3, 1, 1, bias=False)
+            self.bn2 = nn.BatchNorm2d(cout)
+            self.project = (nn.Conv2d(cin, cout, 1, stride, bias=False)
+                            if downsample or cin != cout else None)
+
+        def forward(self, x):
+            y = nn.functional.elu(self.bn1(self.conv1(x)))
+            y = self.bn2(self.conv2(y))
+            return nn.functional.elu(y + (x if self.project is None else self.project(x)))
+
+    class DeepSortNet(nn.Module):
+        """128 x 64 RGB crop -> 128-d unit vector."""
+
+        def __init__(self):
+            super().__init__()
+            self.stem = nn.Sequential(
+                nn.Conv2d(3, 32, 3, 1, 1, bias=False), nn.BatchNorm2d(32), nn.ELU(),
+                nn.Conv2d(32, 32, 3, 1, 1, bias=False), nn.BatchNorm2d(32), nn.ELU(),
+                nn.MaxPool2d(3, 2, 1))
+            self.blocks = nn.Sequential(
+                Residual(32, 32, False), Residual(32, 32, False),
+                Residual(32, 64, True), Residual(64, 64, False),
+                Residual(64, 128, True), Residual(128, 128, False))
+            self.fc = nn.Linear(128 * 16 * 8, CNN_DIM)
+            self.bn = nn.BatchNorm1d(CNN_DIM)
+
+        def forward(self, x):
+            x = self.blocks(self.stem(x))
+            x = self.bn(self.fc(torch.flatten(x, 1)))
+            return nn.functional.normalize(x, dim=1)
+
+    return DeepSortNet()
+
+
+def build_cnn_model():
+    """The (untrained) CnnEmbedder network, e.g. to train it or to write a weights file."""
+    return _build_cnn()
+
+
+class CnnEmbedder:
+    """DeepSORT-style siamese CNN. weights: a torch file holding the state_dict (or {'state_dict': ...})."""
+
+    def __init__(self, weights: str, device: str = 'cpu', batch_size: int = 32):
+        import torch
+        if not weights or not os.path.isfile(weights):
+            raise FileNotFoundError(
+                f"CNN embedder weights file not found: '{weights}'. The appearance CNN is trained in a later "
+                f"issue; until then use ~embedder: histogram (no weights needed).")
+        self.device = torch.device(device)
+        self.model = _build_cnn()
+        state = torch.load(weights, map_location='cpu')
+        if isinstance(state, dict) and 'state_dict' in state:
+            state = state['state_dict']
+        state = {k[7:] if k.startswith('module.') else k: v for k, v in state.items()}
+        try:
+            self.model.load_state_dict(state, strict=True)
+        except RuntimeError as e:
+            raise ValueError(f"CNN embedder weights '{weights}' do not fit the network: {e}") from e
+        self.model.to(self.device).eval()
+        self.dim = CNN_DIM
+        self.batch_size = int(batch_size)
+        self._mean = np.array(CNN_MEAN, np.float32)
+        self._std = np.array(CNN_STD, np.float32)
+
+    def _tensor(self, crops: Sequence[np.ndarray]):
+        import torch
+        w, h = CNN_INPUT_SIZE
+        batch = np.stack([cv2.resize(np.ascontiguousarray(c), (w, h), interpolation=cv2.INTER_LINEAR)
+                          for c in crops]).astype(np.float32) / 255.0
+        batch = (batch - self._mean) / self._std
+        return torch.from_numpy(batch.transpose(0, 3, 1, 2).copy()).to(self.device)
+
+    def embed(self, crops: List[np.ndarray]) -> np.ndarray:
+        import torch
+        for i, c in enumerate(crops):
+            _check_crop(i, c)
+        out = np.zeros((len(crops), self.dim), np.float32)
+        with torch.no_grad():
+            for start in range(0, len(crops), self.batch_size):
+                part = crops[start:start + self.batch_size]
+                out[start:start + len(part)] = self.model(self._tensor(part)).cpu().numpy()
+        return out
+
+
+EMBEDDERS = ('histogram', 'cnn', 'none')
+
+
+def make_embedder(name: str, weights: Optional[str] = None, device: str = 'cpu') -> Optional[Embedder]:
+    if name == 'histogram':
+        return HistogramEmbedder()
+    if name == 'cnn':
+        return CnnEmbedder(weights or '', device=device)
+    if name == 'none':
+        return None
+    raise ValueError(f"~embedder: got {name!r}, allowed: {', '.join(EMBEDDERS)}")

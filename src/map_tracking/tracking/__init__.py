@@ -1,0 +1,27 @@
+"""The global tracker (C++/Eigen DeepSORT in the map frame) through its pybind11 bindings.
+
+    from map_tracking.tracking import Tracker, TrackerConfig, Detection, DetectionBatch
+    tracker = Tracker(TrackerConfig(n_init=3, max_age=2.5))
+    tracker.update(DetectionBatch(stamp, 'front', 'bbox', [Detection([x, y, z], embedding=e)]))
+    tracker.tracks()
+
+The compiled module is ``map_tracking._tracking_core`` (built by catkin into the devel space).
+"""
+from map_tracking._tracking_core import (  # noqa: F401
+    AssociationOutcome,
+    Detection,
+    DetectionBatch,
+    DetectionOutcome,
+    SecondStageMetric,
+    Tracker,
+    TrackerConfig,
+    TrackerStats,
+    TrackState,
+    TrackStatus,
+    UpdateResult,
+    solve_assignment,
+)
+
+__all__ = ['AssociationOutcome', 'Detection', 'DetectionBatch', 'DetectionOutcome', 'SecondStageMetric',
+           'Tracker', 'TrackerConfig', 'TrackerStats', 'TrackState', 'TrackStatus', 'UpdateResult',
+           'solve_assignment']

@@ -1,0 +1,112 @@
+#include "map_tracking/ros/tracker_conversions.h"
+
+#include <Eigen/Geometry>
+
+#include <cmath>
+
+namespace map_tracking
+{
+
+bool yawFromQuaternion(const geometry_msgs::Quaternion& q, double& yaw)
+{
+  const Eigen::Quaterniond e(q.w, q.x, q.y, q.z);
+  const double n = e.norm();
+  if (!std::isfinite(n) || n < 1e-9)
+  {
+    return false;
+  }
+  const Eigen::Vector3d facing = e.normalized() * Eigen::Vector3d::UnitX();
+  const double horizontal = std::hypot(facing.x(), facing.y());
+  if (horizontal < 0.14)  // sin(8 deg): facing (almost) straight up or down
+  {
+    return false;
+  }
+  yaw = std::atan2(facing.y(), facing.x());
+  return true;
+}
+
+geometry_msgs::Quaternion quaternionFromYaw(double yaw)
+{
+  geometry_msgs::Quaternion q;
+  q.w = std::cos(0.5 * yaw);
+  q.x = 0.0;
+  q.y = 0.0;
+  q.z = std::sin(0.5 * yaw);
+  return q;
+}
+
+tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, const ros::Time& epoch)
+{
+  tracking::DetectionBatch batch;
+  batch.stamp = (msg.header.stamp - epoch).toSec();
+  batch.camera = msg.camera;
+  batch.detector = msg.detector;
+  batch.detections.resize(msg.detections.size());
+  for (std::size_t i = 0; i < msg.detections.size(); ++i)
+  {
+    const auto& in = msg.detections[i];
+    tracking::Detection& d = batch.detections[i];
+    d.stamp = batch.stamp;
+    d.camera = msg.camera;
+    d.detector = msg.detector;
+    d.label = in.label;
+    d.score = in.score;
+    d.position = Eigen::Vector3d(in.position.x, in.position.y, in.position.z);
+    for (int k = 0; k < 9; ++k)
+    {
+      d.covariance(k / 3, k % 3) = in.position_covariance[k];
+    }
+    double yaw = 0.0;
+    d.has_yaw = in.has_orientation && yawFromQuaternion(in.orientation, yaw);
+    d.yaw = d.has_yaw ? yaw : 0.0;
+    d.yaw_variance = 0.0;  // the message carries none: the core uses yaw_measurement_std
+    d.embedding = in.embedding;
+    d.index = static_cast<int64_t>(i);
+  }
+  return batch;
+}
+
+map_tracking::Track toTrackMsg(const tracking::TrackState& s)
+{
+  map_tracking::Track t;
+  t.id = s.id;
+  t.label = s.label;
+  t.state = s.status == tracking::TrackStatus::Confirmed ? map_tracking::Track::CONFIRMED
+                                                           : map_tracking::Track::TENTATIVE;
+  t.position.x = s.position.x();
+  t.position.y = s.position.y();
+  t.position.z = s.position.z();
+  t.velocity.x = s.velocity.x();
+  t.velocity.y = s.velocity.y();
+  t.velocity.z = s.velocity.z();
+  for (int r = 0; r < 6; ++r)
+  {
+    for (int c = 0; c < 6; ++c)
+    {
+      t.covariance[r * 6 + c] = s.covariance(r, c);
+    }
+  }
+  t.has_orientation = s.has_orientation;
+  t.orientation = s.has_orientation ? quaternionFromYaw(s.yaw) : quaternionFromYaw(0.0);
+  t.hits = s.hits;
+  t.age = s.age;
+  t.time_since_update = s.time_since_update;
+  t.last_camera = s.last_camera;
+  return t;
+}
+
+map_tracking::Tracks toTracksMsg(const std::vector<tracking::TrackState>& states, const ros::Time& stamp,
+                                 const std::string& frame_id)
+{
+  map_tracking::Tracks msg;
+  msg.header.stamp = stamp;
+  msg.header.frame_id = frame_id;
+  msg.tracks.reserve(states.size());
+  for (const auto& s : states)
+  {
+    msg.tracks.push_back(toTrackMsg(s));
+  }
+  return msg;
+}
+
+}  // namespace map_tracking

@@ -1,0 +1,383 @@
+// Tracker: life cycle in seconds, duplicate suppression across cameras, input order, bad input.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+#include <random>
+#include <stdexcept>
+
+#include <map_tracking/tracking/tracker.h>
+
+using namespace map_tracking::tracking;
+
+namespace
+{
+Detection person(double x, double y, int appearance = -1, const std::string& label = "person")
+{
+  Detection d;
+  d.label = label;
+  d.position = Eigen::Vector3d(x, y, 1.0);
+  d.covariance = Eigen::Matrix3d::Identity() * 0.0025;
+  if (appearance >= 0)
+  {
+    d.embedding.assign(8, 0.0f);
+    d.embedding[appearance % 8] = 1.0f;
+  }
+  return d;
+}
+
+DetectionBatch batch(double stamp, const std::string& camera, std::vector<Detection> detections,
+                     const std::string& detector = "bbox")
+{
+  DetectionBatch b;
+  b.stamp = stamp;
+  b.camera = camera;
+  b.detector = detector;
+  b.detections = std::move(detections);
+  for (std::size_t i = 0; i < b.detections.size(); ++i)
+    b.detections[i].index = static_cast<int64_t>(i);
+  return b;
+}
+
+TrackerConfig immediate()
+{
+  TrackerConfig c;
+  c.reorder_latency = 0.0;
+  return c;
+}
+}  // namespace
+
+TEST(Tracker, InvalidConfigThrowsWithTheKey)
+{
+  TrackerConfig c;
+  c.n_init = 0;
+  try
+  {
+    Tracker tracker(c);
+    FAIL() << "expected std::invalid_argument";
+  }
+  catch (const std::invalid_argument& e)
+  {
+    EXPECT_NE(std::string(e.what()).find("n_init"), std::string::npos) << e.what();
+  }
+  c = TrackerConfig();
+  c.max_cosine_distance = 3.0;
+  EXPECT_NE(c.validate().find("max_cosine_distance"), std::string::npos);
+  EXPECT_EQ(TrackerConfig().validate(), "");
+}
+
+TEST(Tracker, ConfirmsAfterNInitAndIdsCountFromOnePerInstance)
+{
+  Tracker tracker(immediate());
+  for (int k = 0; k < 3; ++k)
+  {
+    const UpdateResult r = tracker.update(batch(k * 0.1, "front", {person(k * 0.1, 0)}));
+    ASSERT_EQ(r.detections.size(), 1u);
+    EXPECT_EQ(r.detections[0].outcome, k == 0 ? AssociationOutcome::NewTrack : AssociationOutcome::Matched);
+    EXPECT_EQ(r.detections[0].track_id, 1u);
+  }
+  auto tracks = tracker.tracks();
+  ASSERT_EQ(tracks.size(), 1u);
+  EXPECT_EQ(tracks[0].status, TrackStatus::Confirmed);
+  EXPECT_EQ(tracks[0].hits, 3u);
+  EXPECT_EQ(tracks[0].last_camera, "front");
+  EXPECT_EQ(tracker.stats().tracks_confirmed, 1u);
+  Tracker other(immediate());
+  other.update(batch(0.0, "front", {person(5, 5)}));
+  EXPECT_EQ(other.tracks()[0].id, 1u) << "ids are per instance";
+}
+
+TEST(Tracker, TentativeTrackDiesAtItsSourcesFirstMissOnly)
+{
+  Tracker tracker(immediate());
+  tracker.update(batch(0.0, "front", {person(0, 0)}));
+  tracker.update(batch(0.05, "back", {}));  // another camera does not see it: no miss
+  EXPECT_EQ(tracker.numTracks(), 1u);
+  tracker.update(batch(0.066, "front", {}, "pose"));  // another detector on that camera: no miss
+  EXPECT_EQ(tracker.numTracks(), 1u);
+  const UpdateResult r = tracker.update(batch(0.1, "front", {}));  // its own source: a miss
+  EXPECT_EQ(tracker.numTracks(), 0u);
+  ASSERT_EQ(r.deleted_track_ids.size(), 1u);
+  EXPECT_EQ(r.deleted_track_ids[0], 1u);
+}
+
+TEST(Tracker, ConfirmedTrackIsDeletedAfterMaxAgeSecondsNotFrames)
+{
+  TrackerConfig c = immediate();
+  c.max_age = 2.0;
+  Tracker tracker(c);
+  for (int k = 0; k < 5; ++k)
+    tracker.update(batch(k * 0.1, "front", {person(0, 0)}));
+  // 1.9 s later (19 empty frames of a 10 Hz camera, or one frame): still there.
+  tracker.update(batch(2.3, "front", {}));
+  EXPECT_EQ(tracker.numTracks(), 1u);
+  // A fast camera's many empty frames do not age it faster.
+  for (int k = 1; k <= 10; ++k)
+    tracker.update(batch(2.3 + k * 0.005, "back", {}));
+  EXPECT_EQ(tracker.numTracks(), 1u);
+  tracker.update(batch(2.41, "front", {}));
+  EXPECT_EQ(tracker.numTracks(), 0u);
+  EXPECT_EQ(tracker.stats().tracks_deleted, 1u);
+}
+
+TEST(Tracker, ProcessAgesTracksEvenWithoutBatches)
+{
+  TrackerConfig c = immediate();
+  c.max_age = 1.0;
+  Tracker tracker(c);
+  for (int k = 0; k < 3; ++k)
+    tracker.update(batch(k * 0.1, "front", {person(0, 0)}));
+  tracker.process(1.0);
+  EXPECT_EQ(tracker.numTracks(), 1u);
+  const UpdateResult r = tracker.process(1.5);
+  EXPECT_EQ(tracker.numTracks(), 0u);
+  EXPECT_EQ(r.deleted_track_ids.size(), 1u);
+}
+
+TEST(Tracker, TwoCamerasSeeingOnePersonCreateOneTrack)
+{
+  // Same person, same instant, the back camera's extrinsics off by 0.3 m: outside the
+  // Mahalanobis gate of the fresh track (std 0.05 m each), inside duplicate_distance.
+  Tracker tracker(immediate());
+  for (int k = 0; k < 5; ++k)
+  {
+    const double t = k / 15.0;
+    tracker.update(batch(t, "front", {person(2.0, 0.0)}));
+    const UpdateResult r = tracker.update(batch(t + 0.01, "back", {person(2.3, 0.0)}));
+    ASSERT_EQ(r.detections.size(), 1u);
+    EXPECT_NE(r.detections[0].outcome, AssociationOutcome::NewTrack) << "frame " << k;
+    EXPECT_EQ(r.detections[0].track_id, 1u);
+  }
+  EXPECT_EQ(tracker.numTracks(), 1u);
+  EXPECT_EQ(tracker.stats().tracks_created, 1u);
+  EXPECT_GT(tracker.stats().detections_duplicate, 0u);
+}
+
+TEST(Tracker, DuplicateRuleIsWhatPreventsTheSecondTrack)
+{
+  TrackerConfig c = immediate();
+  c.duplicate_time_window = 0.0;  // rule off: the same scene makes two tracks
+  Tracker tracker(c);
+  tracker.update(batch(0.0, "front", {person(2.0, 0.0)}));
+  tracker.update(batch(0.01, "back", {person(2.3, 0.0)}));
+  EXPECT_EQ(tracker.numTracks(), 2u);
+}
+
+TEST(Tracker, DuplicateRuleRespectsAppearance)
+{
+  // Two people 0.5 m apart, each seen by one camera only, at (nearly) the same stamps.
+  Tracker tracker(immediate());
+  for (int k = 0; k < 5; ++k)
+  {
+    const double t = k / 15.0;
+    tracker.update(batch(t, "front", {person(2.0, 0.0, 0)}));
+    tracker.update(batch(t + 0.01, "back", {person(2.0, 0.5, 1)}));
+  }
+  EXPECT_EQ(tracker.numTracks(), 2u) << "different appearance: not a duplicate";
+  EXPECT_EQ(tracker.stats().detections_duplicate, 0u);
+
+  Tracker same(immediate());  // the same appearance 0.5 m off: a duplicate view
+  same.update(batch(0.0, "front", {person(2.0, 0.0, 0)}));
+  same.update(batch(0.01, "back", {person(2.0, 0.5, 0)}));
+  EXPECT_EQ(same.numTracks(), 1u);
+  EXPECT_EQ(same.stats().detections_duplicate, 1u);
+}
+
+TEST(Tracker, TwoPeopleSeenByTwoCamerasStayTwoTracks)
+{
+  Tracker tracker(immediate());
+  tracker.update(batch(0.0, "front", {person(2.0, 0.0)}));
+  tracker.update(batch(0.01, "back", {person(2.0, 1.5)}));  // 1.5 m apart: a second person
+  EXPECT_EQ(tracker.numTracks(), 2u);
+  EXPECT_EQ(tracker.stats().detections_duplicate, 0u);
+}
+
+TEST(Tracker, SameCameraNeverSuppressesItsOwnDetections)
+{
+  Tracker tracker(immediate());
+  // Two people 0.5 m apart in one frame: both become tracks.
+  tracker.update(batch(0.0, "front", {person(2.0, 0.0), person(2.0, 0.5)}));
+  EXPECT_EQ(tracker.numTracks(), 2u);
+}
+
+TEST(Tracker, DetectionsNeverMatchTracksOfAnotherLabel)
+{
+  Tracker tracker(immediate());
+  for (int k = 0; k < 3; ++k)
+    tracker.update(batch(k * 0.1, "front", {person(1, 1)}));
+  const UpdateResult r = tracker.update(batch(0.3, "front", {person(1, 1, -1, "chair")}));
+  ASSERT_EQ(r.detections.size(), 1u);
+  EXPECT_EQ(r.detections[0].outcome, AssociationOutcome::NewTrack);
+  EXPECT_EQ(tracker.numTracks(), 2u);
+}
+
+TEST(Tracker, AppearanceKeepsIdentitiesWhenPositionsSwapInsideTheGate)
+{
+  TrackerConfig c = immediate();
+  c.n_init = 1;
+  Tracker tracker(c);
+  // Noisy detections (std 0.2 m): a 0.3 m swap is inside both gates, so motion alone would keep
+  // each track on the detection at its own place.
+  auto noisy = [](double x, int appearance) {
+    Detection d = person(x, 0, appearance);
+    d.covariance = Eigen::Matrix3d::Identity() * 0.04;
+    return d;
+  };
+  tracker.update(batch(0.0, "front", {noisy(0, 0), noisy(0.3, 1)}));
+  tracker.update(batch(0.1, "front", {noisy(0, 0), noisy(0.3, 1)}));
+  const UpdateResult r = tracker.update(batch(0.2, "front", {noisy(0.3, 0), noisy(0.0, 1)}));
+  ASSERT_EQ(r.detections.size(), 2u);
+  for (const auto& o : r.detections)
+  {
+    ASSERT_EQ(o.outcome, AssociationOutcome::Matched);
+    EXPECT_EQ(o.track_id, o.index == 0 ? 1u : 2u);
+  }
+}
+
+TEST(Tracker, OutOfOrderBatchesAreReorderedAndLateOnesDropped)
+{
+  TrackerConfig c;
+  c.reorder_latency = 0.2;
+  Tracker tracker(c);
+  EXPECT_TRUE(tracker.addBatch(batch(0.2, "front", {person(0.2, 0)})));
+  EXPECT_TRUE(tracker.addBatch(batch(0.0, "back", {person(0.0, 0)})));
+  EXPECT_TRUE(tracker.addBatch(batch(0.1, "front", {person(0.1, 0)})));
+  EXPECT_EQ(tracker.process(0.25).batches_processed, 1u);
+  EXPECT_DOUBLE_EQ(tracker.lastStamp(), 0.0);
+  EXPECT_EQ(tracker.process(0.45).batches_processed, 2u);
+  auto tracks = tracker.tracks();
+  ASSERT_EQ(tracks.size(), 1u);
+  EXPECT_EQ(tracks[0].hits, 3u);
+  EXPECT_EQ(tracks[0].status, TrackStatus::Confirmed);
+  EXPECT_GT(tracks[0].velocity.x(), 0.3) << "processed in stamp order, it moves forward";
+  EXPECT_FALSE(tracker.addBatch(batch(0.15, "back", {person(0.1, 0)})));
+  EXPECT_EQ(tracker.stats().batches_late, 1u);
+  EXPECT_FALSE(tracker.addBatch(batch(std::numeric_limits<double>::quiet_NaN(), "back", {})));
+  EXPECT_EQ(tracker.stats().batches_invalid, 1u);
+  EXPECT_EQ(tracker.stats().batches_received, 5u);
+}
+
+TEST(Tracker, BadDetectionsAreRejectedAndCountedWithoutTouchingTracks)
+{
+  Tracker tracker(immediate());
+  for (int k = 0; k < 3; ++k)
+    tracker.update(batch(k * 0.1, "front", {person(1, 1, 2)}));
+  const TrackState before = tracker.predict(0.3)[0];
+
+  Detection nan_position = person(1, 1, 2);
+  nan_position.position.x() = std::numeric_limits<double>::quiet_NaN();
+  Detection bad_covariance = person(1, 1, 2);
+  bad_covariance.covariance(0, 1) = bad_covariance.covariance(1, 0) = 1.0;
+  Detection short_embedding = person(1, 1);
+  short_embedding.embedding = {1.0f, 0.0f};
+  const UpdateResult r = tracker.update(batch(0.3, "front", {nan_position, bad_covariance, short_embedding}));
+  ASSERT_EQ(r.detections.size(), 3u);
+  for (const auto& o : r.detections)
+  {
+    EXPECT_EQ(o.outcome, AssociationOutcome::Invalid);
+    EXPECT_FALSE(o.reason.empty());
+  }
+  EXPECT_NE(r.detections[2].reason.find("expected 8"), std::string::npos) << r.detections[2].reason;
+  EXPECT_EQ(tracker.stats().detections_invalid, 3u);
+  const auto after = tracker.tracks();
+  ASSERT_EQ(after.size(), 1u);
+  EXPECT_EQ(after[0].hits, before.hits);
+  EXPECT_TRUE(after[0].position.isApprox(before.position));
+  EXPECT_TRUE(after[0].covariance.isApprox(before.covariance));
+}
+
+TEST(Tracker, PredictDoesNotChangeTheFilter)
+{
+  Tracker tracker(immediate());
+  for (int k = 0; k <= 15; ++k)
+    tracker.update(batch(k / 15.0, "front", {person(k / 15.0, 0)}));  // 1 m/s along x
+  const auto now = tracker.tracks();
+  const auto later = tracker.predict(2.0);
+  const auto again = tracker.tracks();
+  ASSERT_EQ(later.size(), 1u);
+  EXPECT_NEAR(later[0].position.x(), now[0].position.x() + now[0].velocity.x(), 1e-9);
+  EXPECT_DOUBLE_EQ(later[0].stamp, 2.0);
+  EXPECT_TRUE(again[0].position.isApprox(now[0].position));
+  EXPECT_TRUE(again[0].covariance.isApprox(now[0].covariance));
+}
+
+TEST(Tracker, MotionOnlyDetectionsTrackAMovingObject)
+{
+  Tracker tracker(immediate());
+  for (int k = 0; k < 60; ++k)  // 4 s at 15 Hz, 1.4 m/s diagonal, no embeddings
+    tracker.update(batch(k / 15.0, "front", {person(k / 15.0, k / 15.0)}));
+  const auto tracks = tracker.tracks();
+  ASSERT_EQ(tracks.size(), 1u);
+  EXPECT_EQ(tracks[0].hits, 60u);
+  EXPECT_NEAR(tracks[0].velocity.x(), 1.0, 0.05);
+}
+
+TEST(Tracker, ResetDropsEverythingButIdsKeepCounting)
+{
+  Tracker tracker(immediate());
+  tracker.update(batch(10.0, "front", {person(0, 0)}));
+  tracker.reset();
+  EXPECT_EQ(tracker.numTracks(), 0u);
+  EXPECT_EQ(tracker.stats().resets, 1u);
+  const UpdateResult r = tracker.update(batch(1.0, "front", {person(0, 0)}));  // time went back
+  ASSERT_EQ(r.detections.size(), 1u);
+  EXPECT_EQ(r.detections[0].outcome, AssociationOutcome::NewTrack);
+  EXPECT_EQ(r.detections[0].track_id, 2u);
+  EXPECT_EQ(tracker.stats().batches_late, 0u);
+}
+
+TEST(Tracker, RandomGarbageNeverThrowsNorCorruptsTracks)
+{
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(0.0, 1.0);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const double inf = std::numeric_limits<double>::infinity();
+  const double specials[] = {nan, inf, -inf, 1e300, -1e300, 0.0, -1.0, 1e-300};
+  TrackerConfig c;
+  c.reorder_latency = 0.05;
+  Tracker tracker(c);
+  uint64_t invalid_expected = 0;
+  for (int k = 0; k < 400; ++k)
+  {
+    // Stamps jitter backwards now and then (some batches are late); three cameras.
+    const double stamp = k * 0.02 + (u(rng) < 0.1 ? -0.2 * u(rng) : 0.0);
+    DetectionBatch b = batch(stamp, "cam" + std::to_string(k % 3), {});
+    for (int n = 0; n < 4; ++n)
+    {
+      Detection d = person(3 * u(rng), 3 * u(rng), static_cast<int>(8 * u(rng)));
+      if (u(rng) < 0.3)
+      {
+        const int what = static_cast<int>(4 * u(rng));
+        const double v = specials[static_cast<int>(8 * u(rng)) % 8];
+        if (what == 0)
+          d.position(static_cast<int>(3 * u(rng)) % 3) = v;
+        else if (what == 1)
+          d.covariance(static_cast<int>(3 * u(rng)) % 3, static_cast<int>(3 * u(rng)) % 3) = v;
+        else if (what == 2)
+          d.embedding.resize(static_cast<std::size_t>(16 * u(rng)), static_cast<float>(v));
+        else
+        {
+          d.has_yaw = true;
+          d.yaw = v;
+        }
+      }
+      b.detections.push_back(d);
+    }
+    ASSERT_NO_THROW(tracker.addBatch(b));
+    UpdateResult r;
+    ASSERT_NO_THROW(r = tracker.process(k * 0.02));
+    for (const auto& o : r.detections)
+      invalid_expected += o.outcome == AssociationOutcome::Invalid ? 1 : 0;
+    for (const TrackState& s : tracker.predict(k * 0.02 + 0.5))
+    {
+      ASSERT_TRUE(s.position.allFinite()) << "track " << s.id;
+      ASSERT_TRUE(s.velocity.allFinite()) << "track " << s.id;
+      ASSERT_TRUE(s.covariance.allFinite()) << "track " << s.id;
+      ASSERT_TRUE(std::isfinite(s.yaw));
+    }
+  }
+  EXPECT_GT(tracker.stats().detections_invalid, 100u);
+  EXPECT_EQ(tracker.stats().detections_invalid, invalid_expected);
+  EXPECT_GT(tracker.stats().batches_late, 0u);
+  EXPECT_GT(tracker.stats().detections_processed, 500u);
+}
