@@ -206,4 +206,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/tracker.test)
   # ... under sim time jumping back (looping bag): clean resets; invalid parameters exit 1.
   add_rostest(test/rostest/tracker_time_jump.test)
+
+  # Every launch file parses, its nodes and packages exist and its args have values.
+  find_package(roslaunch REQUIRED)
+  roslaunch_add_file_check(launch)
 endif()

@@ -15,9 +15,11 @@
 #   and counted (messages_wrong_frame). "map" (default; identities survive robot motion) or "odom".
 target_frame: map
 
-# ---- Motion model: constant velocity in 3D, white acceleration noise ---------------------------------
-# accel_noise_xy: std of the random acceleration in x and y (m/s^2), >= 0. Default 1.5 (walking people
-#   start, stop and turn within about a second).
+# ---- Motion model: constant velocity in 3D, continuous white acceleration noise ------------------------
+# accel_noise_xy: sigma_a of the random acceleration in x and y (m/s^2), >= 0: per axis
+#   Q = sigma_a^2 * 1 s * [dt^3/3 dt^2/2; dt^2/2 dt], so the prediction does not depend on how often the
+#   filter is stepped (many cameras, many steps). Default 1.5 (walking people start, stop and turn
+#   within about a second).
 accel_noise_xy: 1.5
 # accel_noise_z: std of the random acceleration in z (m/s^2), >= 0. Default 0.3.
 accel_noise_z: 0.3
@@ -55,11 +57,17 @@ nn_budget: 100
 embedding_dim: 0
 # cascade_step: width (s) of one level of the matching cascade (time since update), > 0. Default 0.1.
 cascade_step: 0.1
-# second_stage_metric: cost of the second stage for what the cascade left: "euclidean" (distance in m,
-#   up to max_euclidean_distance; default) or "mahalanobis" (up to gating_threshold).
+# second_stage_metric: cost of the second stage for what the cascade left (it replaces DeepSORT's IoU
+#   stage): "euclidean" (distance in m, up to max_euclidean_distance; default) or "mahalanobis" (squared
+#   Mahalanobis distance). Either way the pair must lie within second_stage_gating_threshold.
 second_stage_metric: euclidean
-# max_euclidean_distance: largest distance (m) of a second-stage match, > 0. Default 1.0.
-max_euclidean_distance: 1.0
+# max_euclidean_distance: largest distance (m) of a second-stage match, > 0. Default 1.5 (with 1.0, far
+#   people with noisy depth got new ids in the scenario tests).
+max_euclidean_distance: 1.5
+# second_stage_gating_threshold: squared Mahalanobis gate (3 dof) of the second stage, > 0. Default
+#   16.2662 = chi-square 0.999 quantile: with the 0.95 gate alone 1 true detection in 20 would start a
+#   spurious track.
+second_stage_gating_threshold: 16.2662
 
 # ---- Life cycle ----------------------------------------------------------------------------------------
 # n_init: hits (associated detections) that confirm a tentative track, >= 1. A tentative track is deleted

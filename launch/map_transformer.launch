@@ -3,9 +3,10 @@
      Needs tf (robot_state_publisher / static transforms from the cameras' optical frames to the
      tracking frame, and a localiser or odometry for map / odom).
 
-     Composed pipeline, one detector on two cameras (a robot launch would include these files):
+     Composed pipeline, two detectors (each serves every camera the gate connects to it; see
+     launch/robot.launch):
        <include file="$(find map_tracking)/launch/map_transformer.launch">
-         <arg name="input_topics" value="[front/bbox_detector/detections, back/bbox_detector/detections]"/>
+         <arg name="input_topics" value="[bbox_detector/detections, pose_detector/detections]"/>
        </include>
        <include file="$(find map_tracking)/launch/tracker.launch"/>
      i.e. detector (<detector>/detections, camera optical frame) -> map_transformer (detections_in or

@@ -57,6 +57,8 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   t.second_stage_metric =
       metric == "mahalanobis" ? tracking::SecondStageMetric::Mahalanobis : tracking::SecondStageMetric::Euclidean;
   t.max_euclidean_distance = p.getDouble("max_euclidean_distance", t.max_euclidean_distance, 0.0, 100.0, true);
+  t.second_stage_gating_threshold =
+      p.getDouble("second_stage_gating_threshold", t.second_stage_gating_threshold, 0.0, 1e4, true);
   // Life cycle.
   t.n_init = p.getInt("n_init", t.n_init, 1, 1000);
   t.max_age = p.getDouble("max_age", t.max_age, 0.0, 3600.0, true);

@@ -34,7 +34,10 @@ OFFICIAL = {   # released file -> (our model, task)
 
 @pytest.fixture(scope='module', autouse=True)
 def threads():
+    before = torch.get_num_threads()
     torch.set_num_threads(2)
+    yield
+    torch.set_num_threads(before)
 
 
 @pytest.fixture(scope='module')
@@ -86,15 +89,17 @@ def test_state_dict_matches_official_layout(models, name):
 
 @pytest.mark.parametrize('name', list(OFFICIAL))
 def test_official_layout_checkpoint_reloads_strictly(models, name, tmp_path):
-    ref = layout(name)
+    # Runs without the data folder too; the layout test above compares the keys with the JSON lists.
+    ref = layout(name) if (LAYOUT_DIR / f'{name}.json').is_file() else None
     model = randomise(models[name], seed=len(name))
     path = str(tmp_path / f'{name}.pth')
     # The released files: {'epoch', 'state_dict'}, no 'module.' prefix, legacy (pre-zip) serialisation.
     torch.save({'epoch': 140, 'state_dict': model.state_dict()}, path, _use_new_zipfile_serialization=False)
     saved = torch.load(path, map_location='cpu')
     assert sorted(saved) == ['epoch', 'state_dict']
-    assert [[k, list(v.shape), str(v.dtype).replace('torch.', '')] for k, v in saved['state_dict'].items()] == \
-        [[k, list(s), t] for k, s, t in ref['state_dict']]
+    if ref is not None:
+        assert [[k, list(v.shape), str(v.dtype).replace('torch.', '')] for k, v in saved['state_dict'].items()] == \
+            [[k, list(s), t] for k, s, t in ref['state_dict']]
     fresh = build_model(*OFFICIAL[name]).eval()
     report = ckpt.load_checkpoint(fresh, path)
     assert report.epoch == 140 and report.filled_unused == [] and not report.stripped_prefix
@@ -103,9 +108,10 @@ def test_official_layout_checkpoint_reloads_strictly(models, name, tmp_path):
     x = torch.randn(1, 3, 64, 96, generator=torch.Generator().manual_seed(1))
     with torch.no_grad():
         a, b = model(x), fresh(x)
-    assert list(a) == list(ref['config']['heads'])
+    heads = ref['config']['heads'] if ref is not None else model.heads
+    assert list(a) == list(heads)
     for head in a:
-        assert a[head].shape == (1, ref['config']['heads'][head], 16, 24)
+        assert a[head].shape == (1, heads[head], 16, 24)
         assert torch.equal(a[head], b[head]), head
         assert torch.isfinite(a[head]).all()
 

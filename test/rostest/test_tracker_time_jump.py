@@ -220,6 +220,11 @@ class TestTrackerTimeJump(unittest.TestCase):
     def test_new_track_after_jump_in_the_right_place(self):
         before = self._confirmed(self.tracks.snapshot()[:self.split['tracks']])
         after_msgs = self.tracks.snapshot()[self.split['tracks']:]
+        # Fixed-rate messages published between the split and the moment the tracker notices the
+        # jump still carry the old track: count from the reset (the first empty message) on.
+        empty = [i for i, m in enumerate(after_msgs) if not m.tracks]
+        self.assertTrue(empty, 'no empty tracks message after the jump')
+        after_msgs = after_msgs[empty[0]:]
         after = self._confirmed(after_msgs)
         self.assertEqual(1, len(after), f'confirmed after the jump: {after}')
         self.assertGreater(min(after), max(before), 'ids must keep counting up after a reset')

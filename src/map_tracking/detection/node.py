@@ -173,8 +173,9 @@ class DetectorNode:
     def _bad(self, camera: str, reason: str) -> None:
         self.counters['frames_bad'] += 1
         self.last_problem = f'{camera}: {reason}'
-        rospy.logwarn_throttle(THROTTLE_S, f'{self.name}: dropped frame of camera {camera!r}: {reason} '
-                                           f"({self.counters['frames_bad']} bad frames so far)")
+        # Throttled per camera and reason (not per code line), so that one bad stream does not hide
+        # another; the running count is in the diagnostics.
+        rospy.logwarn_throttle_identical(THROTTLE_S, f'{self.name}: dropping frames of camera {camera!r}: {reason}')
 
     def _lookup(self, target: str, source: str, stamp) -> Optional[np.ndarray]:
         import tf2_ros

@@ -87,10 +87,15 @@ def deform_conv2d_torch(x: torch.Tensor, offset: torch.Tensor, weight: torch.Ten
 
 def deform_conv2d(x, offset, weight, bias=None, stride=1, padding=0, dilation=1, mask=None,
                   backend: str = 'auto') -> torch.Tensor:
-    """Dispatch to torchvision's op (``auto`` when importable, or ``torchvision``) or the pure-torch one."""
+    """Dispatch to torchvision's op or the pure-torch one.
+
+    ``auto`` takes torchvision's op for CUDA tensors (when importable) and the pure-torch one on
+    the CPU, where it measured faster (bench_detector, 2-core Xeon, torch 1.13, input 512: DLA-34
+    1.21 s vs 1.79 s per frame, ResNet-18-DCN 273 ms vs 308 ms).
+    """
     if backend not in BACKENDS:
         raise ValueError(f'deform_conv2d backend {backend!r}: expected one of {BACKENDS}')
-    if backend == 'torch' or (backend == 'auto' and _tv_deform_conv2d is None):
+    if backend == 'torch' or (backend == 'auto' and (_tv_deform_conv2d is None or not x.is_cuda)):
         return deform_conv2d_torch(x, offset, weight, bias, stride, padding, dilation, mask)
     if _tv_deform_conv2d is None:
         raise RuntimeError('deform_conv2d backend "torchvision" requested but torchvision.ops is not importable')
