@@ -74,6 +74,9 @@ target_include_directories(${PROJECT_NAME}_tracking_core PUBLIC
 target_link_libraries(${PROJECT_NAME}_tracking_core PUBLIC Eigen3::Eigen)
 target_compile_options(${PROJECT_NAME}_tracking_core PRIVATE ${MAP_TRACKING_WARNINGS})
 
+# catkin sets PYTHON_VERSION (an output); pybind11 wants its own variable for the interpreter to build
+# for, and would otherwise warn and unset catkin's.
+set(PYBIND11_PYTHON_VERSION ${PYTHON_VERSION})
 find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(_tracking_core src/bindings/tracking_bindings.cpp)
 target_link_libraries(_tracking_core PRIVATE ${PROJECT_NAME}_tracking_core)

@@ -1,25 +1,13 @@
 #include "map_tracking/ros/detections_transform.h"
 
+#include "map_tracking/ros/eigen_conversions.h"
+
 #include <cmath>
 
 namespace map_tracking
 {
 namespace
 {
-
-Eigen::Vector3d toEigen(const geometry_msgs::Point& p)
-{
-  return Eigen::Vector3d(p.x, p.y, p.z);
-}
-
-geometry_msgs::Point toPoint(const Eigen::Vector3d& v)
-{
-  geometry_msgs::Point p;
-  p.x = v.x();
-  p.y = v.y();
-  p.z = v.z();
-  return p;
-}
 
 bool finiteCovariance(const Detection::_position_covariance_type& c)
 {

@@ -15,12 +15,7 @@ namespace map_tracking
 MapTransformerConfig loadMapTransformerConfig(ParamReader& params)
 {
   MapTransformerConfig c;
-  c.target_frame = params.getString("target_frame", c.target_frame);
-  if (c.target_frame[0] == '/')
-  {
-    throw ParamError(ParamReader::display("target_frame") + " = '" + c.target_frame +
-                     "': tf2 frame ids must not start with '/'; allowed: a frame name such as 'map' or 'odom'");
-  }
+  c.target_frame = params.getFrameId("target_frame", c.target_frame);
   c.input_topics = params.getStringList("input_topics", c.input_topics);
   for (const auto& topic : c.input_topics)
   {

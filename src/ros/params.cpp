@@ -138,6 +138,17 @@ std::string ParamReader::getString(const std::string& key, const std::string& de
   return x;
 }
 
+std::string ParamReader::getFrameId(const std::string& key, const std::string& def)
+{
+  const std::string frame = getString(key, def);
+  if (frame[0] == '/')
+  {
+    throw ParamError(display(key) + " = '" + frame +
+                     "': tf2 frame ids must not start with '/'; allowed: a frame name such as 'map' or 'odom'");
+  }
+  return frame;
+}
+
 std::string ParamReader::getChoice(const std::string& key, const std::string& def,
                                    const std::vector<std::string>& allowed)
 {

@@ -1,6 +1,6 @@
 #include "map_tracking/ros/track_markers.h"
 
-#include <geometry_msgs/Point.h>
+#include "map_tracking/ros/eigen_conversions.h"
 
 #include <cmath>
 
@@ -8,15 +8,6 @@ namespace map_tracking
 {
 namespace
 {
-
-geometry_msgs::Point toPoint(const Eigen::Vector3d& v)
-{
-  geometry_msgs::Point p;
-  p.x = v.x();
-  p.y = v.y();
-  p.z = v.z();
-  return p;
-}
 
 visualization_msgs::Marker base(const std::string& ns, int32_t id, int32_t type, const std::string& frame_id,
                                 const ros::Time& stamp)

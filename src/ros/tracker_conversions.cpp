@@ -1,5 +1,7 @@
 #include "map_tracking/ros/tracker_conversions.h"
 
+#include "map_tracking/ros/eigen_conversions.h"
+
 #include <Eigen/Geometry>
 
 #include <cmath>
@@ -51,7 +53,7 @@ tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, c
     d.detector = msg.detector;
     d.label = in.label;
     d.score = in.score;
-    d.position = Eigen::Vector3d(in.position.x, in.position.y, in.position.z);
+    d.position = toEigen(in.position);
     for (int k = 0; k < 9; ++k)
     {
       d.covariance(k / 3, k % 3) = in.position_covariance[k];
@@ -73,9 +75,7 @@ map_tracking::Track toTrackMsg(const tracking::TrackState& s)
   t.label = s.label;
   t.state = s.status == tracking::TrackStatus::Confirmed ? map_tracking::Track::CONFIRMED
                                                            : map_tracking::Track::TENTATIVE;
-  t.position.x = s.position.x();
-  t.position.y = s.position.y();
-  t.position.z = s.position.z();
+  t.position = toPoint(s.position);
   t.velocity.x = s.velocity.x();
   t.velocity.y = s.velocity.y();
   t.velocity.z = s.velocity.z();

@@ -28,12 +28,7 @@ std::string stripSlash(const std::string& frame)
 TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
 {
   TrackerNodeConfig c;
-  c.target_frame = p.getString("target_frame", c.target_frame);
-  if (c.target_frame[0] == '/')
-  {
-    throw ParamError(ParamReader::display("target_frame") + " = '" + c.target_frame +
-                     "': tf2 frame ids must not start with '/'; allowed: a frame name such as 'map' or 'odom'");
-  }
+  c.target_frame = p.getFrameId("target_frame", c.target_frame);
 
   tracking::TrackerConfig& t = c.tracker;
   // Motion model.

@@ -20,7 +20,6 @@ The person walks in map at p(t) = (3 + 0.5 t, 5.2 - 0.3 t, 1.0), i.e. in the opt
 (1 + 0.5 t, 0.1, 4 - 0.3 t); velocity (0.5, -0.3, 0) m/s in map.
 """
 import math
-import threading
 import time
 import unittest
 
@@ -29,8 +28,9 @@ import rospy
 import rostest
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import TransformStamped
 from visualization_msgs.msg import Marker, MarkerArray
+
+from rostest_helpers import Recorder, static_tf
 
 from map_tracking.msg import Detection, Detections, Tracks, Track
 
@@ -85,17 +85,6 @@ def side_optical(p_map):
     return tuple(rotation(SIDE_IN_BASE[1]).T @ (p_base - SIDE_IN_BASE[0]))
 
 
-def static_tf(parent, child, translation, quaternion):
-    t = TransformStamped()
-    t.header.stamp = rospy.Time(0)
-    t.header.frame_id = parent
-    t.child_frame_id = child
-    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = translation
-    (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
-     t.transform.rotation.w) = quaternion
-    return t
-
-
 def detection(position, embedding=(1.0, 0.0, 0.0, 0.0)):
     d = Detection()
     d.label = 'person'
@@ -106,22 +95,6 @@ def detection(position, embedding=(1.0, 0.0, 0.0, 0.0)):
     d.position_covariance = list(COV_OPTICAL)
     d.embedding = list(embedding)
     return d
-
-
-class Recorder:
-    """Thread-safe lists of (ROS receipt time, message)."""
-
-    def __init__(self):
-        self.lock = threading.Lock()
-        self.items = []
-
-    def __call__(self, msg):
-        with self.lock:
-            self.items.append((rospy.get_time(), msg))
-
-    def snapshot(self):
-        with self.lock:
-            return list(self.items)
 
 
 class TestTrackerNodes(unittest.TestCase):

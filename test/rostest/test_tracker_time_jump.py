@@ -18,10 +18,11 @@ import rospy
 import rostest
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import TransformStamped
 from roslib.packages import find_node
 from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker, MarkerArray
+
+from rostest_helpers import Recorder, static_tf
 
 from map_tracking.msg import Detection, Detections, Track, Tracks
 
@@ -37,16 +38,6 @@ def truth_map(t):
 def truth_optical(t):
     x_m, y_m, z_m = truth_map(t)
     return (x_m - 2.0, 1.1 - z_m, y_m - 1.2)
-
-
-def static_tf(parent, child, translation, quaternion):
-    t = TransformStamped()
-    t.header.frame_id = parent
-    t.child_frame_id = child
-    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = translation
-    (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
-     t.transform.rotation.w) = quaternion
-    return t
 
 
 class SimClock:
@@ -79,24 +70,6 @@ class SimClock:
             except rospy.ROSException:  # shutting down
                 return
             time.sleep(0.01)
-
-
-class Recorder:
-    def __init__(self):
-        self.lock = threading.Lock()
-        self.items = []
-
-    def __call__(self, msg):
-        with self.lock:
-            self.items.append(msg)
-
-    def snapshot(self):
-        with self.lock:
-            return list(self.items)
-
-    def __len__(self):
-        with self.lock:
-            return len(self.items)
 
 
 class TestTrackerTimeJump(unittest.TestCase):
@@ -170,7 +143,7 @@ class TestTrackerTimeJump(unittest.TestCase):
 
     def _status(self, suffix):
         found = None
-        for array in self.diagnostics.snapshot():
+        for array in self.diagnostics.messages():
             for s in array.status:
                 if s.name.endswith(suffix):
                     found = s
@@ -186,7 +159,7 @@ class TestTrackerTimeJump(unittest.TestCase):
         self.assertLess(self.phase2[0][0], self.phase1[-1][0])
 
     def test_transformer_recovers_static_tf_after_jump(self):
-        by_stamp = {m.header.stamp: m for m in self.transformed.snapshot()[self.split['transformed']:]
+        by_stamp = {m.header.stamp: m for m in self.transformed.messages()[self.split['transformed']:]
                     if m.header.frame_id == 'map'}
         done = [(s, t) for s, t in self.phase2 if s in by_stamp]
         # Frames arriving while the listener re-subscribes wait in the filter; none should be lost,
@@ -202,15 +175,15 @@ class TestTrackerTimeJump(unittest.TestCase):
         self.assertGreaterEqual(int(v['time_jumps']), 1)
 
     def test_tracker_resets_once_with_deleteall_and_empty_tracks(self):
-        before = self.tracks.snapshot()[:self.split['tracks']]
-        after = self.tracks.snapshot()[self.split['tracks']:]
+        before = self.tracks.messages()[:self.split['tracks']]
+        after = self.tracks.messages()[self.split['tracks']:]
         self.assertEqual(1, len(self._confirmed(before)), 'phase 1 must confirm one track')
         old_id = next(iter(self._confirmed(before)))
         empty = [i for i, m in enumerate(after) if not m.tracks]
         self.assertTrue(empty, 'no empty tracks message after the jump')
         self.assertEqual(set(), {t.id for m in after[empty[0]:] for t in m.tracks} & {old_id},
                          'the old track is reported after the reset')
-        markers_after = self.markers.snapshot()[self.split['markers']:]
+        markers_after = self.markers.messages()[self.split['markers']:]
         self.assertTrue(any(m.action == Marker.DELETEALL for a in markers_after for m in a.markers),
                         'no DELETEALL marker after the jump')
         v = self._status(': tracker')
@@ -218,8 +191,8 @@ class TestTrackerTimeJump(unittest.TestCase):
         self.assertEqual('1', v['resets'])
 
     def test_new_track_after_jump_in_the_right_place(self):
-        before = self._confirmed(self.tracks.snapshot()[:self.split['tracks']])
-        after_msgs = self.tracks.snapshot()[self.split['tracks']:]
+        before = self._confirmed(self.tracks.messages()[:self.split['tracks']])
+        after_msgs = self.tracks.messages()[self.split['tracks']:]
         # Fixed-rate messages published between the split and the moment the tracker notices the
         # jump still carry the old track: count from the reset (the first empty message) on.
         empty = [i for i, m in enumerate(after_msgs) if not m.tracks]
@@ -238,7 +211,7 @@ class TestTrackerTimeJump(unittest.TestCase):
 
     def test_fixed_rate_publishing_with_predicted_states(self):
         detection_stamps = {s for s, _ in self.phase1 + self.phase2}
-        after = self.tracks.snapshot()[self.split['tracks']:]
+        after = self.tracks.messages()[self.split['tracks']:]
         fixed = [m for m in after if m.header.stamp not in detection_stamps and m.tracks]
         # 2 s of phase 2 at 5 Hz, minus the confirmation time (n_init 3 = 0.2 s) and some slack.
         self.assertGreaterEqual(len(fixed), 6, f'{len(fixed)} fixed-rate tracks messages with tracks')

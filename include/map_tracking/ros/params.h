@@ -38,6 +38,8 @@ public:
   bool getBool(const std::string& key, bool def);
   /// A string; empty strings are rejected unless allow_empty.
   std::string getString(const std::string& key, const std::string& def, bool allow_empty = false);
+  /// A tf2 frame id: a non-empty string without a leading '/'.
+  std::string getFrameId(const std::string& key, const std::string& def);
   /// A string that must be one of `allowed`.
   std::string getChoice(const std::string& key, const std::string& def, const std::vector<std::string>& allowed);
   /// A list of non-empty strings (a single string is accepted as a list of one).

@@ -1,0 +1,42 @@
+"""Helpers shared by the rostest nodes in this folder (imported from the test script's directory)."""
+import threading
+
+import rospy
+from geometry_msgs.msg import TransformStamped
+
+
+def static_tf(parent, child, translation, quaternion):
+    """A TransformStamped for tf2_ros.StaticTransformBroadcaster (quaternion x, y, z, w)."""
+    t = TransformStamped()
+    t.header.stamp = rospy.Time(0)
+    t.header.frame_id = parent
+    t.child_frame_id = child
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = translation
+    (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+     t.transform.rotation.w) = quaternion
+    return t
+
+
+class Recorder:
+    """A subscriber callback keeping every message with its ROS receipt time, thread-safe."""
+
+    def __init__(self):
+        self.lock = threading.Lock()
+        self.items = []
+
+    def __call__(self, msg):
+        with self.lock:
+            self.items.append((rospy.get_time(), msg))
+
+    def snapshot(self):
+        """[(receipt time, message), ...] so far."""
+        with self.lock:
+            return list(self.items)
+
+    def messages(self):
+        with self.lock:
+            return [msg for _, msg in self.items]
+
+    def __len__(self):
+        with self.lock:
+            return len(self.items)
