@@ -32,6 +32,8 @@ add_message_files(FILES
   Connection.msg
   Detection.msg
   Detections.msg
+  GroundTruthObject.msg
+  GroundTruthView.msg
   Keypoint.msg
   RGBDFrame.msg
   Track.msg
