@@ -102,6 +102,12 @@ catkin_install_python(PROGRAMS
   scripts/bench_detector
   scripts/detector
   scripts/evaluate_mot
+  # demo pipeline (issue 5): SIMULATED detector, online evaluator, offline trials
+  scripts/sim_detector
+  scripts/mot_evaluator
+  scripts/run_trials
+  # RGB-D simulator (issue 5, section 1)
+  scripts/rgbd_simulator
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -211,6 +217,13 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/tracker.test)
   # ... under sim time jumping back (looping bag): clean resets; invalid parameters exit 1.
   add_rostest(test/rostest/tracker_time_jump.test)
+  # Bag regression tier: a recorded simulator run through map_transformer and the tracker.
+  add_rostest(test/rostest/bag_regression.test)
+  # rgbd_simulator (issue 5): topics, encodings, frames, equal stamps, tf chain, ground truth, /clock.
+  add_rostest(test/rostest/rgbd_simulator.test)
+  # The whole demo pipeline (issue 5): simulator -> gate -> sim_detector -> map_transformer -> tracker
+  # -> mot_evaluator on sim time; tracks near the people, MOTA floor, the evaluator's files.
+  add_rostest(test/rostest/demo_pipeline.test)
 
   # Every launch file parses, its nodes and packages exist and its args have values.
   find_package(roslaunch REQUIRED)

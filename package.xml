@@ -31,12 +31,14 @@
   <depend>tf2_ros</depend>
   <depend>visualization_msgs</depend>
 
+  <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-matplotlib</exec_depend>
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-numpy</exec_depend>
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-opencv</exec_depend>
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-scipy</exec_depend>
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-torch</exec_depend>
   <exec_depend condition="$ROS_PYTHON_VERSION == 3">python3-torchvision</exec_depend>
   <exec_depend>rosgraph</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>rosservice</exec_depend>
 
   <test_depend>rosgraph</test_depend>
@@ -45,4 +47,5 @@
   <test_depend>gtest</test_depend>
   <test_depend condition="$ROS_PYTHON_VERSION == 3">python3-pytest</test_depend>
   <test_depend condition="$ROS_PYTHON_VERSION == 3">python3-scipy</test_depend>
+  <test_depend condition="$ROS_PYTHON_VERSION == 3">python3-yaml</test_depend>
 </package>

@@ -1,42 +1,68 @@
 <?xml version="1.0"?>
-<!-- make demo: the embedded default. Two synthetic RGB-D cameras (front, back) feed the camera gate,
-     which forwards them to two detector topics; a monitor reconfigures the gate through its services
-     half-way, prints what flowed where, and ends the demo. (The full simulated robot pipeline
-     replaces the synthetic cameras in a later issue.) -->
+<!-- make demo: the embedded default. A simulated robot (front and back RGB-D cameras 0.82 m high) parked
+     in a hallway among walking people, on sim time, through the whole pipeline:
+       rgbd_simulator -> camera_gate (front, back -> sim_detector, open at start) -> sim_detector
+       (SIMULATED: detections from ground truth, not images) -> map_transformer -> tracker -> mot_evaluator
+     The evaluator is required: after `duration` s of sim time it prints frames, MOTA, MOTP, ID switches,
+     fragmentations, IDF1 and the achieved rate of every stage, writes metrics.txt, metrics.json and
+     trajectories.png to `output_dir`, and ends the demo.
+       roslaunch map_tracking demo.launch                      # headless, 30 s of sim time
+       roslaunch map_tracking demo.launch rviz:=true duration:=0   # watch it in rviz until Ctrl-C -->
 <launch>
-  <!-- Demo length in seconds (the monitor exits after it, which ends the launch). -->
-  <arg name="duration" default="10"/>
-  <!-- Camera frame rate (Hz) and image size of the synthetic cameras. -->
-  <arg name="rate" default="15"/>
-  <arg name="width" default="320"/>
-  <arg name="height" default="240"/>
+  <!-- Seconds of sim time before the evaluator reports and ends the demo; 0 = run until Ctrl-C. -->
+  <arg name="duration" default="30"/>
+  <!-- Where the evaluator writes its files. -->
+  <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/demo_results"/>
+  <!-- true: open rviz with config/demo.rviz (map, robot tf, camera images, detections, tracks). -->
+  <arg name="rviz" default="false"/>
+  <arg name="rviz_config" default="$(find map_tracking)/config/demo.rviz"/>
+  <!-- Simulator: seed, number of people, sim seconds per wall second, and an overlay of
+       config/rgbd_simulator.yaml (default: config/demo_simulator.yaml, half-resolution ray casting). -->
+  <arg name="seed" default="0"/>
+  <arg name="people" default="4"/>
+  <arg name="rate_factor" default="1.0"/>
+  <arg name="sim_overlay" default="$(find map_tracking)/config/demo_simulator.yaml"/>
+  <!-- false: the demo goes on after the evaluator has reported (tests read its files meanwhile). -->
+  <arg name="evaluator_required" default="true"/>
+  <!-- Simulated detector: length of its appearance embeddings (0 = none: motion-only association). -->
+  <arg name="embedding_dim" default="128"/>
+  <!-- A bag file to record the run's detections, tf, clock and ground truth into (no images: a few
+       hundred kB for 10 s); "" records nothing. tools/record_regression_bag.sh uses it. -->
+  <arg name="record_bag" default=""/>
 
-  <group ns="front">
-    <node pkg="map_tracking" type="synthetic_camera" name="driver">
-      <param name="camera" value="front"/>
-      <param name="rate" value="$(arg rate)"/>
-      <param name="width" value="$(arg width)"/>
-      <param name="height" value="$(arg height)"/>
-    </node>
-  </group>
-  <group ns="back">
-    <node pkg="map_tracking" type="synthetic_camera" name="driver">
-      <param name="camera" value="back"/>
-      <param name="rate" value="$(arg rate)"/>
-      <param name="width" value="$(arg width)"/>
-      <param name="height" value="$(arg height)"/>
-      <!-- every 20th frame has a depth image of the wrong size: the gate drops it and says why -->
-      <param name="bad_every" value="20"/>
-    </node>
-  </group>
-
-  <include file="$(find map_tracking)/launch/camera_gate.launch">
-    <arg name="overlay" value="$(find map_tracking)/config/demo_gate.yaml"/>
+  <include file="$(find map_tracking)/launch/rgbd_simulator.launch">
+    <arg name="use_sim_time" value="true"/>
+    <arg name="seed" value="$(arg seed)"/>
+    <arg name="people" value="$(arg people)"/>
+    <arg name="rate_factor" value="$(arg rate_factor)"/>
+    <arg name="overlay" value="$(arg sim_overlay)"/>
   </include>
 
-  <node pkg="map_tracking" type="gate_demo_monitor" name="gate_demo_monitor" output="screen" required="true">
-    <param name="duration" value="$(arg duration)"/>
-    <rosparam param="add_at_half">[{camera: back, detector: pose_detector}]</rosparam>
-    <rosparam param="remove_at_half">[{camera: front, detector: pose_detector}]</rosparam>
+  <include file="$(find map_tracking)/launch/camera_gate.launch">
+    <arg name="overlay" value="$(find map_tracking)/config/demo_sim_gate.yaml"/>
+  </include>
+
+  <!-- The node name is the gate's detector name: it reads /sim_detector/rgbd as ~rgbd. -->
+  <node pkg="map_tracking" type="sim_detector" name="sim_detector" output="screen">
+    <rosparam command="load" file="$(find map_tracking)/config/sim_detector.yaml"/>
+    <param name="seed" value="$(arg seed)"/>
+    <param name="embedding_dim" value="$(arg embedding_dim)"/>
   </node>
+
+  <include file="$(find map_tracking)/launch/map_transformer.launch">
+    <arg name="detections_in" value="sim_detector/detections"/>
+  </include>
+
+  <include file="$(find map_tracking)/launch/tracker.launch"/>
+
+  <node pkg="map_tracking" type="mot_evaluator" name="mot_evaluator" output="screen" required="$(arg evaluator_required)">
+    <rosparam command="load" file="$(find map_tracking)/config/mot_evaluator.yaml"/>
+    <param name="duration" value="$(arg duration)"/>
+    <param name="output_dir" value="$(arg output_dir)"/>
+  </node>
+
+  <node if="$(eval record_bag != '')" pkg="rosbag" type="record" name="record"
+        args="--lz4 -O $(arg record_bag) /clock /tf /tf_static /sim_detector/detections /ground_truth"/>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>
 </launch>

@@ -1,0 +1,29 @@
+"""pytest: the rgbd_simulator adapter's parameter parsing (no master needed; needs the built messages)."""
+import os
+
+import pytest
+import yaml
+
+simulator_node = pytest.importorskip('map_tracking.sim.simulator_node',
+                                     reason='rospy or the generated map_tracking messages are not importable '
+                                            '(source devel/setup.bash of a built workspace)')
+from map_tracking.sim.simulator import ConfigError  # noqa: E402
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def test_shipped_yaml_gives_the_documented_defaults():
+    with open(os.path.join(REPO, 'config', 'rgbd_simulator.yaml')) as f:
+        opts, cfg = simulator_node.parse_params(yaml.safe_load(f))
+    assert opts == simulator_node.NODE_KEYS
+    assert [c.name for c in cfg.cameras] == ['front', 'back']
+    assert (cfg.cameras[0].width, cfg.cameras[0].height, cfg.cameras[0].rate) == (640, 480, 15.0)
+    assert cfg.people.count == 4 and cfg.robot.mode == 'parked'
+
+
+@pytest.mark.parametrize('params, key', [
+    ({'rate_factor': 0}, '~rate_factor'), ({'use_sim_time': 'yes'}, '~use_sim_time'), ({'tf_rate': 'fast'}, '~tf_rate'),
+    ({'people': {'count': -1}}, 'people/count'), ({'cameras': [{'name': 'front'}, {'name': 'front'}]}, 'unique')])
+def test_bad_values_name_the_key(params, key):
+    with pytest.raises(ConfigError, match=key):
+        simulator_node.parse_params(params)

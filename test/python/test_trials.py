@@ -1,0 +1,83 @@
+"""run_trials (map_tracking.evaluation.trials): the offline paper experiment through the simulated
+detector core, the tracker bindings and the online evaluator."""
+import math
+
+import numpy as np
+import pytest
+
+try:
+    from map_tracking.tracking import TrackerConfig
+except ImportError as error:
+    pytest.skip(f'map_tracking.tracking bindings not importable ({error}); build the workspace and source '
+                f'devel/setup.bash', allow_module_level=True)
+
+from map_tracking.evaluation import trials
+
+
+def test_two_trial_smoke_run_gives_finite_metrics(tmp_path):
+    out = tmp_path / 'table.md'
+    assert trials.main(['--trials', '2', '--frames', '40', '--output', str(out)]) == 0
+    text = out.read_text()
+    assert 'SIMULATED' in text and '| all |' in text
+    specs = trials.make_specs(2, 40, 0)
+    per_type, overall = trials.run_all(specs, trials.DETECTOR_CONFIGS)
+    for r in overall.values():
+        assert r.clear.frames == 80
+        assert all(math.isfinite(v) for v in (r.mota, r.motp, r.idf1))
+        assert r.clear.tp > 0
+    csv = tmp_path / 'table.csv'
+    assert trials.main(['--trials', '1', '--frames', '20', '--output', str(csv)]) == 0
+    assert csv.read_text().startswith('detector,trials,frames,mota')
+
+
+def test_design_covers_the_eight_trial_types():
+    specs = trials.make_specs(40, 150, 0)
+    assert sum(s.frames for s in specs) == 6000
+    assert {(s.robot, s.people, s.path) for s in specs} == set(trials.TRIAL_TYPES)
+    assert len(trials.TRIAL_TYPES) == 8 and len({s.seed for s in specs}) == 40
+
+
+def test_crossing_passes_through_the_blind_spot():
+    """The 'crossing' person is seen by the front camera, then by neither, then by the back camera."""
+    rig = trials.default_rig()
+    rng = np.random.default_rng(0)
+    paths, heights = trials.people_paths('stationary', 1, 'crossing', 10.0, rng)
+    seen = []
+    for k in range(150):
+        t = k / 15.0
+        views, _ = trials.ground_truth_views(rig, (0.0, 0.0, 0.0), np.array([paths[0](t)]), heights)
+        seen.append(tuple(c for c, rec in views.items() if any(r.visible_fraction >= trials.VISIBLE_MIN for r in rec)))
+    runs = [s for i, s in enumerate(seen) if i == 0 or s != seen[i - 1]]
+    assert runs == [('front',), (), ('back',)]
+
+
+def test_perfect_detector_gives_mota_one_and_no_id_switches():
+    config = TrackerConfig(n_init=1)   # confirmed at the first detection: no FN while a track is tentative
+    for spec in trials.make_specs(8, 90, 5):
+        if spec.path != 'in_view' or spec.people != 1:
+            continue
+        r = trials.run_trial(spec, trials.perfect_detector_config(), config)
+        assert r.clear.idsw == 0, spec.name
+        assert r.mota == pytest.approx(1.0), (spec.name, r.summary())
+        assert r.motp > 0.99
+
+
+def test_noisy_detector_does_worse_than_the_perfect_one():
+    spec = trials.make_specs(3, 90, 1)[2]   # stationary, two people in view (they occlude each other)
+    perfect = trials.run_trial(spec, trials.perfect_detector_config())
+    noisy = trials.run_trial(spec, trials.SimDetectorConfig(detect_prob=0.6, false_positive_rate=0.5,
+                                                            noise_b=0.05))
+    assert noisy.mota < perfect.mota
+    assert noisy.motp < perfect.motp
+
+
+def test_camera_rig_is_the_simulators():
+    render = pytest.importorskip('map_tracking.sim.render', reason='simulator core not importable')
+    rig = trials.default_rig()
+    cams = render.default_cameras()
+    assert [c.name for c in cams] == [m.name for m in rig.cameras]
+    for c, m in zip(cams, rig.cameras):
+        for base in [(0.0, 0.0, 0.0), (1.0, 2.0, 0.7)]:
+            np.testing.assert_allclose(trials.camera_pose(m, base), render.camera_pose(c, base), atol=1e-12)
+    fx, _, cx, cy = cams[0].intrinsics()
+    assert (rig.fx, rig.cx, rig.cy) == pytest.approx((fx, cx, cy))
