@@ -34,6 +34,8 @@ def main(directory: str) -> int:
             # rostest wraps each test node in one case of its own; the node's cases are in its
             # rosunit-*.xml. Count the wrapper only when it failed (the node died or never ran).
             p, s = 0, 0
+            if not fl:
+                continue
         print(f'  {f.name}: {p} passed, {fl} failed, {s} skipped')
         totals = [a + b for a, b in zip(totals, (p, fl, s))]
     passed, failed, skipped = totals
