@@ -6,6 +6,8 @@
 #   in:  detections_in  (map_tracking/Detections in a camera optical frame, stamp = image capture time)
 #        or every topic of ~input_topics when that list is not empty
 #   out: detections     (map_tracking/Detections in ~target_frame, same stamp, for the tracker)
+#        detection_markers (visualization_msgs/MarkerArray, only while subscribed: a sphere list per camera
+#                        and detector at the transformed positions, for rviz)
 #        /diagnostics   (diagnostic_msgs/DiagnosticArray: counters of received / published / dropped)
 
 # target_frame: the tracking frame every position, covariance, keypoint and orientation is transformed

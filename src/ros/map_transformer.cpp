@@ -2,6 +2,10 @@
 
 #include <diagnostic_msgs/KeyValue.h>
 #include <ros/names.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <cmath>
+#include <functional>
 
 #include <set>
 #include <sstream>
@@ -11,6 +15,38 @@
 
 namespace map_tracking
 {
+namespace
+{
+
+/// The detections of one message as one sphere list, for rviz: namespace "<camera>/<detector>", a colour per
+/// namespace, a short lifetime so that only the latest detections of each camera stay on screen.
+visualization_msgs::Marker detectionsMarker(const map_tracking::Detections& msg)
+{
+  visualization_msgs::Marker m;
+  m.header = msg.header;
+  m.ns = msg.camera + "/" + msg.detector;
+  m.id = 0;
+  m.type = visualization_msgs::Marker::SPHERE_LIST;
+  m.action = visualization_msgs::Marker::ADD;
+  m.pose.orientation.w = 1.0;
+  m.scale.x = m.scale.y = m.scale.z = 0.2;
+  const double hue = static_cast<double>(std::hash<std::string>{}(m.ns) % 360) / 60.0;
+  const double x = 1.0 - std::abs(std::fmod(hue, 2.0) - 1.0);
+  const double rgb[6][3] = {{1, x, 0}, {x, 1, 0}, {0, 1, x}, {0, x, 1}, {x, 0, 1}, {1, 0, x}};
+  const auto& c = rgb[static_cast<int>(hue) % 6];
+  m.color.r = static_cast<float>(c[0]);
+  m.color.g = static_cast<float>(c[1]);
+  m.color.b = static_cast<float>(c[2]);
+  m.color.a = 0.9f;
+  m.lifetime = ros::Duration(0.3);
+  for (const auto& d : msg.detections)
+  {
+    m.points.push_back(d.position);
+  }
+  return m;
+}
+
+}  // namespace
 
 MapTransformerConfig loadMapTransformerConfig(ParamReader& params)
 {
@@ -55,6 +91,7 @@ MapTransformer::MapTransformer(ros::NodeHandle nh, ros::NodeHandle private_nh, c
 {
   listener_ = std::make_unique<tf2_ros::TransformListener>(buffer_, nh_);
   publisher_ = nh_.advertise<map_tracking::Detections>("detections", 10);
+  detection_markers_publisher_ = nh_.advertise<visualization_msgs::MarkerArray>("detection_markers", 2);
   // /diagnostics is the one absolute name: it is the ROS-wide diagnostics bus.
   diagnostics_publisher_ = nh_.advertise<diagnostic_msgs::DiagnosticArray>("/diagnostics", 10);
 
@@ -165,6 +202,12 @@ void MapTransformer::transformable(const DetectionsConstPtr& msg)
   ++counters_.messages_published;
   // An empty message is still published: it tells the tracker that this camera saw nothing then.
   publisher_.publish(out);
+  if (detection_markers_publisher_.getNumSubscribers() > 0)
+  {
+    visualization_msgs::MarkerArray markers;
+    markers.markers.push_back(detectionsMarker(out));
+    detection_markers_publisher_.publish(markers);
+  }
 }
 
 void MapTransformer::filterFailure(const DetectionsConstPtr& msg, tf2_ros::FilterFailureReason reason)

@@ -112,6 +112,8 @@ class TestTrackerNodes(unittest.TestCase):
         cls.tracks = Recorder()
         cls.markers = Recorder()
         cls.diagnostics = Recorder()
+        cls.detection_markers = Recorder()
+        rospy.Subscriber('detection_markers', MarkerArray, cls.detection_markers, queue_size=100)
         rospy.Subscriber('detections', Detections, cls.transformed, queue_size=100)
         rospy.Subscriber('tracks', Tracks, cls.tracks, queue_size=100)
         rospy.Subscriber('markers', MarkerArray, cls.markers, queue_size=100)
@@ -229,6 +231,19 @@ class TestTrackerNodes(unittest.TestCase):
             self.assertAlmostEqual(expected, actual, delta=1e-9)
         self.assertEqual('person', d.label)
         self.assertEqual([1.0, 0.0, 0.0, 0.0], list(d.embedding))
+
+    def test_transformer_shows_detections_in_rviz_while_subscribed(self):
+        first_stamp, _ = self.walk[0]
+        spheres = [m for _, a in self.detection_markers.snapshot() for m in a.markers
+                   if m.header.stamp == first_stamp and m.ns == 'front/bbox_detector']
+        self.assertEqual(1, len(spheres), 'one sphere list per transformed message')
+        self.assertEqual(Marker.SPHERE_LIST, spheres[0].type)
+        self.assertEqual('map', spheres[0].header.frame_id)
+        self.assertEqual(1, len(spheres[0].points))
+        p = spheres[0].points[0]
+        self.assertAlmostEqual(3.0, p.x, delta=1e-6)
+        self.assertAlmostEqual(5.2, p.y, delta=1e-6)
+        self.assertAlmostEqual(1.0, p.z, delta=1e-6)
 
     def test_transformer_transforms_every_frame_and_drops_nan(self):
         by_stamp = {m.header.stamp: m for _, m in self.transformed.snapshot()

@@ -112,6 +112,7 @@ private:
   ros::Time last_now_;
 
   ros::Publisher publisher_;
+  ros::Publisher detection_markers_publisher_;  ///< built only while someone subscribes (rviz)
   ros::Publisher diagnostics_publisher_;
   ros::WallTimer housekeeping_timer_;
   ros::WallTimer diagnostics_timer_;
