@@ -108,9 +108,19 @@ catkin_install_python(PROGRAMS
   scripts/run_trials
   # RGB-D simulator (issue 5, section 1)
   scripts/rgbd_simulator
+  # people costmap (issue 9): costmap (OccupancyGrid) and people_cloud (PointCloud2) from the tracks
+  scripts/people_costmap
+  # re-identification CNN (issue 6, section 3): training and rank-1/mAP evaluation
+  scripts/train_reid
+  scripts/eval_reid
+  # CenterNet person detector (issue 6, sections 1-2): training and AP@0.5 evaluation
+  scripts/train_detector
+  scripts/eval_detector
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# trained weights shipped with the package (issue 6), e.g. models/reid_mot.pt
+install(DIRECTORY models DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
 # ---------------------------------------------------------------------------------------------
@@ -224,6 +234,8 @@ if(CATKIN_ENABLE_TESTING)
   # The whole demo pipeline (issue 5): simulator -> gate -> sim_detector -> map_transformer -> tracker
   # -> mot_evaluator on sim time; tracks near the people, MOTA floor, the evaluator's files.
   add_rostest(test/rostest/demo_pipeline.test)
+  # people_costmap (issue 9): scripted Tracks in, costmap and people_cloud checked.
+  add_rostest(test/rostest/people_costmap.test)
 
   # Every launch file parses, its nodes and packages exist and its args have values.
   find_package(roslaunch REQUIRED)

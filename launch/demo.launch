@@ -3,6 +3,7 @@
      in a hallway among walking people, on sim time, through the whole pipeline:
        rgbd_simulator -> camera_gate (front, back -> sim_detector, open at start) -> sim_detector
        (SIMULATED: detections from ground truth, not images) -> map_transformer -> tracker -> mot_evaluator
+                                                                                        \-> people_costmap
      The evaluator is required: after `duration` s of sim time it prints frames, MOTA, MOTP, ID switches,
      fragmentations, IDF1 and the achieved rate of every stage, writes metrics.txt, metrics.json and
      trajectories.png to `output_dir`, and ends the demo.
@@ -13,7 +14,7 @@
   <arg name="duration" default="30"/>
   <!-- Where the evaluator writes its files. -->
   <arg name="output_dir" default="$(optenv ROS_HOME /tmp)/demo_results"/>
-  <!-- true: open rviz with config/demo.rviz (map, robot tf, camera images, detections, tracks). -->
+  <!-- true: open rviz with config/demo.rviz (map, robot tf, camera images, detections, tracks, costmap). -->
   <arg name="rviz" default="false"/>
   <arg name="rviz_config" default="$(find map_tracking)/config/demo.rviz"/>
   <!-- Simulator: seed, number of people, sim seconds per wall second, and an overlay of
@@ -26,6 +27,8 @@
   <arg name="evaluator_required" default="true"/>
   <!-- Simulated detector: length of its appearance embeddings (0 = none: motion-only association). -->
   <arg name="embedding_dim" default="128"/>
+  <!-- true: run people_costmap on the tracks (costmap OccupancyGrid + people_cloud, shown in rviz). -->
+  <arg name="people_costmap" default="true"/>
   <!-- A bag file to record the run's detections, tf, clock and ground truth into (no images: a few
        hundred kB for 10 s); "" records nothing. tools/record_regression_bag.sh uses it. -->
   <arg name="record_bag" default=""/>
@@ -54,6 +57,12 @@
   </include>
 
   <include file="$(find map_tracking)/launch/tracker.launch"/>
+
+  <!-- A 16 x 8 m window around the robot: the whole 14 x 5 m hallway. -->
+  <include if="$(arg people_costmap)" file="$(find map_tracking)/launch/people_costmap.launch">
+    <arg name="width" value="16.0"/>
+    <arg name="height" value="8.0"/>
+  </include>
 
   <node pkg="map_tracking" type="mot_evaluator" name="mot_evaluator" output="screen" required="$(arg evaluator_required)">
     <rosparam command="load" file="$(find map_tracking)/config/mot_evaluator.yaml"/>

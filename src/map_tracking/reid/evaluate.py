@@ -1,0 +1,156 @@
+"""Re-ID evaluation: rank-1 and mAP of an embedder on the identities of held-out sequences (ROS-free).
+
+Protocol (per sequence): each identity's kept crops are sorted by frame; the first ``query_fraction`` of them
+are its queries, the last ``gallery_fraction`` its gallery entries (the frames in between are dropped, so a
+query never meets the near-copy of the next frame), at most ``max_per_side`` evenly spaced of each. The gallery
+holds every identity's gallery entries. Gallery entries from the query's own frame are excluded from its
+ranking (same-frame matches). Distance = cosine distance ``1 - dot`` of the unit embeddings, as the tracker's.
+rank-1: fraction of queries whose nearest allowed gallery entry has their identity. mAP: mean over queries of
+the average precision of the ranked allowed gallery (queries with no allowed positive are not counted).
+"""
+import time
+from dataclasses import dataclass
+from typing import Dict, List, Optional, Tuple
+
+import numpy as np
+
+from map_tracking.reid.data import CropSet
+
+
+@dataclass
+class SplitConfig:
+    query_fraction: float = 0.4
+    gallery_fraction: float = 0.4
+    max_per_side: int = 10
+
+
+def query_gallery_split(labels: np.ndarray, frames: np.ndarray, cfg: SplitConfig) -> Tuple[np.ndarray, np.ndarray]:
+    """Indices (query, gallery) of a crop set, split per identity by frame order."""
+    if not (0 < cfg.query_fraction and 0 < cfg.gallery_fraction and cfg.query_fraction + cfg.gallery_fraction <= 1):
+        raise ValueError(f'query_fraction and gallery_fraction must be > 0 with sum <= 1, got '
+                         f'{cfg.query_fraction}, {cfg.gallery_fraction}')
+    q, g = [], []
+    for pid in np.unique(labels):
+        ix = np.nonzero(labels == pid)[0]
+        ix = ix[np.argsort(frames[ix], kind='stable')]
+        n = len(ix)
+        nq = max(1, int(np.floor(n * cfg.query_fraction)))
+        ng = max(1, int(np.floor(n * cfg.gallery_fraction)))
+        if n < 2:
+            continue
+        qi, gi = ix[:nq], ix[n - ng:]
+        if cfg.max_per_side > 0:
+            qi = qi[np.unique(np.round(np.linspace(0, len(qi) - 1, min(len(qi), cfg.max_per_side))).astype(int))]
+            gi = gi[np.unique(np.round(np.linspace(0, len(gi) - 1, min(len(gi), cfg.max_per_side))).astype(int))]
+        q.append(qi)
+        g.append(gi)
+    if not q:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    return np.concatenate(q), np.concatenate(g)
+
+
+def rank1_map(dist: np.ndarray, q_labels: np.ndarray, g_labels: np.ndarray,
+              exclude: Optional[np.ndarray] = None) -> Dict[str, float]:
+    """rank-1 and mAP from a (Q, G) distance matrix; exclude: (Q, G) bool, True = not ranked for that query."""
+    dist = np.asarray(dist, np.float64)
+    if dist.shape != (len(q_labels), len(g_labels)):
+        raise ValueError(f'distance matrix {dist.shape} does not match {len(q_labels)} queries x '
+                         f'{len(g_labels)} gallery entries')
+    hits, aps = [], []
+    for i in range(len(q_labels)):
+        allowed = np.ones(len(g_labels), bool) if exclude is None else ~exclude[i]
+        d, gl = dist[i, allowed], g_labels[allowed]
+        match = gl[np.argsort(d, kind='stable')] == q_labels[i]
+        if not match.any():
+            continue
+        hits.append(bool(match[0]))
+        ranks = np.nonzero(match)[0] + 1
+        aps.append(float(np.mean(np.arange(1, len(ranks) + 1) / ranks)))
+    return {'rank1': float(np.mean(hits)) if hits else float('nan'),
+            'mAP': float(np.mean(aps)) if aps else float('nan'), 'queries': len(hits)}
+
+
+def evaluate_embedder(embedder, crops: CropSet, cfg: SplitConfig) -> Dict[str, float]:
+    """Metrics of one embedder on one crop set (usually one sequence), plus the embedding time per crop."""
+    qi, gi = query_gallery_split(crops.labels, crops.frames, cfg)
+    t0 = time.perf_counter()
+    emb = embedder.embed([crops.crops[i] for i in np.concatenate([qi, gi])])
+    dt = time.perf_counter() - t0
+    eq, eg = emb[:len(qi)], emb[len(qi):]
+    dist = 1.0 - eq @ eg.T
+    same_frame = ((crops.frames[qi][:, None] == crops.frames[gi][None, :])
+                  & (crops.sequences[qi][:, None] == crops.sequences[gi][None, :]))
+    out = rank1_map(dist, crops.labels[qi], crops.labels[gi], same_frame)
+    out.update({'identities': int(len(np.unique(crops.labels[qi]))), 'gallery': int(len(gi)),
+                'ms_per_crop': 1000.0 * dt / max(1, len(qi) + len(gi))})
+    return out
+
+
+def format_table(rows: List[Tuple[str, str, Dict[str, float]]]) -> str:
+    lines = [f"{'sequence':<16} {'embedder':<10} {'ids':>4} {'queries':>7} {'gallery':>7} {'rank-1':>7} "
+             f"{'mAP':>7} {'ms/crop':>8}"]
+    for seq, name, m in rows:
+        lines.append(f"{seq:<16} {name:<10} {m['identities']:>4} {m['queries']:>7} {m['gallery']:>7} "
+                     f"{m['rank1']:>7.3f} {m['mAP']:>7.3f} {m['ms_per_crop']:>8.2f}")
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    import argparse
+    import os
+    import sys
+
+    from map_tracking.detection.embedding import CnnEmbedder, HistogramEmbedder
+    from map_tracking.reid.data import (HELDOUT_SEQUENCES, CropConfig, default_data_root, default_weights_path,
+                                        load_crops)
+    d = SplitConfig()
+    p = argparse.ArgumentParser(prog='eval_reid', description=(
+        'rank-1 / mAP of the re-ID CNN and of the colour-histogram fallback on the identities of the held-out '
+        'MOT sequences (query = first frames of each identity, gallery = last frames).'))
+    p.add_argument('--data', default=default_data_root(), help='data root holding mot/ (default %(default)s)')
+    p.add_argument('--sequences', nargs='+', default=list(HELDOUT_SEQUENCES))
+    p.add_argument('--weights', default=default_weights_path(),
+                   help='CnnEmbedder weights, "" to skip the CNN (default %(default)s)')
+    p.add_argument('--query-fraction', type=float, default=d.query_fraction)
+    p.add_argument('--gallery-fraction', type=float, default=d.gallery_fraction)
+    p.add_argument('--max-per-side', type=int, default=d.max_per_side, help='crops per identity and side')
+    p.add_argument('--threads', type=int, default=1, help='torch CPU threads (default %(default)s)')
+    p.add_argument('--json', help='also write the metrics to this file')
+    a = p.parse_args(argv)
+    import torch
+    torch.set_num_threads(a.threads)
+    split = SplitConfig(a.query_fraction, a.gallery_fraction, a.max_per_side)
+    embedders = [('histogram', HistogramEmbedder())]
+    if a.weights:
+        try:
+            embedders.insert(0, ('cnn', CnnEmbedder(a.weights)))
+        except (FileNotFoundError, ValueError) as e:
+            print(f'eval_reid: {e}', file=sys.stderr)
+            return 2
+    rows = []
+    for seq in a.sequences:
+        try:
+            crops = load_crops(os.path.join(a.data, 'mot'), [seq], CropConfig())
+        except (FileNotFoundError, ValueError) as e:
+            print(f'eval_reid: {e}', file=sys.stderr)
+            return 2
+        for name, emb in embedders:
+            rows.append((seq, name, evaluate_embedder(emb, crops, split)))
+    print(format_table(rows))
+    if a.weights:
+        import numpy as np
+        cnn = embedders[0][1]
+        batch = [np.random.default_rng(0).integers(0, 256, (160, 70, 3), dtype=np.uint8) for _ in range(32)]
+        cnn.embed(batch[:4])
+        t = []
+        for _ in range(5):
+            t0 = time.perf_counter()
+            cnn.embed(batch)
+            t.append(time.perf_counter() - t0)
+        print(f'CNN inference: {1000 * np.median(t):.1f} ms per batch of 32 crops (median of 5, '
+              f'{a.threads} thread(s), resize included)')
+    if a.json:
+        import json
+        with open(a.json, 'w') as f:
+            json.dump([{'sequence': s, 'embedder': n, **m} for s, n, m in rows], f, indent=1)
+    return 0

@@ -1,0 +1,309 @@
+"""Training of the DeepSORT-style re-ID CNN of ``detection.embedding`` (ROS-free, CPU-friendly).
+
+Batches are P identities x K crops. Loss = batch-hard triplet (Hermans et al. 2017: per anchor the farthest
+positive and the closest negative, Euclidean distance of the unit embeddings, margin ``margin``) plus a
+cosine-softmax classifier over the training identities (Wojke & Bewley 2018: logits = scale * cos(f, w_c)).
+The classifier is a training-only head; the weights file holds the embedding network only, in the
+state_dict layout that ``CnnEmbedder`` loads (fp16 by default: half the size, same embeddings to ~1e-3).
+
+Augmentation per crop: random crop of the context-padded crop (scale and aspect jitter = crop jitter),
+horizontal flip, colour jitter (brightness, contrast, saturation, small hue shift).
+Reproducible from ``seed`` on one thread (numpy and torch generators seeded, fixed step count).
+"""
+import json
+import sys
+import time
+from dataclasses import asdict, dataclass
+from typing import Callable, Dict, List, Optional, Tuple
+
+import cv2
+import numpy as np
+
+from map_tracking.detection.embedding import CNN_INPUT_SIZE, CNN_MEAN, CNN_STD, build_cnn_model
+
+
+@dataclass
+class TrainConfig:
+    steps: int = 400               # optimiser steps (fixed count: reproducible, unlike a time limit)
+    ids_per_batch: int = 12        # P
+    crops_per_id: int = 4          # K
+    lr: float = 1e-3               # Adam, cosine decay to lr * 0.05 after a linear warm-up
+    warmup: int = 20
+    weight_decay: float = 5e-4
+    margin: float = 0.3            # triplet margin on the Euclidean distance of unit vectors (range 0..2)
+    softmax_scale: float = 16.0    # cosine-softmax scale; softmax_weight 0 disables the head
+    softmax_weight: float = 1.0
+    triplet_weight: float = 1.0
+    context: float = 0.125         # margin stored around each crop for the crop jitter
+    seed: int = 0
+    threads: int = 1
+
+
+# -- losses -----------------------------------------------------------------------------------------------
+def batch_hard_triplet(emb, labels, margin: float):
+    """Mean over anchors of relu(max_pos d - min_neg d + margin); anchors without a positive or a negative skip."""
+    import torch
+    d = torch.cdist(emb, emb).clamp_min(0)
+    same = labels[:, None] == labels[None, :]
+    eye = torch.eye(len(labels), dtype=torch.bool, device=emb.device)
+    pos_mask, neg_mask = same & ~eye, ~same
+    valid = pos_mask.any(1) & neg_mask.any(1)
+    if not bool(valid.any()):
+        return emb.sum() * 0.0
+    hardest_pos = (d * pos_mask).max(1).values
+    hardest_neg = d.masked_fill(~neg_mask, float('inf')).min(1).values
+    return torch.relu(hardest_pos - hardest_neg + margin)[valid].mean()
+
+
+class CosineSoftmax:
+    """Training-only head: class weights on the unit sphere, logits = scale * cos."""
+
+    def __init__(self, num_classes: int, dim: int, scale: float):
+        import torch
+        self.weight = torch.nn.Parameter(torch.randn(num_classes, dim) * 0.01)
+        self.scale = scale
+
+    def loss(self, emb, labels):
+        import torch
+        logits = self.scale * emb @ torch.nn.functional.normalize(self.weight, dim=1).t()
+        return torch.nn.functional.cross_entropy(logits, labels)
+
+
+# -- data -------------------------------------------------------------------------------------------------
+def augment(crop: np.ndarray, rng: np.random.Generator, context: float) -> np.ndarray:
+    """One jittered RGB uint8 crop of CNN size (H=128, W=64) from a context-padded crop."""
+    h, w = crop.shape[:2]
+    inner_h, inner_w = h / (1 + 2 * context), w / (1 + 2 * context)
+    s = rng.uniform(0.9, 1.1)
+    ch = min(h, inner_h * s * rng.uniform(0.95, 1.05))
+    cw = min(w, inner_w * s * rng.uniform(0.95, 1.05))
+    y0 = rng.uniform(0, h - ch)
+    x0 = rng.uniform(0, w - cw)
+    out_w, out_h = CNN_INPUT_SIZE
+    m = np.array([[out_w / cw, 0, -x0 * out_w / cw], [0, out_h / ch, -y0 * out_h / ch]], np.float32)
+    img = cv2.warpAffine(crop, m, (out_w, out_h), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+    if rng.random() < 0.5:
+        img = img[:, ::-1]
+    f = img.astype(np.float32)
+    f = f * rng.uniform(0.8, 1.2) + rng.uniform(-20, 20)                 # contrast, brightness
+    grey = f.mean(axis=2, keepdims=True)
+    f = grey + (f - grey) * rng.uniform(0.8, 1.2)                        # saturation
+    f = np.clip(f, 0, 255).astype(np.uint8)
+    hsv = cv2.cvtColor(f, cv2.COLOR_RGB2HSV)
+    hsv[..., 0] = ((hsv[..., 0].astype(np.int16) + int(rng.integers(-4, 5))) % 180).astype(np.uint8)
+    return cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
+
+
+def to_tensor(crops: np.ndarray):
+    """(N, 128, 64, 3) uint8 RGB -> normalised (N, 3, 128, 64) float tensor, as CnnEmbedder feeds it."""
+    import torch
+    x = (crops.astype(np.float32) / 255.0 - np.array(CNN_MEAN, np.float32)) / np.array(CNN_STD, np.float32)
+    return torch.from_numpy(np.ascontiguousarray(x.transpose(0, 3, 1, 2)))
+
+
+class PKSampler:
+    """P identities x K crops per batch, identities drawn without replacement within a batch."""
+
+    def __init__(self, labels: np.ndarray, p: int, k: int, rng: np.random.Generator):
+        self.by_id = [np.nonzero(labels == c)[0] for c in np.unique(labels)]
+        self.by_id = [ix for ix in self.by_id if len(ix) >= 2]
+        if len(self.by_id) < 2:
+            raise ValueError(f'need at least 2 identities with >= 2 crops to train, got {len(self.by_id)}')
+        self.p, self.k, self.rng = min(p, len(self.by_id)), k, rng
+
+    def batch(self) -> np.ndarray:
+        ids = self.rng.choice(len(self.by_id), self.p, replace=False)
+        out = []
+        for i in ids:
+            ix = self.by_id[i]
+            out.append(self.rng.choice(ix, self.k, replace=len(ix) < self.k))
+        return np.concatenate(out)
+
+
+# -- training ---------------------------------------------------------------------------------------------
+class Progress:
+    """A one-line progress bar on a stream (stderr by default), redrawn at most 4 times a second."""
+
+    def __init__(self, total: int, stream=None, width: int = 30):
+        self.total, self.stream, self.width = total, stream or sys.stderr, width
+        self.start = time.monotonic()
+        self._last = 0.0
+
+    def update(self, done: int, text: str = '') -> None:
+        now = time.monotonic()
+        if done < self.total and now - self._last < 0.25:
+            return
+        self._last = now
+        frac = done / max(self.total, 1)
+        el = now - self.start
+        eta = el / frac - el if frac > 0 else 0.0
+        bar = '#' * int(frac * self.width)
+        self.stream.write(f'\r[{bar:<{self.width}}] {done}/{self.total} {el:5.0f}s eta {eta:4.0f}s {text}')
+        if done >= self.total:
+            self.stream.write('\n')
+        self.stream.flush()
+
+
+def make_model_and_head(num_ids: int, cfg: TrainConfig):
+    model = build_cnn_model()
+    head = CosineSoftmax(num_ids, 128, cfg.softmax_scale) if cfg.softmax_weight > 0 else None
+    return model, head
+
+
+def loss_on_batch(model, head, x, y, cfg: TrainConfig):
+    """(total, triplet, softmax) losses of one batch (tensors)."""
+    emb = model(x)
+    tri = batch_hard_triplet(emb, y, cfg.margin)
+    ce = head.loss(emb, y) if head is not None else emb.sum() * 0.0
+    return cfg.triplet_weight * tri + cfg.softmax_weight * ce, tri, ce
+
+
+def lr_at(step: int, cfg: TrainConfig) -> float:
+    if step < cfg.warmup:
+        return cfg.lr * (step + 1) / cfg.warmup
+    t = (step - cfg.warmup) / max(1, cfg.steps - cfg.warmup)
+    return cfg.lr * (0.05 + 0.95 * 0.5 * (1 + np.cos(np.pi * t)))
+
+
+def train(crops: np.ndarray, labels: np.ndarray, cfg: TrainConfig,
+          on_step: Optional[Callable[[int, Dict[str, float]], None]] = None):
+    """Train on context-padded crops (N, H, W, 3) uint8 with labels 0..C-1. Returns (model, history)."""
+    import torch
+    torch.set_num_threads(cfg.threads)
+    torch.manual_seed(cfg.seed)
+    rng = np.random.default_rng(cfg.seed)
+    labels = np.asarray(labels, np.int64)
+    model, head = make_model_and_head(int(labels.max()) + 1, cfg)
+    params = list(model.parameters()) + ([head.weight] if head is not None else [])
+    opt = torch.optim.Adam(params, lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sampler = PKSampler(labels, cfg.ids_per_batch, cfg.crops_per_id, rng)
+    history: List[Dict[str, float]] = []
+    model.train()
+    t0 = time.monotonic()
+    for step in range(cfg.steps):
+        idx = sampler.batch()
+        x = to_tensor(np.stack([augment(crops[i], rng, cfg.context) for i in idx]))
+        y = torch.from_numpy(labels[idx])
+        for g in opt.param_groups:
+            g['lr'] = lr_at(step, cfg)
+        loss, tri, ce = loss_on_batch(model, head, x, y, cfg)
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+        rec = {'step': step + 1, 'loss': float(loss), 'triplet': float(tri), 'softmax': float(ce),
+               'lr': opt.param_groups[0]['lr'], 'elapsed_s': time.monotonic() - t0}
+        history.append(rec)
+        if on_step:
+            on_step(step + 1, rec)
+    model.eval()
+    return model, history
+
+
+def save_weights(model, path: str, fp16: bool = True, meta: Optional[dict] = None) -> None:
+    """{'state_dict': ..., 'meta': ...}; floating tensors as fp16 when fp16 (CnnEmbedder casts back)."""
+    import torch
+    state = {k: (v.half() if fp16 and v.is_floating_point() else v).clone() for k, v in model.state_dict().items()}
+    torch.save({'state_dict': state, 'meta': meta or {}}, path)
+
+
+def write_log(history: List[Dict[str, float]], path: str, header: dict) -> None:
+    with open(path, 'w') as f:
+        f.write('# ' + json.dumps(header, sort_keys=True) + '\n')
+        f.write('step\tloss\ttriplet\tsoftmax\tlr\telapsed_s\n')
+        for r in history:
+            f.write(f"{r['step']}\t{r['loss']:.5f}\t{r['triplet']:.5f}\t{r['softmax']:.5f}\t{r['lr']:.6f}\t"
+                    f"{r['elapsed_s']:.1f}\n")
+
+
+def plot_losses(history: List[Dict[str, float]], path: str, title: str = 're-ID training') -> None:
+    import matplotlib
+    matplotlib.use('Agg')
+    import matplotlib.pyplot as plt
+    steps = np.array([r['step'] for r in history])
+    fig, ax = plt.subplots(figsize=(7, 4))
+    for key in ('loss', 'triplet', 'softmax'):
+        v = np.array([r[key] for r in history])
+        k = max(1, len(v) // 30)
+        smooth = np.convolve(v, np.ones(k) / k, mode='valid')
+        ax.plot(steps, v, alpha=0.25)
+        ax.plot(steps[k - 1:], smooth, label=f'{key} (mean of {k})', color=ax.lines[-1].get_color())
+    ax.set_xlabel('step')
+    ax.set_ylabel('loss')
+    ax.set_title(title)
+    ax.legend()
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def config_dict(cfg: TrainConfig) -> dict:
+    return asdict(cfg)
+
+
+# -- command line -----------------------------------------------------------------------------------------
+def main(argv=None) -> int:
+    import argparse
+    import os
+
+    from map_tracking.reid.data import (TRAIN_SEQUENCES, CropConfig, default_data_root, default_weights_path,
+                                        load_crops)
+    d = TrainConfig()
+    p = argparse.ArgumentParser(prog='train_reid', description=(
+        'Train the DeepSORT-style re-ID CNN (CnnEmbedder) on identity crops of the train MOT sequences. '
+        'Writes the weights, a training log (.log.tsv) and a loss curve (.loss.png) next to --out.'))
+    p.add_argument('--data', default=default_data_root(), help='data root holding mot/ (default %(default)s)')
+    p.add_argument('--sequences', nargs='+', default=list(TRAIN_SEQUENCES), help='train sequences')
+    p.add_argument('--out', default=default_weights_path(), help='weights file (default %(default)s)')
+    p.add_argument('--steps', type=int, default=d.steps)
+    p.add_argument('--ids-per-batch', type=int, default=d.ids_per_batch)
+    p.add_argument('--crops-per-id', type=int, default=d.crops_per_id)
+    p.add_argument('--lr', type=float, default=d.lr)
+    p.add_argument('--margin', type=float, default=d.margin)
+    p.add_argument('--softmax-weight', type=float, default=d.softmax_weight, help='0: triplet loss only')
+    p.add_argument('--triplet-weight', type=float, default=d.triplet_weight, help='0: cosine-softmax only')
+    p.add_argument('--max-per-identity', type=int, default=0, help='crops per identity (0: all)')
+    p.add_argument('--seed', type=int, default=d.seed)
+    p.add_argument('--threads', type=int, default=d.threads, help='torch CPU threads (default %(default)s)')
+    p.add_argument('--fp32', action='store_true', help='store fp32 weights (default fp16)')
+    a = p.parse_args(argv)
+    cfg = TrainConfig(steps=a.steps, ids_per_batch=a.ids_per_batch, crops_per_id=a.crops_per_id, lr=a.lr,
+                      margin=a.margin, softmax_weight=a.softmax_weight, triplet_weight=a.triplet_weight,
+                      seed=a.seed, threads=a.threads)
+    mot = os.path.join(a.data, 'mot')
+    from map_tracking.reid.data import HELDOUT_SEQUENCES
+    bad = sorted(set(a.sequences) & set(HELDOUT_SEQUENCES))
+    if bad:
+        p.error(f'{", ".join(bad)} are held-out sequences: never train on them')
+    h, w = CNN_INPUT_SIZE[1], CNN_INPUT_SIZE[0]
+    s = 1 + 2 * cfg.context
+    crop_cfg = CropConfig(size=(int(round(h * s)), int(round(w * s))), context=cfg.context,
+                          max_per_identity=a.max_per_identity)
+    t0 = time.monotonic()
+    try:
+        data = load_crops(mot, a.sequences, crop_cfg)
+    except (FileNotFoundError, ValueError) as e:
+        print(f'train_reid: {e}', file=sys.stderr)
+        return 2
+    print(f'train_reid: {len(data)} crops of {data.num_ids} identities from {", ".join(a.sequences)} '
+          f'({time.monotonic() - t0:.1f} s)', file=sys.stderr)
+    bar = Progress(cfg.steps)
+    model, hist = train(data.crops, data.labels, cfg,
+                        on_step=lambda s, r: bar.update(s, f"loss {r['loss']:.3f} (tri {r['triplet']:.3f} "
+                                                            f"ce {r['softmax']:.3f})"))
+    out_dir = os.path.dirname(os.path.abspath(a.out))
+    os.makedirs(out_dir, exist_ok=True)
+    stem = a.out[:-3] if a.out.endswith('.pt') else a.out
+    meta = {'config': config_dict(cfg), 'sequences': list(a.sequences), 'crops': len(data),
+            'identities': data.num_ids, 'max_per_identity': a.max_per_identity,
+            'command': 'train_reid ' + ' '.join(argv if argv is not None else sys.argv[1:]),
+            'train_seconds': round(hist[-1]['elapsed_s'], 1) if hist else 0.0}
+    save_weights(model, a.out, fp16=not a.fp32, meta=meta)
+    write_log(hist, stem + '.log.tsv', meta)
+    plot_losses(hist, stem + '.loss.png', f're-ID CNN: {data.num_ids} identities, {len(data)} crops')
+    first = np.mean([r['loss'] for r in hist[:10]]) if hist else float('nan')
+    last = np.mean([r['loss'] for r in hist[-10:]]) if hist else float('nan')
+    print(f'train_reid: loss {first:.3f} -> {last:.3f} (mean of first / last 10 steps) in '
+          f'{meta["train_seconds"]} s; wrote {a.out} ({os.path.getsize(a.out) / 1e6:.1f} MB), '
+          f'{stem}.log.tsv, {stem}.loss.png')
+    return 0

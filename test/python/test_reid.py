@@ -1,0 +1,230 @@
+"""Re-identification: crop cutting, losses, one training step, rank-1/mAP, the weights file."""
+import os
+
+import cv2
+import numpy as np
+import pytest
+
+from map_tracking.detection.embedding import CNN_DIM, CnnEmbedder, build_cnn_model
+from map_tracking.reid.data import (HELDOUT_SEQUENCES, TRAIN_SEQUENCES, CropConfig, cut_crop, default_data_root,
+                                    load_crops, read_gt)
+from map_tracking.reid.evaluate import (SplitConfig, evaluate_embedder, format_table, query_gallery_split,
+                                        rank1_map)
+
+torch = pytest.importorskip('torch')
+torch.set_num_threads(1)
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+COMMITTED_WEIGHTS = os.path.join(REPO, 'models', 'reid_mot.pt')
+COLOURS = {1: (255, 0, 0), 2: (0, 255, 0), 3: (0, 0, 255), 4: (255, 255, 0)}
+
+
+# -- data ------------------------------------------------------------------------------------------------
+def fake_mot(root, mot16=True):
+    """A 3-frame sequence: ids 1, 2 in every frame; id 3 once (dropped: < 2 crops); id 4 filtered out."""
+    seq = root / 'FAKE'
+    (seq / 'img1').mkdir(parents=True)
+    (seq / 'gt').mkdir()
+    boxes = {1: (11, 21, 20, 40), 2: (51, 11, 16, 48), 3: (81, 31, 10, 40), 4: (31, 61, 12, 36)}
+    lines = []
+    for f in (1, 2, 3):
+        img = np.full((120, 100, 3), 128, np.uint8)
+        for pid, (x, y, w, h) in boxes.items():
+            img[y - 1:y - 1 + h, x - 1:x - 1 + w] = COLOURS[pid]
+        cv2.imwrite(str(seq / 'img1' / ('%06d.jpg' % f)), cv2.cvtColor(img, cv2.COLOR_RGB2BGR),
+                    [cv2.IMWRITE_JPEG_QUALITY, 100])
+        for pid, (x, y, w, h) in boxes.items():
+            if pid == 3 and f != 2:
+                continue
+            conf, cls, vis = 1, 1, 1.0
+            if pid == 4:   # ignored box (conf 0) in frame 1, occluded in frame 2, a static person in frame 3
+                conf, vis, cls = (0, 1.0, 1) if f == 1 else (1, 0.2, 1) if f == 2 else (1, 1.0, 7)
+            tail = f'{cls},{vis}' if mot16 else '-1,-1,-1'
+            if not mot16 and pid == 4:   # MOT15 layout: no class/visibility, ignored by conf 0 only
+                conf = 0
+            lines.append(f'{f},{pid},{x},{y},{w},{h},{conf},{tail}')
+    (seq / 'gt' / 'gt.txt').write_text('\n'.join(lines) + '\n')
+    return seq
+
+
+@pytest.mark.parametrize('mot16', [True, False])
+def test_crops_are_cut_from_gt_with_filtering(tmp_path, mot16):
+    fake_mot(tmp_path, mot16)
+    cs = load_crops(str(tmp_path), ['FAKE'], CropConfig(size=(32, 16), min_height=30))
+    assert cs.names == ['FAKE:1', 'FAKE:2']          # 3 has one crop, 4 is filtered in every frame
+    assert len(cs) == 6 and cs.crops.shape == (6, 32, 16, 3) and cs.crops.dtype == np.uint8
+    assert list(cs.frames) == [1, 1, 2, 2, 3, 3]
+    for c, lab in zip(cs.crops, cs.labels):
+        colour = COLOURS[int(cs.names[lab].split(':')[1])]
+        assert np.abs(c[4:-4, 3:-3].astype(int) - colour).max() < 30   # the box content, in RGB
+
+
+def test_min_height_and_visibility_filter(tmp_path):
+    seq = fake_mot(tmp_path)
+    gt = read_gt(str(seq / 'gt' / 'gt.txt'), CropConfig(min_height=45))
+    assert set(gt[:, 1]) == {2}
+    gt = read_gt(str(seq / 'gt' / 'gt.txt'), CropConfig(min_height=0, min_visibility=0.1))
+    assert 4 in set(gt[gt[:, 0] == 2, 1]) and 4 not in set(gt[gt[:, 0] != 2, 1])
+
+
+def test_missing_sequence_and_bad_gt_give_clear_errors(tmp_path):
+    with pytest.raises(FileNotFoundError, match='sequence folder not found'):
+        load_crops(str(tmp_path), ['NOPE'])
+    (tmp_path / 'gt.txt').write_text('1,2,3\n')
+    with pytest.raises(ValueError, match='>= 7 comma-separated columns'):
+        read_gt(str(tmp_path / 'gt.txt'), CropConfig())
+
+
+def test_cut_crop_replicates_edges_outside_the_image_and_adds_context():
+    img = np.zeros((50, 40, 3), np.uint8)
+    img[:, :20] = 200
+    c = cut_crop(img, (-10, 0, 20, 50), (50, 20))       # half outside on the left: replicated 200s
+    assert c.shape == (50, 20, 3) and np.all(c[:, :8] == 200)
+    c = cut_crop(img, (15, 10, 10, 20), (40, 20), context=0.5)   # 20 x 40 px window around the box
+    assert c.shape == (40, 20, 3) and c[:, 1].min() == 200 and c[:, -2].max() == 0
+
+
+# -- losses and training ---------------------------------------------------------------------------------
+def test_batch_hard_triplet_known_value():
+    from map_tracking.reid.train import batch_hard_triplet
+    e = torch.tensor([[1.0, 0.0], [0.0, 1.0], [1.0, 0.0], [0.6, 0.8]])
+    y = torch.tensor([0, 0, 1, 1])
+    # d(0,1) = d(2,3)... anchor 0: pos d=sqrt2, closest neg d(0,2)=0 -> sqrt2 + m; computed for all four.
+    d = torch.cdist(e, e)
+    expect = []
+    for a in range(4):
+        pos = [d[a, j] for j in range(4) if j != a and y[j] == y[a]]
+        neg = [d[a, j] for j in range(4) if y[j] != y[a]]
+        expect.append(max(0.0, float(max(pos) - min(neg)) + 0.3))
+    assert float(batch_hard_triplet(e, y, 0.3)) == pytest.approx(np.mean(expect), abs=1e-5)
+    # Well-separated classes give zero loss.
+    e2 = torch.tensor([[1.0, 0.0], [1.0, 0.0], [0.0, 1.0], [0.0, 1.0]])
+    assert float(batch_hard_triplet(e2, y, 0.3)) == pytest.approx(0.0, abs=1e-5)
+
+
+def test_cosine_softmax_prefers_the_right_class():
+    from map_tracking.reid.train import CosineSoftmax
+    head = CosineSoftmax(2, 2, 16.0)
+    with torch.no_grad():
+        head.weight.copy_(torch.tensor([[1.0, 0.0], [0.0, 1.0]]))
+    e = torch.tensor([[1.0, 0.0], [0.0, 1.0]])
+    assert float(head.loss(e, torch.tensor([0, 1]))) < 1e-3 < float(head.loss(e, torch.tensor([1, 0])))
+
+
+def test_augment_gives_cnn_sized_crops_and_is_seeded():
+    from map_tracking.reid.train import augment
+    crop = np.random.default_rng(1).integers(0, 256, (144, 72, 3), dtype=np.uint8)
+    a = augment(crop, np.random.default_rng(5), 0.125)
+    b = augment(crop, np.random.default_rng(5), 0.125)
+    assert a.shape == (128, 64, 3) and a.dtype == np.uint8 and np.array_equal(a, b)
+    assert not np.array_equal(a, augment(crop, np.random.default_rng(6), 0.125))
+
+
+def test_one_training_step_lowers_the_loss_on_a_fixed_batch():
+    from map_tracking.reid.train import TrainConfig, loss_on_batch, make_model_and_head, to_tensor
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    cfg = TrainConfig()
+    model, head = make_model_and_head(4, cfg)
+    crops = np.stack([np.clip(rng.normal(60 * (i % 4), 25, (128, 64, 3)), 0, 255).astype(np.uint8)
+                      for i in range(8)])
+    x, y = to_tensor(crops), torch.tensor([0, 1, 2, 3, 0, 1, 2, 3])
+    opt = torch.optim.Adam(list(model.parameters()) + [head.weight], lr=1e-3)
+    model.train()
+    before = float(loss_on_batch(model, head, x, y, cfg)[0])
+    for _ in range(2):
+        loss = loss_on_batch(model, head, x, y, cfg)[0]
+        opt.zero_grad()
+        loss.backward()
+        opt.step()
+    after = float(loss_on_batch(model, head, x, y, cfg)[0])
+    assert after < before
+
+
+def test_train_runs_and_writes_a_loadable_fp16_weights_file(tmp_path):
+    from map_tracking.reid.train import TrainConfig, plot_losses, save_weights, train, write_log
+    rng = np.random.default_rng(0)
+    crops = rng.integers(0, 256, (12, 144, 72, 3), dtype=np.uint8)
+    labels = np.repeat(np.arange(4), 3)
+    model, hist = train(crops, labels, TrainConfig(steps=2, ids_per_batch=3, crops_per_id=2, warmup=1))
+    assert [h['step'] for h in hist] == [1, 2] and all(np.isfinite(h['loss']) for h in hist)
+    path = str(tmp_path / 'w.pt')
+    save_weights(model, path, fp16=True, meta={'x': 1})
+    assert os.path.getsize(path) < 6e6
+    write_log(hist, str(tmp_path / 'w.log.tsv'), {'x': 1})
+    plot_losses(hist, str(tmp_path / 'w.png'))
+    assert (tmp_path / 'w.png').stat().st_size > 1000
+    assert len((tmp_path / 'w.log.tsv').read_text().splitlines()) == 4
+    emb = CnnEmbedder(path)
+    out = emb.embed([crops[0, 8:-8, 4:-4], crops[1]])
+    assert out.shape == (2, CNN_DIM) and np.allclose(np.linalg.norm(out, axis=1), 1, atol=1e-5)
+    from map_tracking.reid.train import to_tensor
+    with torch.no_grad():   # fp16 storage keeps the embedding close to the fp32 network's
+        ref = model(to_tensor(cv2.resize(crops[1], (64, 128), interpolation=cv2.INTER_LINEAR)[None])).numpy()
+    assert np.abs(out[1] - ref[0]).max() < 2e-2
+
+
+# -- metrics ---------------------------------------------------------------------------------------------
+def test_rank1_and_map_on_a_hand_made_distance_matrix():
+    q = np.array([0, 1, 2])
+    g = np.array([0, 1, 0, 1])
+    dist = np.array([[0.1, 0.2, 0.3, 0.4],    # ranks: 0,1,0,1 -> hits at 1, 3: AP = (1/1 + 2/3) / 2
+                     [0.1, 0.5, 0.2, 0.3],    # ranks: 0,0,1,1 -> hits at 3, 4: AP = (1/3 + 2/4) / 2, miss
+                     [0.1, 0.1, 0.1, 0.1]])   # identity 2 is not in the gallery: not counted
+    m = rank1_map(dist, q, g)
+    assert m['queries'] == 2 and m['rank1'] == pytest.approx(0.5)
+    assert m['mAP'] == pytest.approx(((1 + 2 / 3) / 2 + (1 / 3 + 2 / 4) / 2) / 2)
+    # Excluding query 1's two nearest (same-frame) entries makes it a hit with AP 1.
+    ex = np.zeros_like(dist, bool)
+    ex[1, [0, 2]] = True
+    m = rank1_map(dist, q, g, ex)
+    assert m['rank1'] == pytest.approx(1.0) and m['mAP'] == pytest.approx(((1 + 2 / 3) / 2 + 1) / 2)
+    with pytest.raises(ValueError, match='does not match'):
+        rank1_map(dist[:, :2], q, g)
+
+
+def test_query_gallery_split_by_frames():
+    labels = np.array([0] * 10 + [1] * 5)
+    frames = np.array(list(range(10, 0, -1)) + [1, 2, 3, 4, 5])
+    qi, gi = query_gallery_split(labels, frames, SplitConfig(0.4, 0.4, 0))
+    assert sorted(frames[qi[labels[qi] == 0]]) == [1, 2, 3, 4]
+    assert sorted(frames[gi[labels[gi] == 0]]) == [7, 8, 9, 10]
+    assert sorted(frames[qi[labels[qi] == 1]]) == [1, 2] and sorted(frames[gi[labels[gi] == 1]]) == [4, 5]
+    with pytest.raises(ValueError):
+        query_gallery_split(labels, frames, SplitConfig(0.7, 0.4))
+
+
+def test_evaluate_embedder_separates_two_coloured_identities(tmp_path):
+    from map_tracking.detection.embedding import HistogramEmbedder
+    from map_tracking.reid.data import CropSet
+    rng = np.random.default_rng(0)
+    crops = np.stack([np.clip(rng.normal(COLOURS[1 + i % 2], 10, (64, 32, 3)), 0, 255).astype(np.uint8)
+                      for i in range(12)])
+    cs = CropSet(crops, np.arange(12) % 2, np.arange(12) // 2, np.full(12, 'S'), ['S:1', 'S:2'])
+    m = evaluate_embedder(HistogramEmbedder(), cs, SplitConfig())
+    assert m['rank1'] == 1.0 and m['mAP'] == 1.0 and m['identities'] == 2
+    assert 'histogram' in format_table([('S', 'histogram', m)])
+
+
+# -- shipped weights and real data -----------------------------------------------------------------------
+def test_committed_weights_load_into_cnn_embedder():
+    if not os.path.isfile(COMMITTED_WEIGHTS):
+        pytest.skip(f'no committed re-ID weights at {COMMITTED_WEIGHTS} (train them with train_reid)')
+    assert os.path.getsize(COMMITTED_WEIGHTS) < 8e6
+    emb = CnnEmbedder(COMMITTED_WEIGHTS)
+    rng = np.random.default_rng(0)
+    out = emb.embed([rng.integers(0, 256, (90, 40, 3), dtype=np.uint8) for _ in range(3)])
+    assert out.shape == (3, CNN_DIM) and out.dtype == np.float32
+    assert np.allclose(np.linalg.norm(out, axis=1), 1, atol=1e-5)
+    meta = torch.load(COMMITTED_WEIGHTS, map_location='cpu').get('meta', {})
+    assert not set(meta.get('sequences', [])) & set(HELDOUT_SEQUENCES)   # never trained on held-out data
+
+
+def test_real_train_sequence_crops():
+    mot = os.path.join(default_data_root(), 'mot')
+    if not os.path.isdir(os.path.join(mot, 'TUD-Campus')):
+        pytest.skip(f'MOT data not found under {mot} (set MAP_TRACKING_DATA)')
+    cs = load_crops(mot, ['TUD-Campus'], CropConfig(max_per_identity=3))
+    assert cs.num_ids == 8 and len(cs) == 24 and cs.crops.shape[1:] == (128, 64, 3)
+    assert all(n.startswith('TUD-Campus:') for n in cs.names)
+    assert set(TRAIN_SEQUENCES).isdisjoint(HELDOUT_SEQUENCES)
