@@ -202,7 +202,8 @@ void MapTransformer::transformable(const DetectionsConstPtr& msg)
   ++counters_.messages_published;
   // An empty message is still published: it tells the tracker that this camera saw nothing then.
   publisher_.publish(out);
-  if (detection_markers_publisher_.getNumSubscribers() > 0)
+  // rviz flags a sphere list without points as an error; the last spheres expire by their lifetime.
+  if (!out.detections.empty() && detection_markers_publisher_.getNumSubscribers() > 0)
   {
     visualization_msgs::MarkerArray markers;
     markers.markers.push_back(detectionsMarker(out));
