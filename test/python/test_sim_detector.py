@@ -121,3 +121,18 @@ def test_bad_configuration_names_the_key():
     with pytest.raises(ConfigError, match='min_visible_fraction'):
         config_from_params({'min_visible_fraction': 'high'})
     assert config_from_params({'seed': 3, 'max_range': 6}).max_range == 6.0
+
+
+def test_debug_image_draws_each_box_in_its_colour():
+    import numpy as np
+    from map_tracking.sim.sim_detector import SimDetection, annotate
+    color = np.zeros((60, 80, 3), np.uint8)
+    person = SimDetection('person', 0, 0.9, np.array([10.0, 10.0, 30.0, 50.0]), np.array([0.0, 0.0, 3.0]),
+                          np.eye(3), None, gt_id=1)
+    ghost = SimDetection('person', 0, 0.4, np.array([50.0, 20.0, 70.0, 40.0]), np.array([0.0, 0.0, 5.0]),
+                         np.eye(3), None, gt_id=None)
+    out = annotate(color, [person, ghost])
+    assert out.shape == color.shape and not color.any(), 'the input frame must stay untouched'
+    assert tuple(out[30, 10]) == (0, 200, 0), 'a detection of a person is boxed in green'
+    assert tuple(out[30, 70]) == (220, 0, 0), 'a false positive is boxed in red'
+    assert not out[30, 40].any(), 'nothing drawn between the boxes'

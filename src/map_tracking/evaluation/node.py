@@ -141,15 +141,21 @@ class MotEvaluatorNode:
             result = self.eval.result()
             try:
                 os.makedirs(self.output_dir, exist_ok=True)
-                with open(os.path.join(self.output_dir, 'metrics.txt'), 'w') as f:
-                    f.write(text + '\n')
                 summary = {k: (float(v) if isinstance(v, float) else int(v)) for k, v in result.summary().items()}
                 summary['rates_hz_sim'] = {t: m[0].rate for t, m in self.rates.items()}
                 summary['rates_hz_wall'] = {t: m[1].rate for t, m in self.rates.items()}
-                with open(os.path.join(self.output_dir, 'metrics.json'), 'w') as f:
-                    json.dump(summary, f, indent=1, default=str)
+                # Each file appears whole (written aside, then renamed), the plot first and metrics.json
+                # last: a reader that sees a fresh metrics.json finds the other two complete.
                 png = os.path.join(self.output_dir, 'trajectories.png')
-                backend = plot_trajectories(png, self.eval.gt_paths, self.eval.track_paths)
+                backend = plot_trajectories(png[:-len('.png')] + '.part.png', self.eval.gt_paths,
+                                            self.eval.track_paths)
+                os.replace(png[:-len('.png')] + '.part.png', png)
+                for name, write in (('metrics.txt', lambda f: f.write(text + '\n')),
+                                    ('metrics.json', lambda f: json.dump(summary, f, indent=1, default=str))):
+                    path = os.path.join(self.output_dir, name)
+                    with open(path + '.part', 'w') as f:
+                        write(f)
+                    os.replace(path + '.part', path)
                 text += f'\nWrote {self.output_dir}/metrics.txt, metrics.json and trajectories.png ({backend})'
             except (OSError, ValueError) as e:
                 text += f'\nCould not write the results to {self.output_dir}: {e}'

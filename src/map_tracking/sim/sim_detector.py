@@ -268,3 +268,16 @@ def config_from_params(params: dict) -> SimDetectorConfig:
     config = SimDetectorConfig(**kwargs)
     config.validate()
     return config
+
+
+def annotate(color: np.ndarray, detections: List[SimDetection]) -> np.ndarray:
+    """RGB debug image of a frame: a box per simulated detection (green: a person, red: a false positive)."""
+    import cv2  # only for the debug image, which is built while someone watches
+    out = np.ascontiguousarray(color).copy()
+    for d in detections:
+        x1, y1, x2, y2 = (int(round(float(v))) for v in d.box)
+        colour = (0, 200, 0) if d.gt_id is not None else (220, 0, 0)
+        cv2.rectangle(out, (x1, y1), (x2, y2), colour, 2)
+        cv2.putText(out, f'SIM {d.label} {d.score:.2f} {float(d.position[2]):.1f}m', (x1, max(y1 - 4, 10)),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.45, colour, 1, cv2.LINE_AA)
+    return out

@@ -6,7 +6,9 @@ the camera gate, exactly like the real detector) and ``<camera>/ground_truth_vie
 stamp (the simulator gives a frame's images and its ground truth the same stamp), and publishes
 ``~detections`` (map_tracking/Detections: the frame's stamp and colour optical frame, camera, detector =
 node name), one message per frame, as the real detector does. The images themselves are not looked at:
-the detections come from the ground truth (see map_tracking.sim.sim_detector).
+the detections come from the ground truth (see map_tracking.sim.sim_detector), except for
+``~<camera>/debug_image`` (rgb8, the frame with the simulated boxes), built only while someone subscribes
+(rviz).
 """
 import collections
 import sys
@@ -15,10 +17,13 @@ import threading
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from geometry_msgs.msg import Point, Quaternion
+from sensor_msgs.msg import Image
 
 from map_tracking.msg import Detection, Detections, GroundTruthView, RGBDFrame
 
-from .sim_detector import ConfigError, SimDetector, SimDetectorConfig, config_from_params
+from map_tracking.detection.pipeline import image_from_buffer
+
+from .sim_detector import ConfigError, SimDetector, SimDetectorConfig, annotate, config_from_params
 
 THROTTLE_S = 5.0
 NODE_KEYS = ('cameras', 'queue_size', 'stamp_tolerance', 'diagnostics_period')
@@ -90,6 +95,7 @@ class SimDetectorNode:
                                         'detections_published', 'false_positives', 'frames_unknown_camera')}
         rospy.logwarn('%s: SIMULATED detector: detections come from ground truth, not from images', self.name)
         self.pub = rospy.Publisher('~detections', Detections, queue_size=10)
+        self.debug_pubs = {c: rospy.Publisher(f'~{c}/debug_image', Image, queue_size=1) for c in cameras}
         self.diag_pub = rospy.Publisher('/diagnostics', DiagnosticArray, queue_size=1)
         self.view_subs = [rospy.Subscriber(f'{c}/ground_truth_view', GroundTruthView, self._on_view, queue_size=10)
                           for c in cameras]
@@ -135,10 +141,26 @@ class SimDetectorNode:
                 m.embedding = [float(v) for v in d.embedding]
             out.detections.append(m)
         self.pub.publish(out)
+        debug = self.debug_pubs.get(frame.camera)
+        if debug is not None and debug.get_num_connections() > 0:
+            self._publish_debug(debug, frame, dets)
         with self.lock:
             self.counters['frames_published'] += 1
             self.counters['detections_published'] += len(dets)
             self.counters['false_positives'] += sum(1 for d in dets if d.gt_id is None)
+
+    @staticmethod
+    def _publish_debug(pub, frame: RGBDFrame, dets) -> None:
+        c = frame.color
+        try:
+            color = image_from_buffer(c.encoding, c.height, c.width, c.step, c.data, bool(c.is_bigendian))
+        except ValueError as e:
+            rospy.logwarn_throttle_identical(THROTTLE_S, f'{rospy.get_name()}: no debug image of camera '
+                                                         f'{frame.camera!r}: {e}')
+            return
+        image = annotate(color, dets)
+        pub.publish(Image(header=frame.header, height=image.shape[0], width=image.shape[1], encoding='rgb8',
+                          is_bigendian=0, step=image.shape[1] * 3, data=image.tobytes()))
 
     def _publish_diagnostics(self, _event=None) -> None:
         with self.lock:
