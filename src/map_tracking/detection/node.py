@@ -22,6 +22,7 @@ from geometry_msgs.msg import Point, Quaternion
 from sensor_msgs.msg import Image
 
 from map_tracking.msg import Detection, Detections, Keypoint, RGBDFrame
+from map_tracking.rosnode import run_node
 
 from .lift import DEPTH_ENCODINGS
 from .pipeline import (COLOR_ENCODINGS, PARAM_KEYS, ConfigError, DetectionPipeline, FrameInput, FrameResult,
@@ -298,14 +299,7 @@ class DetectorNode:
 
 
 def main(argv=None) -> int:
-    rospy.init_node('detector', argv=argv)
-    try:
-        DetectorNode()
-    except (ConfigError, ValueError, FileNotFoundError, ImportError) as e:
-        rospy.logfatal(f'{rospy.get_name()}: {e}')
-        return 1
-    rospy.spin()
-    return 0
+    return run_node('detector', DetectorNode, (ConfigError, ValueError, FileNotFoundError, ImportError), argv)
 
 
 if __name__ == '__main__':

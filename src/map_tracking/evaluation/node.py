@@ -17,6 +17,7 @@ import rospy
 from std_msgs.msg import String
 
 from map_tracking.msg import Tracks
+from map_tracking.rosnode import run_node
 
 from .online import OnlineEvalConfig, OnlineEvaluation, RateMeter, format_report, plot_trajectories
 
@@ -163,14 +164,7 @@ class MotEvaluatorNode:
 
 
 def main(argv=None) -> int:
-    rospy.init_node('mot_evaluator', argv=argv)
-    try:
-        MotEvaluatorNode()
-    except ValueError as e:
-        rospy.logfatal(f'{rospy.get_name()}: {e}')
-        return 1
-    rospy.spin()
-    return 0
+    return run_node('mot_evaluator', MotEvaluatorNode, (ValueError,), argv)
 
 
 if __name__ == '__main__':

@@ -20,6 +20,7 @@ from geometry_msgs.msg import Point, Quaternion
 from sensor_msgs.msg import Image
 
 from map_tracking.msg import Detection, Detections, GroundTruthView, RGBDFrame
+from map_tracking.rosnode import run_node
 
 from map_tracking.detection.pipeline import image_from_buffer
 
@@ -175,14 +176,7 @@ class SimDetectorNode:
 
 
 def main(argv=None) -> int:
-    rospy.init_node('sim_detector', argv=argv)
-    try:
-        SimDetectorNode()
-    except (ConfigError, ValueError) as e:
-        rospy.logfatal(f'{rospy.get_name()}: {e}')
-        return 1
-    rospy.spin()
-    return 0
+    return run_node('sim_detector', SimDetectorNode, (ConfigError, ValueError), argv)
 
 
 if __name__ == '__main__':
