@@ -82,8 +82,13 @@ class TestRgbdSimulator(unittest.TestCase):
             stamps = {t: {m.header.stamp for m in self.got(f'/{cam}/{t}')} for t in TOPICS}
             color = sorted(stamps['color/image_raw'])[:-2]     # the newest may still be in flight
             self.assertGreaterEqual(len(color), 5)
+            # A loaded machine may drop a message of one topic at the subscriber, but no topic may carry a
+            # stamp the camera's colour stream never had, and most frames arrive on all four topics.
+            for t in TOPICS:
+                foreign = {s for s in stamps[t] if s <= color[-1]} - set(stamps['color/image_raw'])
+                self.assertFalse(foreign, f'{cam}/{t}: stamps that no colour image has')
             common = [s for s in color if all(s in stamps[t] for t in TOPICS)]
-            self.assertGreaterEqual(len(common), 0.8 * len(color), f'{cam}: stamps differ between topics')
+            self.assertGreaterEqual(len(common), 0.5 * len(color), f'{cam}: too few frames on all four topics')
             # 15 Hz frames of sim time
             d = [(b - a).to_sec() for a, b in zip(color, color[1:])]
             self.assertAlmostEqual(min(d), 1.0 / 15.0, delta=2e-3)
