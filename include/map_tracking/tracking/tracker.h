@@ -49,6 +49,7 @@
 #include <vector>
 
 #include <map_tracking/tracking/detection.h>
+#include <map_tracking/tracking/kalman_filter.h>
 #include <map_tracking/tracking/track.h>
 
 namespace map_tracking
@@ -65,11 +66,11 @@ enum class SecondStageMetric : uint8_t
 /// All parameters, physical units. Defaults suit people seen at ~15 Hz, in metres.
 struct TrackerConfig
 {
-  // Motion model.
-  double accel_noise_xy = 1.5;           ///< m/s^2, white acceleration in x, y (KalmanFilterConfig)
-  double accel_noise_z = 0.3;            ///< m/s^2, in z
-  double initial_velocity_std_xy = 1.0;  ///< m/s, velocity std of a new track, x and y
-  double initial_velocity_std_z = 0.2;   ///< m/s, in z
+  // Motion model (copied into KalmanFilterConfig, whose defaults and documentation these are).
+  double accel_noise_xy = KalmanFilterConfig().accel_noise_xy;                    ///< m/s^2, x and y
+  double accel_noise_z = KalmanFilterConfig().accel_noise_z;                      ///< m/s^2, z
+  double initial_velocity_std_xy = KalmanFilterConfig().initial_velocity_std_xy;  ///< m/s, new track
+  double initial_velocity_std_z = KalmanFilterConfig().initial_velocity_std_z;    ///< m/s, new track
   // Measurement model.
   double measurement_noise_floor = 0.05;  ///< m, the smallest measurement std in any direction
   double unknown_variance = 100.0;        ///< m^2, variance used for a dimension marked -1
