@@ -231,11 +231,15 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/bag_regression.test)
   # rgbd_simulator (issue 5): topics, encodings, frames, equal stamps, tf chain, ground truth, /clock.
   add_rostest(test/rostest/rgbd_simulator.test)
-  # The whole demo pipeline (issue 5): simulator -> gate -> sim_detector -> map_transformer -> tracker
-  # -> mot_evaluator on sim time; tracks near the people, MOTA floor, the evaluator's files.
+  # The whole demo pipeline (issues 5, 6): simulator -> gate -> CNN detector (shipped weights) -> map_transformer
+  # -> tracker -> mot_evaluator on sim time; tracks near the people, MOTA floor, the evaluator's files.
   add_rostest(test/rostest/demo_pipeline.test)
+  # ... with the SIMULATED detector (detector:=sim).
+  add_rostest(test/rostest/demo_pipeline_sim.test)
   # people_costmap (issue 9): scripted Tracks in, costmap and people_cloud checked.
   add_rostest(test/rostest/people_costmap.test)
+  # Reliability (issue 10): bad input, faults and (behind MAP_TRACKING_LOAD_TESTS=1) load, per node.
+  add_rostest(test/rostest/reliability_tracker.test)
 
   # Every launch file parses, its nodes and packages exist and its args have values.
   find_package(roslaunch REQUIRED)

@@ -14,29 +14,34 @@
 #                      crops, embed).
 
 # --- CenterNet ---------------------------------------------------------------------------------------------
-# model: backbone. resdcn18 (BBox-ResNet-18 with deformable upsampling), dla34 (BBox-/Pose-DLA-34) or
-#   mobilenetv2 (light CPU backbone; no official weights, trained in a later issue). Default: resdcn18.
-model: resdcn18
+# model: backbone. mobilenetv2 (light CPU backbone; the package's own person detector), resdcn18
+#   (BBox-ResNet-18 with deformable upsampling) or dla34 (BBox-/Pose-DLA-34), the official configurations.
+#   Default: mobilenetv2 with the shipped weights below.
+model: mobilenetv2
 
 # task: ctdet (boxes, 80 COCO classes for the official weights) or multi_pose (people with 17 COCO keypoints;
 #   gives torso directions). Default: ctdet.
 task: ctdet
 
-# weights: checkpoint file (official layout {'epoch', 'state_dict'} or a plain state_dict). REQUIRED: with no
-#   file the node stops at start-up and says which file is missing and where to get it. Official files come from
-#   the CenterNet model zoo (github.com/xingyizhou/CenterNet, readme/MODEL_ZOO.md): ctdet_coco_resdcn18.pth
+# weights: checkpoint file (official layout {'epoch', 'state_dict'} or a plain state_dict); a relative path is
+#   relative to the map_tracking package folder. REQUIRED: with no file the node stops at start-up and says which
+#   file is missing and where to get it. Default: models/centernet_mobilenetv2_person.pth, the package's own
+#   one-class (person) detector (README, "Our own weights": data, training command, AP). Official files come
+#   from the CenterNet model zoo (github.com/xingyizhou/CenterNet, readme/MODEL_ZOO.md): ctdet_coco_resdcn18.pth
 #   (model resdcn18, task ctdet), ctdet_coco_dla_2x.pth (dla34, ctdet), multi_pose_dla_3x.pth (dla34,
-#   multi_pose). Our own mobilenetv2 weights come in a later issue.
+#   multi_pose). The number of classes and their names come from the file (80 COCO classes for the official
+#   ctdet files, 'person' for ours).
 #   "random": random initialisation (seeded by ~seed) -- for tests and benchmarks ONLY, the detections are
 #   meaningless.
-weights: ""
+weights: models/centernet_mobilenetv2_person.pth
 
 # seed: torch seed of the random initialisation with weights: random. Default: 0.
 seed: 0
 
 # input_size: network input side in pixels (square, multiple of 32); frames are affine-resized into it keeping
-#   their aspect ratio, as the official code does. Default: 512 (the official configurations).
-input_size: 512
+#   their aspect ratio, as the official code does. The official configurations use 512. Default: 384 (the
+#   shipped mobilenetv2 weights: chosen on the train sequences and simulator renders, README).
+input_size: 384
 
 # score_threshold: detections below this score (0..1) are dropped. Default: 0.3.
 score_threshold: 0.3

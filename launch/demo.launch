@@ -1,9 +1,11 @@
 <?xml version="1.0"?>
 <!-- make demo: the embedded default. A simulated robot (front and back RGB-D cameras 0.82 m high) parked
      in a hallway among walking people, on sim time, through the whole pipeline:
-       rgbd_simulator -> camera_gate (front, back -> sim_detector, open at start) -> sim_detector
-       (SIMULATED: detections from ground truth, not images) -> map_transformer -> tracker -> mot_evaluator
-                                                                                        \-> people_costmap
+       rgbd_simulator -> camera_gate (front, back -> bbox_detector, open at start) -> bbox_detector
+       (the package's own CenterNet on the rendered images, re-ID CNN embeddings) -> map_transformer -> tracker
+                                                                         -> mot_evaluator, people_costmap
+     detector:=sim swaps the CNN for the SIMULATED detector (detections from ground truth, not images;
+     node sim_detector), e.g. to test the tracker alone.
      The evaluator is required: after `duration` s of sim time it prints frames, MOTA, MOTP, ID switches,
      fragmentations, IDF1 and the achieved rate of every stage, writes metrics.txt, metrics.json and
      trajectories.png to `output_dir`, and ends the demo.
@@ -25,7 +27,14 @@
   <arg name="sim_overlay" default="$(find map_tracking)/config/demo_simulator.yaml"/>
   <!-- false: the demo goes on after the evaluator has reported (tests read its files meanwhile). -->
   <arg name="evaluator_required" default="true"/>
-  <!-- Simulated detector: length of its appearance embeddings (0 = none: motion-only association). -->
+  <!-- cnn: the CenterNet detector node (bbox_detector, config/detector.yaml + config/demo_detector.yaml);
+       sim: the SIMULATED detector (sim_detector, config/sim_detector.yaml). -->
+  <arg name="detector" default="cnn"/>
+  <arg name="detector_name" value="$(eval 'sim_detector' if detector == 'sim' else 'bbox_detector')"/>
+  <!-- cnn: appearance embedder of the detector (cnn = models/reid_mot.pt, histogram, none = motion only);
+       "" keeps config/demo_detector.yaml's. -->
+  <arg name="embedder" default=""/>
+  <!-- sim: length of the simulated detector's appearance embeddings (0 = none: motion-only association). -->
   <arg name="embedding_dim" default="128"/>
   <!-- true: run people_costmap on the tracks (costmap OccupancyGrid + people_cloud, shown in rviz). -->
   <arg name="people_costmap" default="true"/>
@@ -42,18 +51,23 @@
   </include>
 
   <include file="$(find map_tracking)/launch/camera_gate.launch">
-    <arg name="overlay" value="$(find map_tracking)/config/demo_sim_gate.yaml"/>
+    <arg name="overlay" value="$(find map_tracking)/config/demo_$(arg detector)_gate.yaml"/>
   </include>
 
-  <!-- The node name is the gate's detector name: it reads /sim_detector/rgbd as ~rgbd. -->
-  <node pkg="map_tracking" type="sim_detector" name="sim_detector" output="screen">
+  <!-- The node name is the gate's detector name: it reads /<detector_name>/rgbd as ~rgbd. -->
+  <node if="$(eval detector == 'cnn')" pkg="map_tracking" type="detector" name="bbox_detector" output="screen">
+    <rosparam command="load" file="$(find map_tracking)/config/detector.yaml"/>
+    <rosparam command="load" file="$(find map_tracking)/config/demo_detector.yaml"/>
+    <param if="$(eval embedder != '')" name="embedder" value="$(arg embedder)"/>
+  </node>
+  <node if="$(eval detector == 'sim')" pkg="map_tracking" type="sim_detector" name="sim_detector" output="screen">
     <rosparam command="load" file="$(find map_tracking)/config/sim_detector.yaml"/>
     <param name="seed" value="$(arg seed)"/>
     <param name="embedding_dim" value="$(arg embedding_dim)"/>
   </node>
 
   <include file="$(find map_tracking)/launch/map_transformer.launch">
-    <arg name="detections_in" value="sim_detector/detections"/>
+    <arg name="detections_in" value="$(arg detector_name)/detections"/>
   </include>
 
   <include file="$(find map_tracking)/launch/tracker.launch"/>
@@ -68,10 +82,12 @@
     <rosparam command="load" file="$(find map_tracking)/config/mot_evaluator.yaml"/>
     <param name="duration" value="$(arg duration)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
+    <rosparam param="rate_topics" subst_value="true">[front/color/image_raw, back/color/image_raw,
+      $(arg detector_name)/rgbd, $(arg detector_name)/detections, detections, tracks]</rosparam>
   </node>
 
   <node if="$(eval record_bag != '')" pkg="rosbag" type="record" name="record"
-        args="--lz4 -O $(arg record_bag) /clock /tf /tf_static /sim_detector/detections /ground_truth"/>
+        args="--lz4 -O $(arg record_bag) /clock /tf /tf_static /$(arg detector_name)/detections /ground_truth"/>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="rviz" args="-d $(arg rviz_config)"/>
 </launch>

@@ -3,8 +3,9 @@
 
      Cameras come from the robot's drivers (realsense2_camera with align_depth:=true under the
      namespaces named in the gate's ~cameras), tf from robot_state_publisher and the localiser.
-     Example, one box detector fed by both cameras from start-up:
-       roslaunch map_tracking robot.launch weights:=$HOME/weights/ctdet_coco_resdcn18.pth
+     By default the detector is the package's own person CenterNet (mobilenetv2, models/, config/detector.yaml).
+     An official checkpoint instead:
+       roslaunch map_tracking robot.launch model:=resdcn18 weights:=$HOME/weights/ctdet_coco_resdcn18.pth labels:=[person]
      Open or close connections at run time:
        rosservice call /camera_gate/add_connection "{camera: back, detector: bbox_detector}"
      Topics (root namespace): /bbox_detector/rgbd, /bbox_detector/detections (camera frames),
@@ -13,11 +14,15 @@
   <!-- Gate overlay yaml: the robot's cameras and the connections to open at start (see
        config/camera_gate.yaml). The default opens front and back -> bbox_detector. -->
   <arg name="gate_overlay" default="$(find map_tracking)/config/robot_gate.yaml"/>
-  <!-- Box detector checkpoint (see config/detector.yaml ~weights; required). -->
+  <!-- Box detector checkpoint (config/detector.yaml ~weights); "" keeps the yaml's: the shipped
+       models/centernet_mobilenetv2_person.pth. -->
   <arg name="weights" default=""/>
-  <!-- Detector configuration: model resdcn18 | dla34 | mobilenetv2, task ctdet | multi_pose. -->
-  <arg name="model" default="resdcn18"/>
-  <arg name="task" default="ctdet"/>
+  <!-- Detector configuration: model mobilenetv2 | resdcn18 | dla34, task ctdet | multi_pose; "" keeps the yaml's
+       (mobilenetv2, ctdet). -->
+  <arg name="model" default=""/>
+  <arg name="task" default=""/>
+  <!-- Class names to keep, a yaml list such as [person]; "" keeps the yaml's ([] = all). -->
+  <arg name="labels" default=""/>
   <!-- cpu, cuda or cuda:N. -->
   <arg name="device" default="cpu"/>
   <!-- Tracking frame: map (identities survive robot motion) or odom. -->
@@ -30,9 +35,10 @@
   <!-- The node name is the gate's detector name: it then reads /bbox_detector/rgbd as ~rgbd. -->
   <node pkg="map_tracking" type="detector" name="bbox_detector" output="screen">
     <rosparam command="load" file="$(find map_tracking)/config/detector.yaml"/>
-    <param name="weights" value="$(arg weights)"/>
-    <param name="model" value="$(arg model)"/>
-    <param name="task" value="$(arg task)"/>
+    <param if="$(eval weights != '')" name="weights" value="$(arg weights)"/>
+    <param if="$(eval model != '')" name="model" value="$(arg model)"/>
+    <param if="$(eval task != '')" name="task" value="$(arg task)"/>
+    <rosparam if="$(eval labels != '')" param="labels" subst_value="true">$(arg labels)</rosparam>
     <param name="device" value="$(arg device)"/>
   </node>
 

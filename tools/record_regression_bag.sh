@@ -13,6 +13,6 @@ port=$(/usr/bin/python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1
 export ROS_MASTER_URI="http://localhost:$port"
 source "$ws/devel/setup.bash"
 rm -f "$bag"
-roslaunch -p "$port" map_tracking demo.launch duration:=12 people:=3 seed:=7 embedding_dim:=32 \
+roslaunch -p "$port" map_tracking demo.launch detector:=sim duration:=12 people:=3 seed:=7 embedding_dim:=32 \
   output_dir:="$ws/regression_recording" record_bag:="$bag"
 rosbag info "$bag"

@@ -458,8 +458,23 @@ def test_every_documented_parameter_is_known_and_the_yaml_loads():
     with open(path) as f:
         params = yaml.safe_load(f)
     assert sorted(params) == sorted(PARAM_KEYS)
+    p = detector_params(params)           # the shipped yaml names the shipped weights, relative to the package
+    assert os.path.isfile(p.centernet['weights']) and p.centernet['model'] == 'mobilenetv2'
+    assert p.centernet['weights'].endswith(os.path.join('models', 'centernet_mobilenetv2_person.pth'))
+    assert p.centernet['input_size'] % 32 == 0 and p.batch_timeout == 0.05
+    if p.embedder == 'cnn':
+        assert os.path.isfile(p.embedder_weights)
+    params['weights'] = ''
     with pytest.raises(Exception, match='~weights: not set'):
-        detector_params(params)           # the shipped yaml has no weights: the node must say so
-    params['weights'] = 'random'
-    p = detector_params(params)
-    assert p.centernet['input_size'] == 512 and p.batch_timeout == 0.05
+        detector_params(params)           # no weights: the node must say so
+
+
+def test_relative_weights_resolve_against_the_package_and_absolute_ones_stay(tmp_path):
+    from map_tracking.detection.pipeline import detector_params
+    p = detector_params({'weights': 'models/x.pth', 'embedder': 'cnn', 'embedder_weights': 'models/r.pt'},
+                        str(tmp_path))
+    assert p.centernet['weights'] == str(tmp_path / 'models' / 'x.pth')
+    assert p.embedder_weights == str(tmp_path / 'models' / 'r.pt')
+    p = detector_params({'weights': '/abs/w.pth'}, str(tmp_path))
+    assert p.centernet['weights'] == '/abs/w.pth'
+    assert detector_params({'weights': 'random'}, str(tmp_path)).random_weights

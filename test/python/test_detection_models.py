@@ -202,6 +202,37 @@ def test_detector_loads_official_layout_checkpoint(models, tmp_path):
     assert all(torch.equal(v, det.model.state_dict()[k]) for k, v in models['ctdet_coco_resdcn18'].state_dict().items())
 
 
+def test_number_and_names_of_classes_come_from_the_weights_file(tmp_path):
+    torch.manual_seed(0)
+    model = build_model('mobilenetv2', 'ctdet', 1)
+    sd = {k: v.half() if v.is_floating_point() else v for k, v in model.state_dict().items()}
+    ours = str(tmp_path / 'person.pth')
+    torch.save({'epoch': 3, 'state_dict': sd, 'classes': ['person']}, ours)
+    assert ckpt.checkpoint_classes(ours, 'ctdet') == (1, ['person'])
+    det = CenterNetDetector(CenterNetConfig(model='mobilenetv2', weights=ours, input_size=64, num_threads=1,
+                                            labels=['person']))
+    assert det.num_classes == 1 and det.class_names == ('person',)
+    # no names stored: the count still comes from the heatmap head, the names are generic
+    bare = str(tmp_path / 'bare.pth')
+    torch.save({'epoch': 3, 'state_dict': sd}, bare)
+    det = CenterNetDetector(CenterNetConfig(model='mobilenetv2', weights=bare, input_size=64, num_threads=1))
+    assert det.num_classes == 1 and det.class_names == ('class_0',)
+    # names that do not fit the head are not trusted
+    torch.save({'epoch': 3, 'state_dict': sd, 'classes': ['person', 'car']}, bare)
+    assert ckpt.checkpoint_classes(bare, 'ctdet') == (1, None)
+
+
+def test_committed_person_detector_loads_with_its_class_name():
+    path = os.path.join(os.path.dirname(__file__), '..', '..', 'models', 'centernet_mobilenetv2_person.pth')
+    if not os.path.isfile(path):
+        pytest.skip(f'no committed detector weights at {path} (train them with train_detector)')
+    det = CenterNetDetector(CenterNetConfig(model='mobilenetv2', weights=path, input_size=128, num_threads=1,
+                                            labels=['person']))
+    assert det.class_names == ('person',) and det.load_report is not None
+    out = det.detect([np.zeros((96, 128, 3), np.uint8)])
+    assert len(out) == 1
+
+
 # ------------------------------------------------------------------ DCNv2
 
 def _dcn_inputs(seed, c=5, h=9, w=11, o=4, offset_scale=3.0, stride=1):

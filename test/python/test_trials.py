@@ -81,3 +81,21 @@ def test_camera_rig_is_the_simulators():
             np.testing.assert_allclose(trials.camera_pose(m, base), render.camera_pose(c, base), atol=1e-12)
     fx, _, cx, cy = cams[0].intrinsics()
     assert (rig.fx, rig.cx, rig.cy) == pytest.approx((fx, cx, cy))
+
+
+def test_cnn_detector_on_rendered_frames_tracks_a_person_in_view():
+    """The CNN path of run_trials: rendered images -> shipped CenterNet -> depth lift -> tracker."""
+    import os
+    from map_tracking.detection.pipeline import package_dir
+    weights = os.path.join(package_dir(), 'models', 'centernet_mobilenetv2_person.pth')
+    if not os.path.isfile(weights):
+        pytest.skip(f'no committed detector weights at {weights} (train them with train_detector)')
+    torch = pytest.importorskip('torch')
+    torch.set_num_threads(1)
+    from map_tracking.evaluation.trials_cnn import CnnTrialConfig, build_pipeline
+    pipeline = build_pipeline(CnnTrialConfig(input_size=256, embedder='histogram', threads=1))
+    spec = trials.make_specs(1, 25, 3)[0]          # stationary robot, one person walking across the front view
+    assert (spec.robot, spec.people, spec.path) == ('stationary', 1, 'in_view')
+    r = trials.run_trial(spec, pipeline, TrackerConfig(n_init=2))
+    assert r.clear.idsw == 0 and r.mota > 0.5, r.summary()
+    assert r.motp > 0.5   # within 0.5 m on average: the 3D lift from the rendered depth works

@@ -30,6 +30,7 @@ class DemoPipelineTest(unittest.TestCase):
         cls.started = time.time()
         cls.output_dir = rospy.get_param('~output_dir')
         cls.mota_floor = rospy.get_param('~mota_floor', 0.5)
+        cls.frames_floor = rospy.get_param('~frames_floor', 50)
         cls.gt = Recorder()
         cls.tracks = Recorder()
         rospy.Subscriber('ground_truth', Tracks, cls.gt, queue_size=100)
@@ -63,7 +64,7 @@ class DemoPipelineTest(unittest.TestCase):
         time.sleep(0.5)   # the PNG is written right after the json
         with open(path) as f:
             metrics = json.load(f)
-        self.assertGreater(metrics['Frames'], 50, metrics)
+        self.assertGreater(metrics['Frames'], self.frames_floor, metrics)
         self.assertGreater(metrics['MOTA'], self.mota_floor, metrics)
         self.assertGreater(metrics['IDF1'], 0.3, metrics)
         rates = metrics['rates_hz_sim']

@@ -38,7 +38,7 @@ class CenterNetConfig:
     labels: Optional[Sequence[str]] = None   # class names to keep; None = all
     max_detections: int = 100        # top-K
     device: str = 'cpu'
-    num_classes: Optional[int] = None  # default from task (80 ctdet COCO, 1 multi_pose)
+    num_classes: Optional[int] = None  # None: the weights file's heatmap head, else 80 ctdet (COCO) / 1 multi_pose
     # torch intra-op threads for CPU inference (process-wide: torch.set_num_threads). None = all cores
     # (os.cpu_count()); Debian's torch otherwise starts with 1. 0 = leave torch's setting alone.
     num_threads: Optional[int] = None
@@ -90,8 +90,11 @@ class CenterNetDetector:
     def __init__(self, config: CenterNetConfig):
         validate_config(config)
         self.config = config
-        self.num_classes = config.num_classes or (80 if config.task == 'ctdet' else 1)
-        self.class_names = class_names(config.task, self.num_classes)
+        file_classes, file_names = None, None
+        if config.weights is not None and config.num_classes is None and os.path.isfile(config.weights):
+            file_classes, file_names = ckpt.checkpoint_classes(config.weights, config.task)
+        self.num_classes = config.num_classes or file_classes or (80 if config.task == 'ctdet' else 1)
+        self.class_names = tuple(file_names) if file_names else class_names(config.task, self.num_classes)
         self.keep_classes: Optional[torch.Tensor] = None
         if config.labels is not None:
             labels = [config.labels] if isinstance(config.labels, str) else list(config.labels)

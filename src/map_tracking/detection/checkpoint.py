@@ -68,6 +68,31 @@ def read_checkpoint(path: str, allow_pickle: bool = False) -> Tuple[Dict[str, to
     return sd, (int(epoch) if epoch is not None else None), stripped
 
 
+def checkpoint_classes(path: str, task: str) -> Tuple[Optional[int], Optional[List[str]]]:
+    """(number of classes of the file's heatmap head, the class names the file stores) -- None where unknown.
+
+    The number comes from the last heatmap convolution (``hm.<last>.weight``, official layout); our own
+    training stores ``'classes'`` (e.g. ['person']) next to the state_dict. For multi_pose the heatmap head
+    is the person centre (1 class) and ``hm_hp`` the keypoints, so the names default to ('person',).
+    """
+    try:
+        obj = torch.load(path, map_location='cpu', weights_only=True)
+    except (pickle.UnpicklingError, RuntimeError, OSError, EOFError):
+        return None, None
+    names = obj.get('classes') if isinstance(obj, Mapping) else None
+    if not (isinstance(names, (list, tuple)) and names and all(isinstance(n, str) and n for n in names)):
+        names = None
+    sd = obj.get('state_dict', obj) if isinstance(obj, Mapping) else {}
+    sd, _ = strip_prefix(sd) if isinstance(sd, Mapping) else ({}, False)
+    convs = sorted((int(k.split('.')[1]), v) for k, v in sd.items()
+                   if isinstance(v, torch.Tensor) and k.startswith('hm.') and k.endswith('.weight') and v.dim() == 4
+                   and k.split('.')[1].isdigit())
+    n = int(convs[-1][1].shape[0]) if convs else None
+    if names is not None and n is not None and len(names) != n:
+        names = None
+    return n, (list(names) if names is not None else None)
+
+
 def strip_prefix(sd: Mapping[str, torch.Tensor], prefix: str = PREFIX) -> Tuple[Dict[str, torch.Tensor], bool]:
     out, stripped = {}, False
     for k, v in sd.items():

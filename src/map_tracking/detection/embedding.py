@@ -6,9 +6,13 @@ tracker's cosine distance is ``1 - dot``. Crops are RGB uint8 H x W x 3 arrays (
 - ``HistogramEmbedder`` (no weights): joint HSV histograms of the crop's upper and lower halves (for a person:
   upper body and legs). Each half's histogram is L1-normalised and square-rooted, the two are concatenated and
   divided by sqrt(2): the dot product of two embeddings is then the mean Bhattacharyya coefficient of the halves.
-- ``CnnEmbedder``: a small DeepSORT-style residual CNN (the layout of nwojke/deep_sort's mars-small128 network:
-  two 3x3 convolutions, max-pool, six residual blocks 32-32-64-64-128-128, a 128-d fully connected layer and
-  batch-norm, L2-normalised), loaded from a torch weights file trained in a later issue.
+- ``CnnEmbedder``: a small siamese CNN in DeepSORT's style (128 x 64 RGB crop -> 128-d unit vector), loaded
+  from a torch weights file written by ``train_reid``. Two architectures (the file names its own, ``arch``):
+  ``mobilenetv2`` (default of ``train_reid``, ``models/reid_mot.pt``): the ImageNet-initialised MobileNetV2
+  features up to the 320-channel stride-32 stage, average-pooled over an upper and a lower half (the
+  histogram's body/legs split, learnt), a 128-d fully connected layer and batch-norm; ``deepsort``: the layout
+  of nwojke/deep_sort's mars-small128 network (two 3x3 convolutions, max-pool, six residual blocks
+  32-32-64-64-128-128, a 128-d fully connected layer and batch-norm). Both end L2-normalised.
 
 ``make_embedder(name, weights)`` builds one from the node parameters ('histogram' | 'cnn' | 'none').
 """
@@ -66,9 +70,37 @@ CNN_STD = (0.229, 0.224, 0.225)
 CNN_DIM = 128
 
 
-def _build_cnn():
+CNN_ARCHS = ('mobilenetv2', 'deepsort')
+# torchvision mobilenet_v2().features[:MOBILENET_STAGES]: through the 320-channel stride-32 block (the
+# 1280-channel 1x1 expansion of the classifier is left out: 410 k parameters that only ImageNet needs).
+MOBILENET_STAGES = 18
+MOBILENET_CHANNELS = 320
+
+
+def _build_cnn(arch: str = 'deepsort'):
     import torch
     from torch import nn
+
+    if arch not in CNN_ARCHS:
+        raise ValueError(f"re-ID CNN architecture {arch!r} unknown, allowed: {', '.join(CNN_ARCHS)}")
+    if arch == 'mobilenetv2':
+        from torchvision.models import mobilenet_v2
+
+        class MobileNetReid(nn.Module):
+            """128 x 64 RGB crop -> 128-d unit vector; `features` has torchvision's key layout."""
+
+            def __init__(self):
+                super().__init__()
+                self.features = mobilenet_v2(weights=None).features[:MOBILENET_STAGES]
+                self.fc = nn.Linear(2 * MOBILENET_CHANNELS, CNN_DIM)
+                self.bn = nn.BatchNorm1d(CNN_DIM)
+
+            def forward(self, x):
+                x = nn.functional.adaptive_avg_pool2d(self.features(x), (2, 1))   # upper, lower half
+                x = self.bn(self.fc(torch.flatten(x, 1)))
+                return nn.functional.normalize(x, dim=1)
+
+        return MobileNetReid()
 
     class Residual(nn.Module):
         def __init__(self, cin: int, cout: int, downsample: bool):
@@ -110,31 +142,45 @@ def _build_cnn():
     return DeepSortNet()
 
 
-def build_cnn_model():
-    """The (untrained) CnnEmbedder network, e.g. to train it or to write a weights file."""
-    return _build_cnn()
+def build_cnn_model(arch: str = 'deepsort'):
+    """The (untrained) CnnEmbedder network of `arch` (CNN_ARCHS), e.g. to train it or to write a weights file."""
+    return _build_cnn(arch)
+
+
+def weights_arch(state) -> str:
+    """The architecture a loaded weights file names (files without one are the original 'deepsort' layout)."""
+    if isinstance(state, dict):
+        arch = state.get('arch') or (state.get('meta') or {}).get('arch')
+        if arch:
+            return str(arch)
+    return 'deepsort'
 
 
 class CnnEmbedder:
-    """DeepSORT-style siamese CNN. weights: a torch file holding the state_dict (or {'state_dict': ...})."""
+    """DeepSORT-style siamese CNN. weights: a torch file holding the state_dict or {'state_dict', 'arch', ...}."""
 
     def __init__(self, weights: str, device: str = 'cpu', batch_size: int = 32):
         import torch
         if not weights or not os.path.isfile(weights):
             raise FileNotFoundError(
-                f"CNN embedder weights file not found: '{weights}'. The appearance CNN is trained in a later "
-                f"issue; until then use ~embedder: histogram (no weights needed).")
+                f"CNN embedder weights file not found: '{weights}'. The package ships models/reid_mot.pt "
+                f"(train your own with `rosrun map_tracking train_reid`); or use ~embedder: histogram "
+                f"(no weights needed).")
         self.device = torch.device(device)
-        self.model = _build_cnn()
         state = torch.load(weights, map_location='cpu')
+        self.arch = weights_arch(state)
+        try:
+            self.model = _build_cnn(self.arch)
+        except ValueError as e:
+            raise ValueError(f"CNN embedder weights '{weights}': {e}") from e
         if isinstance(state, dict) and 'state_dict' in state:
             state = state['state_dict']
         state = {k[7:] if k.startswith('module.') else k: v for k, v in state.items()}
         try:
             self.model.load_state_dict(state, strict=True)
         except RuntimeError as e:
-            raise ValueError(f"CNN embedder weights '{weights}' do not fit the network: {e}") from e
-        self.model.to(self.device).eval()
+            raise ValueError(f"CNN embedder weights '{weights}' do not fit the {self.arch} network: {e}") from e
+        self.model.to(self.device).float().eval()
         self.dim = CNN_DIM
         self.batch_size = int(batch_size)
         self._mean = np.array(CNN_MEAN, np.float32)

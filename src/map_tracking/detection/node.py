@@ -51,6 +51,15 @@ def _image_msg(array: np.ndarray, header) -> Image:
     return msg
 
 
+def _package_path() -> Optional[str]:
+    """Where relative ~weights / ~embedder_weights point: the map_tracking package (rospack), else the source."""
+    try:
+        import rospkg
+        return rospkg.RosPack().get_path('map_tracking')
+    except Exception:   # rospkg missing or the package not on ROS_PACKAGE_PATH: detector_params' default
+        return None
+
+
 class _Listeners(rospy.SubscribeListener):
     def __init__(self, callback):
         super().__init__()
@@ -67,7 +76,7 @@ class DetectorNode:
     def __init__(self):
         self.name = rospy.get_name().split('/')[-1]
         raw = rospy.get_param('~', {})
-        self.params = detector_params(raw)
+        self.params = detector_params(raw, _package_path())
         unknown = sorted(set(raw) - set(PARAM_KEYS))
         if unknown:
             rospy.logwarn('%s: ignoring unknown parameter(s) %s (see config/detector.yaml)', self.name, unknown)
@@ -156,7 +165,9 @@ class DetectorNode:
                 if remaining <= 0:
                     break
                 self._cond.wait(remaining)
-            batch = list(self._pending.values())
+            # Oldest first: the results are published in this order, and the tracker drops a batch older than
+            # one it has already processed (beyond its ~reorder_latency).
+            batch = sorted(self._pending.values(), key=lambda m: (m.header.stamp.secs, m.header.stamp.nsecs))
             self._pending.clear()
             self._window_start = None
             return batch

@@ -9,6 +9,7 @@ and no objects, and are not sent to the detector.
 The detector is any object with ``detect(images: Sequence[np.ndarray]) -> List[List[Detection2D]]`` and a
 ``last_timing`` dict (centernet.CenterNetDetector); the embedder follows embedding.Embedder (or is None).
 """
+import os
 import time
 from dataclasses import dataclass, field
 from typing import Any, Dict, List, Optional, Sequence, Tuple
@@ -273,8 +274,27 @@ def _number(params, key, default, low=None, high=None, integer=False, low_open=F
     return int(value) if integer else float(value)
 
 
-def detector_params(params) -> DetectorParams:
-    """Validate the node's private parameters (a plain dict, keys without '~')."""
+def package_dir() -> str:
+    """The map_tracking package folder (the source tree holding models/, config/, launch/)."""
+    return os.path.dirname(os.path.dirname(os.path.dirname(os.path.dirname(os.path.realpath(__file__)))))
+
+
+def resolve_weights_path(path, base: str):
+    """A relative weights path is relative to the package folder `base` (so the yaml can name models/...)."""
+    if isinstance(path, str) and path and path != 'random' and not os.path.isabs(path):
+        return os.path.normpath(os.path.join(base, os.path.expanduser(path)))
+    return path
+
+
+def detector_params(params, base: Optional[str] = None) -> DetectorParams:
+    """Validate the node's private parameters (a plain dict, keys without '~').
+
+    Relative ``weights`` / ``embedder_weights`` are resolved against `base` (default: the package folder)."""
+    base = base or package_dir()
+    params = dict(params)
+    for key in ('weights', 'embedder_weights'):
+        if key in params:
+            params[key] = resolve_weights_path(params[key], base)
     weights = params.get('weights', '')
     if not isinstance(weights, str) or not weights:
         raise ConfigError("~weights: not set. Give the checkpoint path (official CenterNet model zoo files, e.g. "
@@ -331,7 +351,7 @@ def detector_params(params) -> DetectorParams:
     embedder_weights = params.get('embedder_weights', '')
     if embedder == 'cnn' and (not isinstance(embedder_weights, str) or not embedder_weights):
         raise ConfigError("~embedder_weights: required with ~embedder: cnn (a weights file of the appearance "
-                          "CNN, trained in a later issue); use ~embedder: histogram without weights")
+                          "CNN, e.g. models/reid_mot.pt); use ~embedder: histogram without weights")
     up_frame = params.get('up_frame', '')
     if not isinstance(up_frame, str):
         raise ConfigError(f'~up_frame: got {up_frame!r}, expected a tf frame name or "" (camera level)')

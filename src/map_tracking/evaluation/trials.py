@@ -14,7 +14,9 @@ the robot's side. The 8 combinations are repeated with different seeds (trial k 
   pairing and counting rules, 1 m in the ground plane).
 
 The detector is the SIMULATED one (detections from ground truth with noise, misses, false positives),
-with and without appearance embeddings; no images are rendered. The camera rig (front and back cameras
+with and without appearance embeddings, where no images are rendered; or, with ``--detector cnn``, the
+package's own CenterNet on images the simulator's ray caster renders of the scripted scene (trials_cnn.py:
+both cameras in one batch, median-depth lift, re-ID CNN or histogram embeddings). The camera rig (front and back cameras
 0.82 m above the floor on base_link, 640x480, 65 deg horizontal field of view, 15 Hz, 6 m range) is the
 simulator's (``SimConfig().cameras``, see rig_from_sim_config); the people's motion is scripted here, because the paper's trial types need paths
 the simulator's pedestrian model does not walk.
@@ -215,17 +217,23 @@ def make_specs(trials: int, frames: int, seed: int) -> List[TrialSpec]:
     return [TrialSpec(k, *TRIAL_TYPES[k % len(TRIAL_TYPES)], seed=seed + k, frames=frames) for k in range(trials)]
 
 
-def run_trial(spec: TrialSpec, detector_config: SimDetectorConfig, tracker_config=None,
+def run_trial(spec: TrialSpec, detector_config, tracker_config=None,
               rig: Optional[RigConfig] = None) -> MotResult:
-    """Run one trial; returns its MotResult."""
+    """Run one trial; returns its MotResult. detector_config: a SimDetectorConfig (the SIMULATED detector)
+    or a trials_cnn.DetectionPipeline (the CNN on rendered images)."""
     from map_tracking.tracking import Detection, DetectionBatch, Tracker, TrackerConfig
     rig = rig or default_rig()
     tracker = Tracker(tracker_config or TrackerConfig())
     latency = tracker.config.reorder_latency
-    detector = SimDetector(replace(detector_config, seed=detector_config.seed * 100003 + spec.seed,
-                                   width=rig.width, height=rig.height, fx=rig.fx, fy=rig.fy,
-                                   cx=rig.cx, cy=rig.cy, max_range=min(8.0, rig.max_range),
-                                   camera_height=rig.cameras[0].z))
+    cnn = None
+    if isinstance(detector_config, SimDetectorConfig):
+        detector = SimDetector(replace(detector_config, seed=detector_config.seed * 100003 + spec.seed,
+                                       width=rig.width, height=rig.height, fx=rig.fx, fy=rig.fy,
+                                       cx=rig.cx, cy=rig.cy, max_range=min(8.0, rig.max_range),
+                                       camera_height=rig.cameras[0].z))
+    else:
+        from .trials_cnn import CnnFrameDetector
+        cnn = CnnFrameDetector(detector_config, spec.people, spec.seed)
     K = [rig.fx, 0, rig.cx, 0, rig.fy, rig.cy, 0, 0, 1]
     rng = np.random.default_rng([spec.seed, 17])
     duration = spec.frames / rig.rate
@@ -236,6 +244,7 @@ def run_trial(spec: TrialSpec, detector_config: SimDetectorConfig, tracker_confi
         base = robot_pose(spec.robot, t)
         xy = np.array([p(t) for p in paths])
         views, poses = ground_truth_views(rig, base, xy, heights)
+        cnn_dets = cnn.detect(t, base, xy, heights, [c.name for c in rig.cameras]) if cnn is not None else None
         visible = np.zeros(len(xy), bool)
         for cam in rig.cameras:
             T = poses[cam.name]
@@ -244,12 +253,17 @@ def run_trial(spec: TrialSpec, detector_config: SimDetectorConfig, tracker_confi
                 if g.visible_fraction >= VISIBLE_MIN:
                     visible[g.id - 1] = True
             dets = []
-            for i, d in enumerate(detector.detect(views[cam.name], K=K, image_size=(rig.width, rig.height))):
-                position = R @ d.position + T[:3, 3]
-                covariance = R @ d.covariance @ R.T
-                emb = [] if d.embedding is None else d.embedding.tolist()
-                dets.append(Detection(position, covariance, 'person', emb, index=i, score=d.score))
-            tracker.add_batch(DetectionBatch(t, cam.name, 'sim_detector', dets))
+            if cnn_dets is not None:
+                for i, (position, covariance, emb, score) in enumerate(cnn_dets.get(cam.name, [])):
+                    dets.append(Detection(position, covariance, 'person', [] if emb is None else emb.tolist(),
+                                          index=i, score=score))
+            else:
+                for i, d in enumerate(detector.detect(views[cam.name], K=K, image_size=(rig.width, rig.height))):
+                    position = R @ d.position + T[:3, 3]
+                    covariance = R @ d.covariance @ R.T
+                    emb = [] if d.embedding is None else d.embedding.tolist()
+                    dets.append(Detection(position, covariance, 'person', emb, index=i, score=d.score))
+            tracker.add_batch(DetectionBatch(t, cam.name, 'bbox_detector' if cnn else 'sim_detector', dets))
         tracker.process(t + latency)
         gt_xyz = np.column_stack([xy, heights / 2])
         evaluation.add_ground_truth(t, list(range(1, len(xy) + 1)), gt_xyz, visible)
@@ -276,7 +290,7 @@ def perfect_detector_config() -> SimDetectorConfig:
                              false_positive_rate=0.0, max_range=20.0)
 
 
-def run_all(specs: Sequence[TrialSpec], configs: Dict[str, SimDetectorConfig], tracker_config=None):
+def run_all(specs: Sequence[TrialSpec], configs: Dict[str, object], tracker_config=None):
     """{config name: {trial type name: summed MotResult}}, and {config name: overall MotResult}."""
     per_type, overall = {}, {}
     for cname, dconf in configs.items():
@@ -325,7 +339,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--seed', type=int, default=0, help='seed of trial 0 (trial k uses seed + k)')
     p.add_argument('--output', help='results file: .csv for CSV, anything else Markdown')
     p.add_argument('--config', action='append', choices=sorted(DETECTOR_CONFIGS),
-                   help='detector configuration(s) to run (default: all)')
+                   help='simulated detector configuration(s) to run (default: all)')
+    p.add_argument('--detector', choices=('sim', 'cnn', 'both'), default='sim',
+                   help='sim: the SIMULATED detector configurations; cnn: the CenterNet on rendered images '
+                        '(models/, with --embedder); both (default %(default)s)')
+    p.add_argument('--weights', default='', help='cnn: CenterNet checkpoint (default: the shipped one)')
+    p.add_argument('--input-size', type=int, default=384, help='cnn: network input (default %(default)s)')
+    p.add_argument('--embedder', action='append', choices=('cnn', 'histogram', 'none'),
+                   help='cnn: appearance embedder(s) (default: cnn, the shipped re-ID network)')
+    p.add_argument('--threads', type=int, default=0, help='cnn: torch CPU threads (default: all cores)')
     return p
 
 
@@ -334,16 +356,32 @@ def main(argv: Optional[List[str]] = None) -> int:
     if args.trials < 1 or args.frames < 2:
         print('run_trials: --trials must be >= 1 and --frames >= 2', file=sys.stderr)
         return 2
-    configs = {k: DETECTOR_CONFIGS[k] for k in (args.config or DETECTOR_CONFIGS)}
+    configs = {}
+    if args.detector in ('sim', 'both'):
+        configs.update({k: DETECTOR_CONFIGS[k] for k in (args.config or DETECTOR_CONFIGS)})
+    if args.detector in ('cnn', 'both'):
+        from .trials_cnn import CnnTrialConfig, build_pipeline
+        for emb in args.embedder or ['cnn']:
+            try:
+                configs[f'CNN {args.input_size} px + {"re-ID CNN" if emb == "cnn" else emb}'] = build_pipeline(
+                    CnnTrialConfig(weights=args.weights, input_size=args.input_size, embedder=emb,
+                                   threads=args.threads))
+            except (FileNotFoundError, ValueError) as e:
+                print(f'run_trials: {e}', file=sys.stderr)
+                return 2
     specs = make_specs(args.trials, args.frames, args.seed)
     start = time.monotonic()
     per_type, overall = run_all(specs, configs)
     elapsed = time.monotonic() - start
     rows = table_rows(per_type, overall)
+    sim_text = ('the SIMULATED detector (map_tracking.sim.sim_detector: detections from ground truth with noise, '
+                'misses and false positives, no images)')
+    cnn_text = ("the package's CenterNet (models/centernet_mobilenetv2_person.pth) on images rendered by the "
+                "simulator's ray caster, both cameras in one batch, median-depth 3D lift")
+    which = {'sim': sim_text, 'cnn': cnn_text, 'both': f'{cnn_text}; and {sim_text}'}[args.detector]
     header = (f'Table 1 (reproduced offline): {args.trials} trials, {sum(s.frames for s in specs)} frames per '
-              f'detector configuration, seeds {args.seed}..{args.seed + args.trials - 1}. Detector: the SIMULATED '
-              f'detector (map_tracking.sim.sim_detector: detections from ground truth with noise, misses and false '
-              f'positives), not a CNN. Tracker: default TrackerConfig. Matching: 1 m in the map ground plane.')
+              f'detector configuration, seeds {args.seed}..{args.seed + args.trials - 1}. Detector: {which}. '
+              f'Tracker: default TrackerConfig. Matching: 1 m in the map ground plane.')
     text = format_markdown(rows, header)
     print(text)
     print(f'\n({elapsed:.1f} s)')

@@ -149,3 +149,65 @@ def load_crops(mot_root: str, sequences: Sequence[str], cfg: Optional[CropConfig
                        np.zeros(0, str), [])
     return CropSet(np.concatenate([p[0] for p in parts]), np.concatenate([p[1] for p in parts]).astype(np.int64),
                    np.concatenate([p[2] for p in parts]), np.concatenate([p[3] for p in parts]), names)
+
+
+def sim_identity_crops(worlds: int, seed: int, cfg: Optional[CropConfig] = None, people: int = 6,
+                       frames_per_world: int = 12, dt: float = 0.6, min_visible: float = 0.6,
+                       cameras: Sequence[str] = ('front', 'back')) -> CropSet:
+    """Identity crops of simulator people: worlds seeded seed, seed+1, ...; one identity per (world, person).
+
+    Each world renders `frames_per_world` instants `dt` s apart on every camera; a person is cut where at
+    least `min_visible` of its body is seen and its box is at least cfg.min_height pixels tall. The same
+    person seen by the front and by the back camera is one identity (the cross-camera case the tracker needs).
+    """
+    from map_tracking.sim.simulator import SimConfig, Simulator
+    cfg = cfg or CropConfig()
+    crops, labels, frames, seqs, names = [], [], [], [], []
+    index: Dict[Tuple[int, int], int] = {}
+    for w in range(worlds):
+        sc = SimConfig(seed=seed + w)
+        sc.people.count = people
+        sim = Simulator(sc)
+        for k in range(frames_per_world):
+            t = 1.0 + k * dt
+            for cam in cameras:
+                fr = sim.render(cam, t)
+                for o in fr.objects:
+                    if o.label != 'person' or o.visible_fraction < min_visible or o.y2 - o.y1 < cfg.min_height:
+                        continue
+                    key = (seed + w, int(o.id))
+                    if key not in index:
+                        index[key] = len(names)
+                        names.append(f'sim{key[0]}:{key[1]}')
+                    crops.append(cut_crop(fr.color, (o.x1, o.y1, o.x2 - o.x1, o.y2 - o.y1), cfg.size, cfg.context))
+                    labels.append(index[key])
+                    frames.append(k)
+                    seqs.append(f'sim{seed + w}')
+    h, wd = cfg.size
+    out = CropSet(np.stack(crops) if crops else np.zeros((0, h, wd, 3), np.uint8), np.asarray(labels, np.int64),
+                  np.asarray(frames, np.int64), np.asarray(seqs, str), names)
+    return drop_single_crop_identities(out)
+
+
+def drop_single_crop_identities(cs: CropSet) -> CropSet:
+    """The identities with >= 2 crops, relabelled 0..K-1 in their order."""
+    counts = np.bincount(cs.labels, minlength=cs.num_ids) if len(cs) else np.zeros(cs.num_ids, int)
+    keep_ids = np.nonzero(counts >= 2)[0]
+    remap = np.full(cs.num_ids, -1, np.int64)
+    remap[keep_ids] = np.arange(len(keep_ids))
+    keep = remap[cs.labels] >= 0 if len(cs) else np.zeros(0, bool)
+    return CropSet(cs.crops[keep], remap[cs.labels[keep]], cs.frames[keep], cs.sequences[keep],
+                   [cs.names[i] for i in keep_ids])
+
+
+def concat_crop_sets(*sets: CropSet) -> CropSet:
+    """One crop set of several (labels offset so that identities stay distinct)."""
+    sets = [s for s in sets if len(s)]
+    if not sets:
+        return CropSet(np.zeros((0, 1, 1, 3), np.uint8), np.zeros(0, np.int64), np.zeros(0, np.int64),
+                       np.zeros(0, str), [])
+    offsets = np.cumsum([0] + [s.num_ids for s in sets[:-1]])
+    return CropSet(np.concatenate([s.crops for s in sets]),
+                   np.concatenate([s.labels + o for s, o in zip(sets, offsets)]).astype(np.int64),
+                   np.concatenate([s.frames for s in sets]), np.concatenate([s.sequences for s in sets]),
+                   [n for s in sets for n in s.names])

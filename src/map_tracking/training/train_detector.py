@@ -208,7 +208,8 @@ def save_weights(model, path: str, epoch: int, fp16: bool = True) -> None:
     sd = model.state_dict()
     if fp16:
         sd = {k: (v.half() if v.is_floating_point() else v) for k, v in sd.items()}
-    torch.save({'epoch': int(epoch), 'state_dict': sd}, path)
+    # 'classes' names the heatmap channels for the detector (labels: [person]); loaders ignore it otherwise.
+    torch.save({'epoch': int(epoch), 'state_dict': sd, 'classes': ['person']}, path)
 
 
 def write_log(out_dir: str, rows: List[Dict]) -> None:
