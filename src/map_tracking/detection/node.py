@@ -29,6 +29,7 @@ from .pipeline import (COLOR_ENCODINGS, PARAM_KEYS, ConfigError, DetectionPipeli
                        annotate, detector_params, image_from_buffer)
 
 THROTTLE_S = 5.0
+TIMED_STAGES = ('decode', 'preprocess', 'inference', 'postprocess', 'lift', 'crops', 'embed', 'publish')
 
 
 def _matrix_from_transform(t) -> np.ndarray:
@@ -107,6 +108,10 @@ class DetectorNode:
                                         'detections_flagged_no_depth', 'tf_failures', 'pipeline_errors')}
         self.last_batch_size = 0
         self.last_timing: Dict[str, float] = {}
+        # Running sums (s) of the stages over every batch, for benchmarks (bench_pipeline takes differences):
+        # per batch decode (message -> arrays), preprocess, inference, postprocess, publish; per frame lift,
+        # crops, embed (summed over the batch's frames).
+        self.total_timing: Dict[str, float] = {k: 0.0 for k in TIMED_STAGES}
         self.last_problem = ''
 
         # Lazy: ~rgbd is subscribed only while someone listens to ~detections or ~debug_image.
@@ -234,14 +239,23 @@ class DetectorNode:
         return frame
 
     def _process(self, batch: List[RGBDFrame]) -> None:
+        t0 = time.perf_counter()
         frames = [f for f in (self._frame_input(m) for m in batch) if f is not None]
         if not frames:
             return
+        t1 = time.perf_counter()
         results = self.pipeline.process(frames)
-        ran = sum(1 for r in results if not r.problem)
+        t2 = time.perf_counter()
+        ran = [r for r in results if not r.problem]
         if ran:   # the detector ran once on these frames
             self.counters['batches'] += 1
-            self.last_batch_size = ran
+            self.last_batch_size = len(ran)
+            tot = self.total_timing
+            tot['decode'] += t1 - t0
+            for k in ('preprocess', 'inference', 'postprocess'):   # batch stages: the same in every result
+                tot[k] += ran[0].timings.get(k, 0.0)
+            for k in ('lift', 'crops', 'embed'):
+                tot[k] += sum(r.timings.get(k, 0.0) for r in ran)
         want_debug = self.debug_pub.get_num_connections() > 0
         for frame, result in zip(frames, results):
             if result.problem:
@@ -256,6 +270,7 @@ class DetectorNode:
             self.last_timing = result.timings
             if want_debug:
                 self.debug_pub.publish(_image_msg(annotate(frame.color, result), msg.header))
+        self.total_timing['publish'] += time.perf_counter() - t2
 
     def _detections_msg(self, result: FrameResult) -> Detections:
         out = Detections(camera=result.camera, detector=self.name)
@@ -303,6 +318,7 @@ class DetectorNode:
         values += [('frames_waiting', str(waiting)), ('last_batch_size', str(self.last_batch_size)),
                    ('last_problem', self.last_problem)]
         values += [(f'last_{k}_ms', f'{1000.0 * v:.2f}') for k, v in sorted(self.last_timing.items())]
+        values += [(f'total_{k}_ms', f'{1000.0 * v:.3f}') for k, v in self.total_timing.items()]
         status.values = [KeyValue(k, v) for k, v in values]
         array = DiagnosticArray(status=[status])
         array.header.stamp = rospy.Time.now()

@@ -5,6 +5,7 @@ subscriptions, publications, service responses and diagnostics. Service callback
 callbacks run in different rospy threads, so every access to the core holds one lock.
 """
 import threading
+import time
 
 import message_filters
 import rospy
@@ -52,6 +53,7 @@ class CameraGateNode:
         params = {key: rospy.get_param('~' + key) for key in _PARAM_KEYS if rospy.has_param('~' + key)}
         self.config = gate_config_from_params(params)  # ConfigError propagates to main()
         self._lock = threading.Lock()
+        self._timing = {'frames': 0, 'callback_s': 0.0, 'stamp_to_forward_s': 0.0}
         self._core = GateCore(self.config.cameras, self.config.detectors)
         self._inputs = {}
         # One latched-free publisher per detector, created up front: a detector that starts (or
@@ -109,6 +111,7 @@ class CameraGateNode:
 
     # --- frames ---------------------------------------------------------------------------------
     def _on_frame(self, color, depth, color_info, *rest):
+        start = time.perf_counter()
         camera = rest[-1]
         depth_info = rest[0] if len(rest) == 2 else color_info
         problem = frame_problem(ImageFacts.of(color), ImageFacts.of(depth))
@@ -127,9 +130,15 @@ class CameraGateNode:
                           color_info=color_info, depth_info=depth_info)
         for detector in targets:
             self._publishers[detector].publish(frame)
+        latency = (rospy.Time.now() - color.header.stamp).to_sec()
         with self._lock:
             for detector in targets:
                 self._core.count_forwarded(camera, detector)
+            # Running sums for benchmarks: time in this callback (build + serialise + send the RGBDFrame) and
+            # image stamp -> forwarded (driver, transport, synchronisation and this callback).
+            self._timing['frames'] += 1
+            self._timing['callback_s'] += time.perf_counter() - start
+            self._timing['stamp_to_forward_s'] += latency
 
     # --- diagnostics ----------------------------------------------------------------------------
     def _publish_diagnostics(self, _event):
@@ -138,6 +147,11 @@ class CameraGateNode:
         status = DiagnosticStatus(name=f'{rospy.get_name()}: connections', hardware_id='camera_gate',
                                   level=DiagnosticStatus.OK,
                                   message=f'{len(states)} connection(s) open')
+        with self._lock:
+            timing = dict(self._timing)
+        status.values.append(KeyValue('frames_timed', str(timing['frames'])))
+        status.values.append(KeyValue('total_callback_ms', f"{1000.0 * timing['callback_s']:.3f}"))
+        status.values.append(KeyValue('total_stamp_to_forward_ms', f"{1000.0 * timing['stamp_to_forward_s']:.3f}"))
         for s in states:
             key = f'{s.camera} -> {s.detector}'
             status.values.append(KeyValue(key + ' forwarded', str(s.counters.forwarded)))

@@ -1,0 +1,1 @@
+"""Runtime tools: the pipeline benchmark (bench_pipeline)."""
