@@ -59,6 +59,15 @@ device: cpu
 # num_threads: torch CPU threads (process-wide). 0 = all cores. Default: 0.
 num_threads: 0
 
+# runtime: how the forward pass runs: eager (plain PyTorch) or torchscript (torch.jit.trace + freeze, one trace
+#   per batch shape, made on the first batch of that shape). Default: eager (bench_detector --runtime eager
+#   torchscript compares them; README "Runtime").
+runtime: eager
+# channels_last: NHWC memory format for the convolutions (can be faster on CPUs with oneDNN). Default: false.
+channels_last: false
+# fp16: half-precision forward pass; CUDA only (the node stops with a clear error on cpu). Default: false.
+fp16: false
+
 # batch_timeout: seconds (wall clock) to gather frames from several cameras after the first one arrives; all
 #   frames gathered run as ONE forward pass. While waiting or running, a newer frame of the same camera replaces
 #   the older one (counted as superseded), so nothing queues up. 0 = run what is there at once. Default: 0.05.

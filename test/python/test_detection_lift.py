@@ -399,6 +399,9 @@ def test_detector_params_defaults_and_random_weights():
     ({'weights': 'random', 'depth_window_min': 9, 'depth_window_max': 5}, 'window_max'),
     ({'weights': 'random', 'drop_without_depth': 'yes'}, '~drop_without_depth'),
     ({'weights': 'random', 'device': 'tpu'}, '~device'),
+    ({'weights': 'random', 'runtime': 'onnx'}, '~runtime'),
+    ({'weights': 'random', 'fp16': True}, '~fp16'),
+    ({'weights': 'random', 'channels_last': 'yes'}, '~channels_last'),
     ({'weights': 'random', 'labels': 'person,chair'.split(',') + [3]}, '~labels'),
 ])
 def test_detector_params_errors_name_the_key(params, key):

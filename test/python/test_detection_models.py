@@ -222,6 +222,30 @@ def test_number_and_names_of_classes_come_from_the_weights_file(tmp_path):
     assert ckpt.checkpoint_classes(bare, 'ctdet') == (1, None)
 
 
+@pytest.mark.parametrize('runtime, channels_last', [('torchscript', False), ('eager', True), ('torchscript', True)])
+def test_torchscript_and_channels_last_give_the_eager_outputs(runtime, channels_last):
+    torch.manual_seed(0)
+    ref = CenterNetDetector(CenterNetConfig(model='mobilenetv2', weights=None, input_size=64, num_threads=1,
+                                            num_classes=1))
+    alt = CenterNetDetector(CenterNetConfig(model='mobilenetv2', weights=None, input_size=64, num_threads=1,
+                                            num_classes=1, runtime=runtime, channels_last=channels_last))
+    alt.model.load_state_dict(ref.model.state_dict())
+    for n in (1, 3, 1):                       # a new batch shape gets its own trace; the old one is reused
+        x = torch.randn(n, 3, 64, 64)
+        a, b = ref.forward(x), alt.forward(x)
+        assert set(a) == set(b)
+        for k in a:
+            assert torch.allclose(a[k], b[k], atol=1e-4, rtol=1e-4), k
+    assert len(alt._traced) == (2 if runtime == 'torchscript' else 0)
+
+
+def test_fp16_needs_cuda_and_unknown_runtime_is_rejected():
+    with pytest.raises(ConfigError, match='fp16'):
+        CenterNetDetector(CenterNetConfig(model='mobilenetv2', input_size=64, num_threads=1, fp16=True))
+    with pytest.raises(ConfigError, match='runtime'):
+        CenterNetDetector(CenterNetConfig(model='mobilenetv2', input_size=64, num_threads=1, runtime='onnx'))
+
+
 def test_committed_person_detector_loads_with_its_class_name():
     path = os.path.join(os.path.dirname(__file__), '..', '..', 'models', 'centernet_mobilenetv2_person.pth')
     if not os.path.isfile(path):

@@ -44,15 +44,19 @@ def parse_config(text: str) -> Tuple[str, str]:
 
 
 def measure(model: str, task: str, input_size: int, cameras: Sequence[int], repeats: int, device: str,
-            threads: int, dcn_backend: str) -> List[dict]:
+            threads: int, dcn_backend: str, runtime: str = 'eager', channels_last: bool = False,
+            fp16: bool = False) -> List[dict]:
     torch.manual_seed(0)
     det = CenterNetDetector(CenterNetConfig(model=model, task=task, input_size=input_size, device=device,
-                                            num_threads=threads, dcn_backend=dcn_backend, score_threshold=0.3))
+                                            num_threads=threads, dcn_backend=dcn_backend, score_threshold=0.3,
+                                            runtime=runtime, channels_last=channels_last, fp16=fp16))
+    variant = runtime + (' channels_last' if channels_last else '') + (' fp16' if fp16 else '')
     rng = np.random.default_rng(0)
     frames = [rng.integers(0, 255, (480, 640, 3), dtype=np.uint8) for _ in range(max(cameras))]
     det.detect(frames[:1])                  # warm-up (allocator, oneDNN/cuDNN kernel selection)
     rows = []
     for n in cameras:
+        det.detect(frames[:n])              # warm-up of this batch shape (a torchscript trace per shape)
         fwd, total = [], []
         for _ in range(repeats):
             t0 = time.perf_counter()
@@ -60,7 +64,8 @@ def measure(model: str, task: str, input_size: int, cameras: Sequence[int], repe
             total.append(time.perf_counter() - t0)
             fwd.append(det.last_timing['inference'])
         f, t = statistics.median(fwd), statistics.median(total)
-        rows.append({'config': f'{model} {task}', 'input': input_size, 'cameras': n, 'forward_s': f,
+        rows.append({'config': f'{model} {task}' + ('' if variant == 'eager' else f' [{variant}]'),
+                     'input': input_size, 'cameras': n, 'forward_s': f,
                      'forward_best_s': min(fwd),
                      'per_frame_s': f / n, 'hz': 1.0 / f, 'images_s': n / f, 'end_to_end_s': t,
                      'end_to_end_hz': 1.0 / t})
@@ -97,6 +102,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument('--threads', type=int, default=None, help='torch CPU threads (default: all cores)')
     p.add_argument('--dcn-backend', default='auto', choices=('auto', 'torchvision', 'torch'),
                    help='DCNv2 implementation (default auto = torchvision.ops when importable)')
+    p.add_argument('--runtime', nargs='+', default=['eager'], choices=('eager', 'torchscript'),
+                   help='forward-pass runtime(s) to compare in one run (default eager)')
+    p.add_argument('--channels-last', nargs='+', default=['off'], choices=('off', 'on'),
+                   help='NHWC memory format off/on (both: compared in one run)')
+    p.add_argument('--fp16', nargs='+', default=['off'], choices=('off', 'on'), help='half precision (CUDA only)')
     args = p.parse_args(argv)
     if any(n < 1 for n in args.cameras) or args.repeats < 1:
         p.error('--cameras and --repeats must be >= 1')
@@ -120,7 +130,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     for model, task in args.configs:
         size = args.input_size or arch_spec(model).bench_input_size
         t0 = time.perf_counter()
-        rows += measure(model, task, size, args.cameras, args.repeats, args.device, threads, args.dcn_backend)
+        for runtime in args.runtime:
+            for cl in args.channels_last:
+                for half in args.fp16:
+                    rows += measure(model, task, size, args.cameras, args.repeats, args.device, threads,
+                                    args.dcn_backend, runtime, cl == 'on', half == 'on')
         print(f'  {model} {task} @ {size}: done in {time.perf_counter() - t0:.0f} s', file=sys.stderr, flush=True)
     print(format_tables(rows, args.cameras))
     print(f'total {time.perf_counter() - start:.0f} s; load average after: {os.getloadavg()[0]:.2f}')

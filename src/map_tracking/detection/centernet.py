@@ -43,6 +43,13 @@ class CenterNetConfig:
     # (os.cpu_count()); Debian's torch otherwise starts with 1. 0 = leave torch's setting alone.
     num_threads: Optional[int] = None
     dcn_backend: str = 'auto'        # auto | torchvision | torch (pure-torch DCNv2 sampling)
+    # How the forward pass runs (bench_detector --runtime/--channels-last/--fp16 measure each):
+    runtime: str = 'eager'           # eager | torchscript (torch.jit.trace + freeze, one trace per batch shape)
+    channels_last: bool = False      # NHWC memory format for the convolutions
+    fp16: bool = False               # half precision; CUDA only
+
+
+RUNTIMES = ('eager', 'torchscript')
 
 
 class ConfigError(ValueError):
@@ -74,6 +81,11 @@ def validate_config(config: CenterNetConfig) -> None:
         raise ConfigError(f'num_threads {config.num_threads!r}: expected None, 0 or a positive integer')
     if not (config.device == 'cpu' or config.device.startswith('cuda')):
         raise ConfigError(f'device {config.device!r}: expected cpu, cuda or cuda:N')
+    if config.runtime not in RUNTIMES:
+        raise ConfigError(f'runtime {config.runtime!r}: expected one of {RUNTIMES}')
+    if config.fp16 and not config.device.startswith('cuda'):
+        raise ConfigError('fp16: half precision is for CUDA devices only (CPU half convolutions are slow or '
+                          'missing); set device cuda or fp16 false')
     if config.device.startswith('cuda') and not torch.cuda.is_available():
         raise ConfigError(f'device {config.device!r}: CUDA is not available to this torch ({torch.__version__})')
 
@@ -113,6 +125,11 @@ class CenterNetDetector:
                 raise FileNotFoundError(missing_weights_message(config))
             self.load_report = ckpt.load_checkpoint(self.model, config.weights)
         self.model.to(self.device).eval()
+        if config.fp16:
+            self.model.half()
+        if config.channels_last:
+            self.model.to(memory_format=torch.channels_last)
+        self._traced: Dict[Tuple[int, ...], torch.nn.Module] = {}
         if self.keep_classes is not None:
             self.keep_classes = self.keep_classes.to(self.device)
         self.last_timing: Dict[str, float] = {'preprocess': 0.0, 'inference': 0.0, 'postprocess': 0.0}
@@ -125,10 +142,28 @@ class CenterNetDetector:
         if self.device.type == 'cuda':   # timing only: CUDA ops are asynchronous
             torch.cuda.synchronize(self.device)
 
+    def _input(self, batch: torch.Tensor) -> torch.Tensor:
+        x = batch.to(self.device)
+        if self.config.fp16:
+            x = x.half()
+        if self.config.channels_last:
+            x = x.contiguous(memory_format=torch.channels_last)
+        return x
+
+    def _scripted(self, x: torch.Tensor) -> torch.nn.Module:
+        """A frozen trace of the model for this input shape (traces may bake in shapes, so one per shape)."""
+        key = tuple(x.shape)
+        if key not in self._traced:
+            traced = torch.jit.trace(self.model, x, strict=False, check_trace=False)
+            self._traced[key] = torch.jit.freeze(traced)
+        return self._traced[key]
+
     def forward(self, batch: torch.Tensor) -> Dict[str, torch.Tensor]:
-        """Raw head outputs (logits) for a normalised NCHW batch."""
+        """Raw head outputs (logits, float32) for a normalised NCHW batch."""
         with torch.no_grad():
-            return self.model(batch.to(self.device))
+            x = self._input(batch)
+            out = self._scripted(x)(x) if self.config.runtime == 'torchscript' else self.model(x)
+            return {k: v.float() for k, v in out.items()} if self.config.fp16 else out
 
     def detect(self, images: Sequence[np.ndarray]) -> List[List[Detection2D]]:
         t0 = time.perf_counter()

@@ -123,8 +123,11 @@ class DetectorNode:
         self.diag_pub = rospy.Publisher('/diagnostics', DiagnosticArray, queue_size=1)
         self.worker = threading.Thread(target=self._run, name='detector_worker', daemon=True)
         self.worker.start()
+        # Let a running forward pass end before the interpreter exits: a daemon thread killed inside torch
+        # aborts the process ("terminate called without an active exception") instead of a clean exit.
+        rospy.on_shutdown(self._join_worker)
         self._update_subscription()
-        self.diag_timer = rospy.Timer(rospy.Duration(p.diagnostics_period), self._publish_diagnostics)
+        self.diag_timer = rospy.Timer(rospy.Duration(p.diagnostics_period), self._publish_diagnostics, reset=True)
         rospy.loginfo('%s: %s/%s on %s, input %d, batch window %.3f s, embedder %s, listening on %s', self.name,
                       p.centernet['model'], p.centernet['task'], p.centernet['device'], p.centernet['input_size'],
                       p.batch_timeout, p.embedder, rospy.resolve_name('~rgbd'))
@@ -176,6 +179,12 @@ class DetectorNode:
             self._pending.clear()
             self._window_start = None
             return batch
+
+    def _join_worker(self) -> None:
+        with self._cond:
+            self._cond.notify_all()
+        if self.worker.is_alive() and threading.current_thread() is not self.worker:
+            self.worker.join(timeout=5.0)
 
     def _run(self) -> None:
         while not rospy.is_shutdown():

@@ -236,7 +236,7 @@ PARAM_KEYS = ('model', 'task', 'weights', 'seed', 'input_size', 'score_threshold
               'device', 'num_threads', 'batch_timeout', 'depth_window', 'depth_window_min', 'depth_window_max',
               'keypoint_window', 'min_depth', 'max_depth', 'drop_without_depth', 'depth_noise_a', 'depth_noise_b',
               'pixel_sigma', 'keypoint_score_threshold', 'up_frame', 'tf_timeout', 'crop_size', 'embedder',
-              'embedder_weights', 'diagnostics_period')
+              'embedder_weights', 'diagnostics_period', 'runtime', 'channels_last', 'fp16')
 
 
 @dataclass
@@ -312,13 +312,23 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
         if not isinstance(params.get(key, 'x'), str):
             raise ConfigError(f'~{key}: got {params[key]!r}, expected a string')
     threads = _number(params, 'num_threads', 0, low=0, integer=True)
+    runtime = params.get('runtime', 'eager')
+    if runtime not in ('eager', 'torchscript'):
+        raise ConfigError(f'~runtime: got {runtime!r}, allowed: eager, torchscript')
+    flags = {}
+    for key in ('channels_last', 'fp16'):
+        flags[key] = params.get(key, False)
+        if not isinstance(flags[key], bool):
+            raise ConfigError(f'~{key}: got {flags[key]!r}, expected true or false')
+    if flags['fp16'] and not device.startswith('cuda'):
+        raise ConfigError('~fp16: true needs ~device cuda (half precision is for GPUs)')
     centernet = dict(model=params.get('model', 'resdcn18'), task=params.get('task', 'ctdet'),
                      weights=None if random_weights else weights,
                      input_size=_number(params, 'input_size', 512, low=32, integer=True),
                      score_threshold=_number(params, 'score_threshold', 0.3, 0.0, 1.0),
                      labels=list(labels) or None,
                      max_detections=_number(params, 'max_detections', 100, low=1, integer=True),
-                     device=device, num_threads=threads or None)
+                     device=device, num_threads=threads or None, runtime=runtime, **flags)
     if centernet['input_size'] % 32:
         raise ConfigError(f"~input_size: got {centernet['input_size']}, expected a multiple of 32")
 

@@ -327,8 +327,10 @@ class Probe:
                     vals[kv.key] = float(kv.value)
                 except ValueError:
                     pass
-            with self.lock:
-                self.diag[st.hardware_id or st.name] = vals
+            with self.lock:   # by hardware_id (gate, detector: their names) and by status name
+                if st.hardware_id:
+                    self.diag[st.hardware_id] = vals
+                self.diag[st.name] = vals
 
     def snapshot(self) -> Dict[str, Dict[str, float]]:
         with self.lock:
@@ -472,6 +474,61 @@ def run_cell(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Se
         time.sleep(1.0)
 
 
+def soak(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Sequence[str], player: CameraPlayer,
+         probe: Probe, args) -> Optional[List[dict]]:
+    """Run one configuration for args.soak s; RSS of every node every args.soak_period s."""
+    launch = os.path.join(tmp, f'soak_{setup_key}_{len(cams)}.launch')
+    write_launch(launch, os.path.join(tmp, f'soak_{setup_key}_{len(cams)}_gate.yaml'), cams, setup, args.threads,
+                 args.batch_timeout)
+    log = open(os.path.join(tmp, f'soak_{setup_key}_{len(cams)}.log'), 'w')
+    proc = subprocess.Popen(['roslaunch', '-p', str(port), '--wait', launch], stdout=log, stderr=subprocess.STDOUT,
+                            start_new_session=True)
+    samples = []
+    try:
+        player.cameras = list(cams)
+        probe.first_tracks.clear()
+        if not probe.first_tracks.wait(args.startup_timeout):
+            print(f'bench_pipeline: soak: no tracks within {args.startup_timeout:.0f} s (log: {log.name})',
+                  file=sys.stderr)
+            return None
+        time.sleep(args.warmup)
+        pids = node_pids(NODES)
+        t0 = time.monotonic()
+        while True:
+            el = time.monotonic() - t0
+            row = {'t_s': round(el, 1)}
+            for n, p in pids.items():
+                row[n] = proc_memory_mb(p)[0]
+            diag = probe.snapshot().get('/tracker: tracker', {})
+            row['tracks_created'] = diag.get('tracks_created', float('nan'))
+            samples.append(row)
+            print('bench_pipeline: soak ' + ', '.join(f'{k} {v:.1f}' for k, v in row.items()), file=sys.stderr)
+            if el >= args.soak or proc.poll() is not None:
+                break
+            time.sleep(min(args.soak_period, max(0.0, args.soak - el)))
+        return samples
+    finally:
+        player.cameras = []
+        try:
+            os.killpg(proc.pid, signal.SIGINT)
+            proc.wait(20)
+        except (ProcessLookupError, subprocess.TimeoutExpired):
+            try:
+                os.killpg(proc.pid, signal.SIGKILL)
+            except ProcessLookupError:
+                pass
+        log.close()
+
+
+def format_soak(samples: Sequence[dict]) -> str:
+    keys = [k for k in samples[0] if k != 't_s']
+    lines = ['| t (s) | ' + ' | '.join(f'{k} RSS MB' if k in NODES else k for k in keys) + ' |',
+             '|---:|' + '---:|' * len(keys)]
+    for r in samples:
+        lines.append(f"| {r['t_s']:.0f} | " + ' | '.join(f'{r[k]:.1f}' for k in keys) + ' |')
+    return '\n'.join(lines)
+
+
 def cpu_model() -> str:
     try:
         with open('/proc/cpuinfo') as f:
@@ -497,6 +554,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--threads', type=int, default=0, help='detector ~num_threads (0 = all cores)')
     p.add_argument('--batch-timeout', type=float, default=0.05, help='detector ~batch_timeout (s)')
     p.add_argument('--output', default='', help='also write the tables (markdown) and .json here')
+    p.add_argument('--soak', type=float, default=0.0,
+                   help='instead of the table: run the first --configs entry with max(--cameras) cameras for '
+                        'this many s and print the resident memory of every node every --soak-period s')
+    p.add_argument('--soak-period', type=float, default=60.0)
     return p
 
 
@@ -534,6 +595,20 @@ def main(argv=None) -> int:
         player = CameraPlayer(frames, args.rate)
         probe = Probe()
         setups = default_setups()
+        if args.soak > 0:
+            key = args.configs[0]
+            samples = soak(port, tmp, key, setups[key], cams_all, player, probe, args)
+            player.stop()
+            if not samples:
+                return 1
+            text = (f'Soak: {setups[key].name}, {len(cams_all)} cameras at {args.rate:g} Hz, {args.soak:.0f} s '
+                    f'(frames loop every {args.frames / args.rate:.1f} s, so people jump back and tracks are '
+                    f'deleted and created all the time)\n\n' + format_soak(samples))
+            print(text)
+            if args.output:
+                with open(args.output, 'w') as f:
+                    f.write(text + '\n')
+            return 0
         for key in args.configs:
             for n in args.cameras:
                 r = run_cell(port, tmp, key, setups[key], cams_all[:n], player, probe, args)
