@@ -123,7 +123,9 @@ process_on_arrival: true
 # time_jump_threshold: a Detections stamp older than the last processed one by more than this, or ROS time
 #   going back by more than this (s, > 0), resets the tracker with a warning (looping bag, restarted
 #   simulator): tracks dropped, DELETEALL markers, empty tracks published; ids keep counting. Smaller
-#   backward steps are late batches (dropped, counted). Default 1.0.
+#   backward steps are late batches (dropped, counted). A Detections stamp more than this AHEAD of ROS time (a
+#   detector with a wrong clock) is dropped with a throttled warning and counted (messages_future_stamp).
+#   Default 1.0.
 time_jump_threshold: 1.0
 # diagnostics_period: seconds (wall time) between two /diagnostics messages, (0, 60]. Default 1.
 diagnostics_period: 1.0

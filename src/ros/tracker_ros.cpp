@@ -152,6 +152,20 @@ void TrackerRos::detectionsCallback(const map_tracking::Detections::ConstPtr& ms
                       static_cast<unsigned long>(counters_.messages_bad_stamp));
     return;
   }
+  const ros::Time now = ros::Time::now();
+  // A stamp far ahead of ROS time (a detector with a wrong clock) would wait in the reorder buffer
+  // until ROS time reaches it, silently: drop it and say so. (ROS time 0: sim time before /clock.)
+  if (!now.isZero() && (msg->header.stamp - now).toSec() > config_.time_jump_threshold)
+  {
+    ++counters_.messages_future_stamp;
+    ROS_WARN_THROTTLE(config_.warn_throttle,
+                      "tracker: dropped Detections of camera '%s', detector '%s': stamp %.3f is %.3f s in the future "
+                      "of ROS time %.3f (more than ~time_jump_threshold; a wrong clock?); %lu dropped so far",
+                      msg->camera.c_str(), msg->detector.c_str(), msg->header.stamp.toSec(),
+                      (msg->header.stamp - now).toSec(), now.toSec(),
+                      static_cast<unsigned long>(counters_.messages_future_stamp));
+    return;
+  }
   if (!have_epoch_)
   {
     epoch_ = ros::Time(msg->header.stamp.sec, 0);
@@ -169,7 +183,6 @@ void TrackerRos::detectionsCallback(const map_tracking::Detections::ConstPtr& ms
     epoch_ = ros::Time(msg->header.stamp.sec, 0);
     have_epoch_ = true;
   }
-  const ros::Time now = ros::Time::now();
   const double delay = (now - msg->header.stamp).toSec();
   if (delay > config_.tracker.max_age)
   {
@@ -371,7 +384,8 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
   status.name = ros::this_node::getName() + ": tracker";
   status.hardware_id = config_.target_frame;
   const uint64_t dropped = (c.messages_wrong_frame - lc.messages_wrong_frame) +
-                           (c.messages_bad_stamp - lc.messages_bad_stamp) + (s.batches_late - ls.batches_late) +
+                           (c.messages_bad_stamp - lc.messages_bad_stamp) +
+                           (c.messages_future_stamp - lc.messages_future_stamp) + (s.batches_late - ls.batches_late) +
                            (s.batches_invalid - ls.batches_invalid);
   const uint64_t invalid = s.detections_invalid - ls.detections_invalid;
   const uint64_t resets = c.time_jump_resets - lc.time_jump_resets;
@@ -409,6 +423,7 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
   add("messages_received", n(c.messages_received));
   add("messages_wrong_frame", n(c.messages_wrong_frame));
   add("messages_bad_stamp", n(c.messages_bad_stamp));
+  add("messages_future_stamp", n(c.messages_future_stamp));
   add("time_jump_resets", n(c.time_jump_resets));
   add("batches_received", n(s.batches_received));
   add("batches_processed", n(s.batches_processed));

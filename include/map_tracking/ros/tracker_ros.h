@@ -65,6 +65,7 @@ struct TrackerNodeCounters
   uint64_t messages_received = 0;
   uint64_t messages_wrong_frame = 0;
   uint64_t messages_bad_stamp = 0;
+  uint64_t messages_future_stamp = 0;  ///< stamp more than time_jump_threshold ahead of ROS time
   uint64_t time_jump_resets = 0;
   uint64_t tracks_published = 0;   ///< Tracks messages
   uint64_t markers_published = 0;  ///< MarkerArray messages

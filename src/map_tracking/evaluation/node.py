@@ -67,8 +67,8 @@ class MotEvaluatorNode:
             if name not in typed:
                 self.rate_subs.append(rospy.Subscriber(topic, rospy.AnyMsg, self._tick, callback_args=meters,
                                                        queue_size=50))
-        self.timer = rospy.Timer(rospy.Duration(period), self._periodic)
-        self.end_timer = rospy.Timer(rospy.Duration(0.1), self._check_end) if self.duration else None
+        self.timer = rospy.Timer(rospy.Duration(period), self._periodic, reset=True)
+        self.end_timer = rospy.Timer(rospy.Duration(0.1), self._check_end, reset=True) if self.duration else None
         rospy.on_shutdown(self.finish)
         rospy.loginfo('mot_evaluator: %s vs %s, %.1f m, duration %s, output %s', self.gt_sub.resolved_name,
                       self.tracks_sub.resolved_name, config.max_distance,

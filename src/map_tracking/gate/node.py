@@ -71,7 +71,8 @@ class CameraGateNode:
             rospy.Service('~list_connections', ListConnections, self._on_list),
         ]
         self._diagnostics = rospy.Publisher('/diagnostics', DiagnosticArray, queue_size=1)
-        self._diagnostics_timer = rospy.Timer(rospy.Duration(1.0), self._publish_diagnostics)
+        # reset=True: a timer without it dies when sim time jumps back (a looping bag).
+        self._diagnostics_timer = rospy.Timer(rospy.Duration(1.0), self._publish_diagnostics, reset=True)
         rospy.loginfo('camera_gate: cameras %s, detectors %s, %s sync',
                       ', '.join(self._core.cameras), ', '.join(self._core.detectors), self.config.sync)
 

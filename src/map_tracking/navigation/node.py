@@ -71,7 +71,7 @@ class PeopleCostmapNode:
         self._costmap_pub = rospy.Publisher('costmap', OccupancyGrid, queue_size=1, latch=True)
         self._cloud_pub = rospy.Publisher('people_cloud', PointCloud2, queue_size=1)
         self._sub = rospy.Subscriber('tracks', Tracks, self._on_tracks, queue_size=5)
-        self._timer = rospy.Timer(rospy.Duration(1.0 / self.publish_rate), self._on_timer)
+        self._timer = rospy.Timer(rospy.Duration(1.0 / self.publish_rate), self._on_timer, reset=True)
         c = self.config
         rospy.loginfo('people_costmap: %s %.1f x %.1f m at %.2f m, horizon %.2f s, frame %s', c.mode, c.width,
                       c.height, c.resolution, c.horizon, c.frame or '(from tracks)')

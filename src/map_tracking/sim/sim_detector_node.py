@@ -101,7 +101,7 @@ class SimDetectorNode:
         self.view_subs = [rospy.Subscriber(f'{c}/ground_truth_view', GroundTruthView, self._on_view, queue_size=10)
                           for c in cameras]
         self.sub = rospy.Subscriber('~rgbd', RGBDFrame, self._on_frame, queue_size=10, buff_size=1 << 24)
-        self.timer = rospy.Timer(rospy.Duration(period), self._publish_diagnostics)
+        self.timer = rospy.Timer(rospy.Duration(period), self._publish_diagnostics, reset=True)
         rospy.loginfo('%s: cameras %s, ground truth on %s, frames on %s', self.name, cameras,
                       [s.resolved_name for s in self.view_subs], self.sub.resolved_name)
 

@@ -31,7 +31,7 @@ class SyntheticCameraNode:
             ('color/image_raw', Image), ('aligned_depth_to_color/image_raw', Image),
             ('color/camera_info', CameraInfo), ('aligned_depth_to_color/camera_info', CameraInfo))]
         self._index = 0
-        self._timer = rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param('~rate', 15.0))), self._tick)
+        self._timer = rospy.Timer(rospy.Duration(1.0 / float(rospy.get_param('~rate', 15.0))), self._tick, reset=True)
 
     def _image(self, header, array, encoding):
         return Image(header=header, height=array.shape[0], width=array.shape[1], encoding=encoding,
