@@ -69,9 +69,13 @@ channels_last: false
 fp16: false
 
 # batch_timeout: seconds (wall clock) to gather frames from several cameras after the first one arrives; all
-#   frames gathered run as ONE forward pass. While waiting or running, a newer frame of the same camera replaces
+#   frames gathered run as ONE forward pass (see batch_early_close). While waiting or running, a newer frame of the same camera replaces
 #   the older one (counted as superseded), so nothing queues up. 0 = run what is there at once. Default: 0.05.
 batch_timeout: 0.05
+# batch_early_close: true = the window closes as soon as every streaming camera (one with a frame in the last
+#   second) has a frame waiting, so waiting never adds latency beyond the slowest camera (one camera: no wait);
+#   false = always wait the full batch_timeout. Default: true.
+batch_early_close: true
 
 # --- 3D lift -----------------------------------------------------------------------------------------------
 # The 3D position of a box is the back-projection (colour K) of the box centre at the median of the valid depth

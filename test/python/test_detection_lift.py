@@ -481,3 +481,13 @@ def test_relative_weights_resolve_against_the_package_and_absolute_ones_stay(tmp
     p = detector_params({'weights': '/abs/w.pth'}, str(tmp_path))
     assert p.centernet['weights'] == '/abs/w.pth'
     assert detector_params({'weights': 'random'}, str(tmp_path)).random_weights
+
+
+def test_batch_window_closes_early_once_every_streaming_camera_has_a_frame():
+    from map_tracking.detection.pipeline import batch_window_closed
+    seen = {'a': 9.5, 'b': 9.8, 'old': 5.0}          # 'old' last sent 5 s ago: not streaming
+    assert not batch_window_closed(10.0, 10.05, seen, {'a'}, True)     # b is streaming: wait for it
+    assert batch_window_closed(10.0, 10.05, seen, {'a', 'b'}, True)    # every streaming camera is in
+    assert batch_window_closed(10.0, 10.05, {'a': 10.0}, {'a'}, True)  # one camera: no wait
+    assert not batch_window_closed(10.0, 10.05, seen, {'a', 'b'}, False)   # full window
+    assert batch_window_closed(10.06, 10.05, seen, {'a'}, False)       # deadline

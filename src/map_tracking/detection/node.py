@@ -26,7 +26,7 @@ from map_tracking.rosnode import run_node
 
 from .lift import DEPTH_ENCODINGS
 from .pipeline import (COLOR_ENCODINGS, PARAM_KEYS, ConfigError, DetectionPipeline, FrameInput, FrameResult,
-                       annotate, detector_params, image_from_buffer)
+                       annotate, batch_window_closed, detector_params, image_from_buffer)
 
 THROTTLE_S = 5.0
 TIMED_STAGES = ('decode', 'preprocess', 'inference', 'postprocess', 'lift', 'crops', 'embed', 'publish')
@@ -102,6 +102,7 @@ class DetectorNode:
         self._tf_buffer = None
         self._cond = threading.Condition()
         self._pending: Dict[str, RGBDFrame] = {}
+        self._last_seen: Dict[str, float] = {}   # camera -> monotonic time of its last frame
         self._window_start: Optional[float] = None
         self.counters = {k: 0 for k in ('frames_received', 'frames_superseded', 'frames_bad', 'frames_published',
                                         'batches', 'detections_published', 'detections_dropped_no_depth',
@@ -156,6 +157,7 @@ class DetectorNode:
             if msg.camera in self._pending:
                 self.counters['frames_superseded'] += 1
             self._pending[msg.camera] = msg
+            self._last_seen[msg.camera] = time.monotonic()
             if self._window_start is None:
                 self._window_start = time.monotonic()
             self._cond.notify()
@@ -169,10 +171,11 @@ class DetectorNode:
                 self._cond.wait(0.2)
             deadline = self._window_start + self.params.batch_timeout
             while not rospy.is_shutdown():
-                remaining = deadline - time.monotonic()
-                if remaining <= 0:
+                now = time.monotonic()
+                if batch_window_closed(now, deadline, self._last_seen, self._pending.keys(),
+                                       self.params.batch_early_close):
                     break
-                self._cond.wait(remaining)
+                self._cond.wait(deadline - now)
             # Oldest first: the results are published in this order, and the tracker drops a batch older than
             # one it has already processed (beyond its ~reorder_latency).
             batch = sorted(self._pending.values(), key=lambda m: (m.header.stamp.secs, m.header.stamp.nsecs))

@@ -236,7 +236,7 @@ PARAM_KEYS = ('model', 'task', 'weights', 'seed', 'input_size', 'score_threshold
               'device', 'num_threads', 'batch_timeout', 'depth_window', 'depth_window_min', 'depth_window_max',
               'keypoint_window', 'min_depth', 'max_depth', 'drop_without_depth', 'depth_noise_a', 'depth_noise_b',
               'pixel_sigma', 'keypoint_score_threshold', 'up_frame', 'tf_timeout', 'crop_size', 'embedder',
-              'embedder_weights', 'diagnostics_period', 'runtime', 'channels_last', 'fp16')
+              'embedder_weights', 'diagnostics_period', 'runtime', 'channels_last', 'fp16', 'batch_early_close')
 
 
 @dataclass
@@ -249,6 +249,7 @@ class DetectorParams:
     embedder: str
     embedder_weights: str
     batch_timeout: float
+    batch_early_close: bool
     up_frame: str
     tf_timeout: float
     diagnostics_period: float
@@ -272,6 +273,21 @@ def _number(params, key, default, low=None, high=None, integer=False, low_open=F
             rng += f"{' and' if rng else ''} <= {high}"
         raise ConfigError(f'~{key}: got {value!r}, expected {kind}{rng}')
     return int(value) if integer else float(value)
+
+
+ACTIVE_CAMERA_S = 1.0   # a camera with a frame in the last second is streaming: the batch window waits for it
+
+
+def batch_window_closed(now: float, deadline: float, last_seen: Dict[str, float], pending, early: bool) -> bool:
+    """Whether the batch window ends now: at its deadline, or (early) once every streaming camera -- one
+    with a frame in the last ACTIVE_CAMERA_S -- has a frame waiting, since waiting longer only adds latency
+    (with one camera, no wait at all)."""
+    if now >= deadline:
+        return True
+    if not early:
+        return False
+    streaming = {c for c, t in last_seen.items() if now - t < ACTIVE_CAMERA_S}
+    return streaming <= set(pending)
 
 
 def package_dir() -> str:
@@ -365,12 +381,15 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
     up_frame = params.get('up_frame', '')
     if not isinstance(up_frame, str):
         raise ConfigError(f'~up_frame: got {up_frame!r}, expected a tf frame name or "" (camera level)')
+    early = params.get('batch_early_close', True)
+    if not isinstance(early, bool):
+        raise ConfigError(f'~batch_early_close: got {early!r}, expected true or false')
     return DetectorParams(
         centernet=centernet, random_weights=random_weights,
         seed=_number(params, 'seed', 0, low=0, integer=True),
         pipeline=PipelineConfig(lift=lift, torso=torso, crop_size=(crop_size[0], crop_size[1]),
                                 drop_without_depth=drop),
         embedder=embedder, embedder_weights=embedder_weights or '',
-        batch_timeout=_number(params, 'batch_timeout', 0.05, low=0.0),
+        batch_timeout=_number(params, 'batch_timeout', 0.05, low=0.0), batch_early_close=early,
         up_frame=up_frame, tf_timeout=_number(params, 'tf_timeout', 0.05, low=0.0),
         diagnostics_period=_number(params, 'diagnostics_period', 1.0, low=0.0, low_open=True))

@@ -43,6 +43,9 @@ class TrainConfig:
     softmax_weight: float = 1.0
     triplet_weight: float = 1.0
     context: float = 0.125         # margin stored around each crop for the crop jitter
+    low_res_prob: float = 0.5      # a crop is shrunk to low_res_scale x its size and enlarged back (far people)
+    low_res_scale: Tuple[float, float] = (0.3, 1.0)
+    erase_prob: float = 0.5        # random erasing (Zhong et al. 2020): a rectangle of noise (occlusion)
     seed: int = 0
     threads: int = 1
 
@@ -78,8 +81,13 @@ class CosineSoftmax:
 
 
 # -- data -------------------------------------------------------------------------------------------------
-def augment(crop: np.ndarray, rng: np.random.Generator, context: float) -> np.ndarray:
-    """One jittered RGB uint8 crop of CNN size (H=128, W=64) from a context-padded crop."""
+def augment(crop: np.ndarray, rng: np.random.Generator, context: float, low_res_prob: float = 0.0,
+            low_res_scale: Tuple[float, float] = (0.3, 1.0), erase_prob: float = 0.0) -> np.ndarray:
+    """One jittered RGB uint8 crop of CNN size (H=128, W=64) from a context-padded crop.
+
+    low_res_prob: the crop is shrunk by a factor in low_res_scale and enlarged back, as a far person's few
+    pixels look once resized to the network input. erase_prob: a random rectangle (2-30 % of the area,
+    aspect 0.3-3.3) is filled with noise, as an occluder would hide part of the body."""
     h, w = crop.shape[:2]
     inner_h, inner_w = h / (1 + 2 * context), w / (1 + 2 * context)
     s = rng.uniform(0.9, 1.1)
@@ -99,7 +107,23 @@ def augment(crop: np.ndarray, rng: np.random.Generator, context: float) -> np.nd
     f = np.clip(f, 0, 255).astype(np.uint8)
     hsv = cv2.cvtColor(f, cv2.COLOR_RGB2HSV)
     hsv[..., 0] = ((hsv[..., 0].astype(np.int16) + int(rng.integers(-4, 5))) % 180).astype(np.uint8)
-    return cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
+    img = cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
+    if low_res_prob > 0 and rng.random() < low_res_prob:
+        f = rng.uniform(*low_res_scale)
+        small = cv2.resize(img, (max(4, int(round(out_w * f))), max(8, int(round(out_h * f)))),
+                           interpolation=cv2.INTER_AREA)
+        img = cv2.resize(small, (out_w, out_h), interpolation=cv2.INTER_LINEAR)
+    if erase_prob > 0 and rng.random() < erase_prob:
+        area = rng.uniform(0.02, 0.3) * out_w * out_h
+        aspect = np.exp(rng.uniform(np.log(0.3), np.log(3.3)))
+        eh = int(min(out_h, round(np.sqrt(area * aspect))))
+        ew = int(min(out_w, round(np.sqrt(area / aspect))))
+        if eh > 0 and ew > 0:
+            y = int(rng.integers(0, out_h - eh + 1))
+            x = int(rng.integers(0, out_w - ew + 1))
+            img = img.copy()
+            img[y:y + eh, x:x + ew] = rng.integers(0, 256, (eh, ew, 3), dtype=np.uint8)
+    return img
 
 
 def to_tensor(crops: np.ndarray):
@@ -110,17 +134,33 @@ def to_tensor(crops: np.ndarray):
 
 
 class PKSampler:
-    """P identities x K crops per batch, identities drawn without replacement within a batch."""
+    """P identities x K crops per batch, identities drawn without replacement within a batch.
 
-    def __init__(self, labels: np.ndarray, p: int, k: int, rng: np.random.Generator):
-        self.by_id = [np.nonzero(labels == c)[0] for c in np.unique(labels)]
-        self.by_id = [ix for ix in self.by_id if len(ix) >= 2]
+    groups (optional, one int per crop, e.g. 0 = real sequence, 1 = simulator): the P identities of a batch
+    are split evenly over the groups, so that a large group (hundreds of simulated people) does not crowd
+    out a small one (the real identities) -- every batch mines hard pairs in both domains."""
+
+    def __init__(self, labels: np.ndarray, p: int, k: int, rng: np.random.Generator,
+                 groups: Optional[np.ndarray] = None):
+        ids = [c for c in np.unique(labels) if np.count_nonzero(labels == c) >= 2]
+        self.by_id = [np.nonzero(labels == c)[0] for c in ids]
         if len(self.by_id) < 2:
             raise ValueError(f'need at least 2 identities with >= 2 crops to train, got {len(self.by_id)}')
         self.p, self.k, self.rng = min(p, len(self.by_id)), k, rng
+        group_of = np.zeros(len(ids), int) if groups is None else np.array([groups[ix[0]] for ix in self.by_id])
+        self.groups = [np.nonzero(group_of == g)[0] for g in np.unique(group_of)]
+
+    def _identities(self) -> np.ndarray:
+        if len(self.groups) == 1:
+            return self.rng.choice(len(self.by_id), self.p, replace=False)
+        share = [self.p // len(self.groups)] * len(self.groups)
+        for i in range(self.p - sum(share)):
+            share[i] += 1
+        picks = [self.rng.choice(g, min(n, len(g)), replace=False) for g, n in zip(self.groups, share)]
+        return np.concatenate(picks)
 
     def batch(self) -> np.ndarray:
-        ids = self.rng.choice(len(self.by_id), self.p, replace=False)
+        ids = self._identities()
         out = []
         for i in ids:
             ix = self.by_id[i]
@@ -177,8 +217,9 @@ def lr_at(step: int, cfg: TrainConfig) -> float:
 
 
 def train(crops: np.ndarray, labels: np.ndarray, cfg: TrainConfig,
-          on_step: Optional[Callable[[int, Dict[str, float]], None]] = None):
-    """Train on context-padded crops (N, H, W, 3) uint8 with labels 0..C-1. Returns (model, history)."""
+          on_step: Optional[Callable[[int, Dict[str, float]], None]] = None, groups: Optional[np.ndarray] = None):
+    """Train on context-padded crops (N, H, W, 3) uint8 with labels 0..C-1 (groups: see PKSampler).
+    Returns (model, history)."""
     import torch
     torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
@@ -188,16 +229,17 @@ def train(crops: np.ndarray, labels: np.ndarray, cfg: TrainConfig,
     backbone = list(model.features.parameters()) if cfg.arch == 'mobilenetv2' else []
     ids = {id(p) for p in backbone}
     rest = [p for p in model.parameters() if id(p) not in ids] + ([head.weight] if head is not None else [])
-    groups = [{'params': rest, 'lr_mult': 1.0}] + ([{'params': backbone, 'lr_mult': cfg.backbone_lr_mult}]
-                                                   if backbone else [])
-    opt = torch.optim.Adam(groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
-    sampler = PKSampler(labels, cfg.ids_per_batch, cfg.crops_per_id, rng)
+    param_groups = [{'params': rest, 'lr_mult': 1.0}] + (
+        [{'params': backbone, 'lr_mult': cfg.backbone_lr_mult}] if backbone else [])
+    opt = torch.optim.Adam(param_groups, lr=cfg.lr, weight_decay=cfg.weight_decay)
+    sampler = PKSampler(labels, cfg.ids_per_batch, cfg.crops_per_id, rng, groups)
     history: List[Dict[str, float]] = []
     model.train()
     t0 = time.monotonic()
     for step in range(cfg.steps):
         idx = sampler.batch()
-        x = to_tensor(np.stack([augment(crops[i], rng, cfg.context) for i in idx]))
+        x = to_tensor(np.stack([augment(crops[i], rng, cfg.context, cfg.low_res_prob, cfg.low_res_scale,
+                                        cfg.erase_prob) for i in idx]))
         y = torch.from_numpy(labels[idx])
         for g in opt.param_groups:
             g['lr'] = lr_at(step, cfg) * g['lr_mult']
@@ -318,9 +360,10 @@ def main(argv=None) -> int:
           f'({time.monotonic() - t0:.1f} s)', file=sys.stderr)
     bar = Progress(cfg.steps)
     try:
-        model, hist = train(data.crops, data.labels, cfg,
-                        on_step=lambda s, r: bar.update(s, f"loss {r['loss']:.3f} (tri {r['triplet']:.3f} "
-                                                            f"ce {r['softmax']:.3f})"))
+        groups = np.array([s.startswith('sim') for s in data.sequences], int)   # real / simulated identities
+        model, hist = train(data.crops, data.labels, cfg, groups=groups,
+                            on_step=lambda s, r: bar.update(s, f"loss {r['loss']:.3f} (tri {r['triplet']:.3f} "
+                                                                f"ce {r['softmax']:.3f})"))
     except FileNotFoundError as e:   # the ImageNet wheel
         print(f'train_reid: {e}', file=sys.stderr)
         return 2
