@@ -362,6 +362,16 @@ def test_preprocess_rgb_to_bgr_normalisation_and_border():
     assert metas[0].width == 120 and metas[0].height == 60
 
 
+def test_fast_preprocess_equals_the_reference_port():
+    from map_tracking.detection.preprocess import preprocess_reference
+    rng = np.random.default_rng(3)
+    images = [rng.integers(0, 256, (480, 640, 3), dtype=np.uint8), rng.integers(0, 256, (300, 200, 3), dtype=np.uint8)]
+    a, ma = preprocess(images, 128)
+    b, mb = preprocess_reference(images, 128)
+    assert a.shape == b.shape == (2, 3, 128, 128) and np.abs(a - b).max() < 1e-5
+    assert [m.scale for m in ma] == [m.scale for m in mb]
+
+
 def test_preprocess_rejects_bad_images():
     with pytest.raises(ValueError, match='image 1: expected RGB uint8'):
         preprocess([np.zeros((4, 4, 3), np.uint8), np.zeros((4, 4), np.uint8)], 32)

@@ -72,6 +72,24 @@ def measure(model: str, task: str, input_size: int, cameras: Sequence[int], repe
     return rows
 
 
+def compare_preprocess(input_size: int, frames: int, repeats: int) -> int:
+    from .preprocess import preprocess, preprocess_reference
+    rng = np.random.default_rng(0)
+    images = [rng.integers(0, 255, (480, 640, 3), dtype=np.uint8) for _ in range(frames)]
+    diff = float(np.abs(preprocess(images, input_size)[0] - preprocess_reference(images, input_size)[0]).max())
+    times = {'preprocess_reference': [], 'preprocess': []}
+    for _ in range(repeats):        # interleaved, so both see the same machine load
+        for name, fn in (('preprocess_reference', preprocess_reference), ('preprocess', preprocess)):
+            t0 = time.perf_counter()
+            fn(images, input_size)
+            times[name].append((time.perf_counter() - t0) / frames)
+    print(f'pre-processing of {frames} 640x480 frames to {input_size}x{input_size}, median of {repeats} '
+          f'(max |difference| {diff:.2e}):')
+    for name, t in times.items():
+        print(f'  {name:<22} {1e3 * statistics.median(t):6.2f} ms per frame')
+    return 0
+
+
 def format_tables(rows: List[dict], cameras: Sequence[int]) -> str:
     lines = ['| configuration | input | ' + ' | '.join(f'{n} cam{"s" if n > 1 else ""}: Hz (img/s)' for n in cameras)
              + ' |', '|---|---|' + '---|' * len(cameras)]
@@ -107,7 +125,11 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument('--channels-last', nargs='+', default=['off'], choices=('off', 'on'),
                    help='NHWC memory format off/on (both: compared in one run)')
     p.add_argument('--fp16', nargs='+', default=['off'], choices=('off', 'on'), help='half precision (CUDA only)')
+    p.add_argument('--preprocess', action='store_true',
+                   help='only compare preprocess() with preprocess_reference() (ms per 640x480 frame) and exit')
     args = p.parse_args(argv)
+    if args.preprocess:
+        return compare_preprocess(args.input_size or 384, max(args.cameras), max(args.repeats, 20))
     if any(n < 1 for n in args.cameras) or args.repeats < 1:
         p.error('--cameras and --repeats must be >= 1')
     if args.input_size is not None and (args.input_size < 32 or args.input_size % 32):

@@ -62,6 +62,26 @@ def check_image(image, index: int = 0) -> None:
         raise ValueError(f'image {index}: expected RGB uint8 HxWx3, got dtype {image.dtype} shape {image.shape}')
 
 
+def preprocess_reference(images: Sequence[np.ndarray], input_size: int,
+                         mean_bgr: np.ndarray = MEAN_BGR, std_bgr: np.ndarray = STD_BGR
+                         ) -> Tuple[np.ndarray, List[AffineMeta]]:
+    """The line-by-line port of the official pre-processing (BGR copy, warp, normalise, transpose): the
+    reference that tests and ``bench_detector --preprocess`` compare ``preprocess`` against."""
+    batch = np.empty((len(images), 3, input_size, input_size), dtype=np.float32)
+    metas: List[AffineMeta] = []
+    for i, img in enumerate(images):
+        check_image(img, i)
+        meta = affine_meta(img.shape[0], img.shape[1])
+        trans = get_affine_transform(meta.center, meta.scale, input_size, input_size)
+        bgr = np.ascontiguousarray(img[:, :, ::-1])
+        warped = cv2.warpAffine(bgr, trans, (input_size, input_size), flags=cv2.INTER_LINEAR,
+                                borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        batch[i] = ((warped.astype(np.float32) / 255.0 - mean_bgr.astype(np.float32)) /
+                    std_bgr.astype(np.float32)).transpose(2, 0, 1)
+        metas.append(meta)
+    return batch, metas
+
+
 def preprocess(images: Sequence[np.ndarray], input_size: int,
                mean_bgr: np.ndarray = MEAN_BGR, std_bgr: np.ndarray = STD_BGR
                ) -> Tuple[np.ndarray, List[AffineMeta]]:
@@ -74,10 +94,15 @@ def preprocess(images: Sequence[np.ndarray], input_size: int,
         check_image(img, i)
         meta = affine_meta(img.shape[0], img.shape[1])
         trans = get_affine_transform(meta.center, meta.scale, input_size, input_size)
-        bgr = np.ascontiguousarray(img[:, :, ::-1])
-        warped = cv2.warpAffine(bgr, trans, (input_size, input_size), flags=cv2.INTER_LINEAR,
+        # Warp the RGB image as it is and take the channels apart afterwards: no copy of the full frame for
+        # the BGR order, and the normalisation writes straight into the batch (identical values; 3-4x faster
+        # than warping a BGR copy and transposing, bench_pipeline's preprocess stage).
+        warped = cv2.warpAffine(img, trans, (input_size, input_size), flags=cv2.INTER_LINEAR,
                                 borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        # (x/255 - mean)/std == x * 1/(255 std) - mean/std, per BGR channel.
-        batch[i] = (warped.astype(np.float32) * scale - offset).transpose(2, 0, 1)
+        planes = cv2.split(warped)                       # R, G, B planes
+        for c in range(3):                               # batch channel c (B, G, R) = RGB plane 2 - c
+            # (x/255 - mean)/std == x * 1/(255 std) - mean/std, per BGR channel.
+            np.multiply(planes[2 - c], scale[c], out=batch[i, c], casting='unsafe')
+            batch[i, c] -= offset[c]
         metas.append(meta)
     return batch, metas
