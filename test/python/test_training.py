@@ -185,7 +185,7 @@ def test_train_writes_loadable_weights_log_and_curve_reproducibly(tmp_path):
     log = json.loads((d / 'train_log.json').read_text())
     assert log['summary']['iterations'] == 3 and len(log['log']) == 3
     ck = torch.load(d / 'model_last.pth', weights_only=True)
-    assert set(ck) == {'epoch', 'state_dict'}
+    assert set(ck) == {'epoch', 'state_dict', 'classes'} and ck['classes'] == ['person']
     assert ck['state_dict']['hm.2.weight'].dtype == torch.float16
     ck_b = torch.load(tmp_path / 'b' / 'model_last.pth', weights_only=True)
     assert all(torch.equal(ck['state_dict'][k], ck_b['state_dict'][k]) for k in ck['state_dict'])  # same seed
@@ -193,6 +193,22 @@ def test_train_writes_loadable_weights_log_and_curve_reproducibly(tmp_path):
                                             input_size=64, num_classes=1, num_threads=0))
     assert det.load_report.num_tensors == len(ck['state_dict'])
     assert isinstance(det.detect([_fake_samples(1)[0].image])[0], list)
+
+
+def test_fine_tuning_starts_from_the_given_checkpoint(tmp_path):
+    base = TrainConfig(out_dir=str(tmp_path / 'base'), input_size=64, batch_size=2, iters=2, sim_frames=0,
+                       sequences=(), imagenet='none', seed=3, progress=False, fp16=False)
+    train(base, samples=_fake_samples())
+    start = torch.load(tmp_path / 'base' / 'model_last.pth', weights_only=True)['state_dict']
+    # lr 0: one step changes no weight, so the result is the starting checkpoint (BN statistics aside)
+    ft = TrainConfig(out_dir=str(tmp_path / 'ft'), input_size=64, batch_size=2, iters=1, sim_frames=0, lr=0.0,
+                     sequences=(), imagenet='none', init=str(tmp_path / 'base' / 'model_last.pth'), seed=9,
+                     progress=False, fp16=False)
+    s = train(ft, samples=_fake_samples())
+    assert s['imagenet_tensors'] == len(start)
+    end = torch.load(tmp_path / 'ft' / 'model_last.pth', weights_only=True)['state_dict']
+    convs = [k for k in start if k.endswith('weight') and start[k].dim() == 4]
+    assert convs and all(torch.equal(start[k], end[k]) for k in convs)
 
 
 def test_train_refuses_held_out_sequences():

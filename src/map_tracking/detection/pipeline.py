@@ -158,12 +158,22 @@ class DetectionPipeline:
         t_detect = time.perf_counter() - t0
         batch_timing = dict(getattr(self.detector, 'last_timing', {}) or {})
         batch_timing.setdefault('detect', t_detect)
+        patches = []   # (result, object index, crop) of every frame: ONE embedder call for the whole batch
         for i, dets in zip(usable, detections):
             results[i].timings.update(batch_timing)
-            self._frame(frames[i], depths[i], dets, results[i])
+            patches += self._frame(frames[i], depths[i], dets, results[i])
+        t0 = time.perf_counter()
+        if self.embedder is not None and patches:
+            emb = self.embedder.embed([c for _, _, c in patches])
+            for (res, k, _), e in zip(patches, emb):
+                res.objects[k].embedding = e
+        share = (time.perf_counter() - t0) / max(1, len(usable))   # the batch's embedding time, per frame
+        for i in usable:
+            results[i].timings['embed'] = share
         return results
 
-    def _frame(self, frame: FrameInput, depth_m: np.ndarray, dets, result: FrameResult) -> None:
+    def _frame(self, frame: FrameInput, depth_m: np.ndarray, dets, result: FrameResult) -> list:
+        """Lift, torso and crops of one frame into `result`; returns (result, object index, crop) to embed."""
         cfg = self.config
         t0 = time.perf_counter()
         try:
@@ -171,7 +181,7 @@ class DetectionPipeline:
                                  None if frame.registered else frame.color_to_depth)
         except LiftError as e:
             result.problem = str(e)
-            return
+            return []
         for det in dets:
             p = lifter.lift_box(det.box)
             if not p.valid:
@@ -199,14 +209,10 @@ class DetectionPipeline:
             for o, c in zip(result.objects, patches):
                 o.crop = c
         t2 = time.perf_counter()
-        if self.embedder is not None:
-            index = [k for k, c in enumerate(patches) if c is not None]
-            if index:
-                emb = self.embedder.embed([patches[k] for k in index])
-                for k, e in zip(index, emb):
-                    result.objects[k].embedding = e
-        t3 = time.perf_counter()
-        result.timings.update(lift=t1 - t0, crops=t2 - t1, embed=t3 - t2)
+        result.timings.update(lift=t1 - t0, crops=t2 - t1)
+        if self.embedder is None:
+            return []
+        return [(result, k, c) for k, c in enumerate(patches) if c is not None]
 
 
 def annotate(image: np.ndarray, result: FrameResult) -> np.ndarray:
