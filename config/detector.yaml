@@ -69,7 +69,8 @@ channels_last: false
 fp16: false
 
 # batch_timeout: seconds (wall clock) to gather frames from several cameras after the first one arrives; all
-#   frames gathered run as ONE forward pass (see batch_early_close). While waiting or running, a newer frame of the same camera replaces
+#   frames gathered run as ONE forward pass (see batch_early_close).
+#   While waiting or running, a newer frame of the same camera replaces
 #   the older one (counted as superseded), so nothing queues up. 0 = run what is there at once. Default: 0.05.
 batch_timeout: 0.05
 # batch_early_close: true = the window closes as soon as every streaming camera (one with a frame in the last

@@ -234,6 +234,16 @@ def test_rank1_and_map_on_a_hand_made_distance_matrix():
         rank1_map(dist[:, :2], q, g)
 
 
+def test_pooled_rows_weight_by_queries():
+    from map_tracking.reid.evaluate import pooled_rows
+    m = lambda r, q: {'identities': 2, 'queries': q, 'gallery': q, 'rank1': r, 'mAP': r, 'ms_per_crop': 1.0}
+    rows = [('A', 'cnn', m(0.5, 30)), ('A', 'histogram', m(0.6, 30)), ('B', 'cnn', m(1.0, 10)),
+            ('B', 'histogram', m(0.2, 10))]
+    pooled = {n: r for _, n, r in pooled_rows(rows)}
+    assert pooled['cnn']['rank1'] == pytest.approx((15 + 10) / 40) and pooled['cnn']['queries'] == 40
+    assert pooled['histogram']['rank1'] == pytest.approx((18 + 2) / 40)
+
+
 def test_query_gallery_split_by_frames():
     labels = np.array([0] * 10 + [1] * 5)
     frames = np.array(list(range(10, 0, -1)) + [1, 2, 3, 4, 5])

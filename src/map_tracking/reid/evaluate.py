@@ -86,6 +86,23 @@ def evaluate_embedder(embedder, crops: CropSet, cfg: SplitConfig) -> Dict[str, f
     return out
 
 
+def pooled_rows(rows: List[Tuple[str, str, Dict[str, float]]]) -> List[Tuple[str, str, Dict[str, float]]]:
+    """Per embedder, the metrics over every query of every sequence (each ranked in its own sequence's
+    gallery): means weighted by the sequences' query counts."""
+    out = []
+    for name in dict.fromkeys(n for _, n, _ in rows):
+        ms = [m for _, n, m in rows if n == name]
+        q = sum(m['queries'] for m in ms)
+        if not q:
+            continue
+        out.append(('all held-out', name, {
+            'identities': sum(m['identities'] for m in ms), 'queries': q, 'gallery': sum(m['gallery'] for m in ms),
+            'rank1': sum(m['rank1'] * m['queries'] for m in ms) / q,
+            'mAP': sum(m['mAP'] * m['queries'] for m in ms) / q,
+            'ms_per_crop': sum(m['ms_per_crop'] * m['queries'] for m in ms) / q}))
+    return out
+
+
 def format_table(rows: List[Tuple[str, str, Dict[str, float]]]) -> str:
     lines = [f"{'sequence':<16} {'embedder':<10} {'ids':>4} {'queries':>7} {'gallery':>7} {'rank-1':>7} "
              f"{'mAP':>7} {'ms/crop':>8}"]
@@ -136,6 +153,8 @@ def main(argv=None) -> int:
             return 2
         for name, emb in embedders:
             rows.append((seq, name, evaluate_embedder(emb, crops, split)))
+    if len(a.sequences) > 1:
+        rows += pooled_rows(rows)
     print(format_table(rows))
     if a.weights:
         import numpy as np
