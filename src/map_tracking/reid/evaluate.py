@@ -125,13 +125,17 @@ def main(argv=None) -> int:
         'rank-1 / mAP of the re-ID CNN and of the colour-histogram fallback on the identities of the held-out '
         'MOT sequences (query = first frames of each identity, gallery = last frames).'))
     p.add_argument('--data', default=default_data_root(), help='data root holding mot/ (default %(default)s)')
-    p.add_argument('--sequences', nargs='+', default=list(HELDOUT_SEQUENCES))
+    p.add_argument('--sequences', nargs='*', default=list(HELDOUT_SEQUENCES), help='held-out sequences (none: sim only)')
     p.add_argument('--weights', default=default_weights_path(),
                    help='CnnEmbedder weights, "" to skip the CNN (default %(default)s)')
     p.add_argument('--query-fraction', type=float, default=d.query_fraction)
     p.add_argument('--gallery-fraction', type=float, default=d.gallery_fraction)
     p.add_argument('--max-per-side', type=int, default=d.max_per_side, help='crops per identity and side')
     p.add_argument('--threads', type=int, default=1, help='torch CPU threads (default %(default)s)')
+    p.add_argument('--sim-worlds', type=int, default=0,
+                   help='also score simulator identities of this many worlds (a validation set: training uses '
+                        'seeds 5000..; default 0 = none)')
+    p.add_argument('--sim-seed', type=int, default=9000, help='first world seed of --sim-worlds (default %(default)s)')
     p.add_argument('--json', help='also write the metrics to this file')
     a = p.parse_args(argv)
     import torch
@@ -145,6 +149,12 @@ def main(argv=None) -> int:
             print(f'eval_reid: {e}', file=sys.stderr)
             return 2
     rows = []
+    sim_rows = []
+    if a.sim_worlds > 0:
+        from map_tracking.reid.data import sim_identity_crops
+        sim = sim_identity_crops(a.sim_worlds, a.sim_seed, CropConfig())
+        for name, emb in embedders:
+            sim_rows.append((f'sim {a.sim_seed}+{a.sim_worlds}', name, evaluate_embedder(emb, sim, split)))
     for seq in a.sequences:
         try:
             crops = load_crops(os.path.join(a.data, 'mot'), [seq], CropConfig())
@@ -155,6 +165,7 @@ def main(argv=None) -> int:
             rows.append((seq, name, evaluate_embedder(emb, crops, split)))
     if len(a.sequences) > 1:
         rows += pooled_rows(rows)
+    rows += sim_rows
     print(format_table(rows))
     if a.weights:
         import numpy as np
