@@ -100,6 +100,7 @@ catkin_install_python(PROGRAMS
   scripts/synthetic_camera
   scripts/bench_tracker
   scripts/bench_detector
+  scripts/bench_pipeline
   scripts/detector
   scripts/evaluate_mot
   # demo pipeline (issue 5): SIMULATED detector, online evaluator, offline trials
@@ -116,6 +117,8 @@ catkin_install_python(PROGRAMS
   # CenterNet person detector (issue 6, sections 1-2): training and AP@0.5 evaluation
   scripts/train_detector
   scripts/eval_detector
+  # real-data MOT benchmark (issue 7): PETS09-S2L1, TUD-Stadtmitte, Wildtrack vs SORT / DeepSORT
+  scripts/benchmark_mot
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}
 )
 install(DIRECTORY launch config DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
@@ -240,6 +243,10 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/people_costmap.test)
   # Reliability (issue 10): bad input, faults and (behind MAP_TRACKING_LOAD_TESTS=1) load, per node.
   add_rostest(test/rostest/reliability_tracker.test)
+  add_rostest(test/rostest/reliability_gate.test)
+  add_rostest(test/rostest/reliability_detector.test)
+  add_rostest(test/rostest/reliability_pipeline.test)
+  add_rostest(test/rostest/reliability_simtime.test)
 
   # Every launch file parses, its nodes and packages exist and its args have values.
   find_package(roslaunch REQUIRED)

@@ -1,0 +1,103 @@
+# benchmark_mot -- configuration of the offline real-data benchmark (rosrun map_tracking benchmark_mot).
+# Not a node: read once by the command (--config). Relative paths: calibration paths are relative to the data
+# folder (--data, $MAP_TRACKING_DATA or ../shared/data), weights relative to the package root.
+#
+# How the values were chosen (data README split): NOTHING here was chosen by looking at a PETS09-S2L1,
+# TUD-Stadtmitte or Wildtrack score. The tracker parameters and the score thresholds come from
+# `rosrun map_tracking benchmark_mot tune` on the TRAIN sequences (TUD-Campus and KITTI-17 with SORT's Faster
+# R-CNN detections, MOT16-09-half with its public DPM detections at score >= 0.3), which have no camera model:
+# each gets a level-camera ground homography from its own gt boxes (horizon row and camera height from box
+# height vs foot row, a 1.7 m person, focal = image height, 721.5 px for KITTI), the detections go through it
+# exactly as here, and the tracks are scored with the 2D IoU metrics; objective = mean (MOTA + IDF1) / 2 over
+# the sequences; coordinate descent over the candidate values in src/map_tracking/benchmark/tune.py (2 passes,
+# a move needs a gain > 0.003, else the default stays).
+# The values marked "reasoned" were set from the geometry, not searched.
+
+# ---- Sequences: the camera model of each -------------------------------------------------------------------
+# ground: a Tsai calibration xml (PETS 2009), a homography file (.yaml/.json written by
+#   `benchmark_mot fit-homography`), or fit_gt: fit the image -> ground homography from the ground truth's foot
+#   points (bottom centre of each box) and world columns (TUD-Stadtmitte has no calibration; issue 7 asks for
+#   this; it is camera calibration, not tracker tuning), RANSAC at ransac_threshold metres.
+sequences:
+  PETS09-S2L1:
+    ground: calibration/pets2009/View_001.xml
+  TUD-Stadtmitte:
+    ground: fit_gt
+    ransac_threshold: 0.5
+
+# ---- Scoring ------------------------------------------------------------------------------------------------
+# max_distance: a track matches a ground-truth person within this distance on the ground (m); 1 m as the
+#   3D MOT 2015 benchmark.
+max_distance: 1.0
+# world_gt: ground-truth rows of the world metrics: all (every row of gt.txt; the figures of issue 7 --
+#   SORT on PETS09-S2L1 MOTA 0.717, IDF1 0.378 -- are measured so) or devkit (conf = 0 rows dropped).
+#   The 2D IoU metrics always use the devkit filtering.
+world_gt: all
+
+# ---- Detections ---------------------------------------------------------------------------------------------
+# min_score per detection source: detections below it are dropped before the tracker.
+#   public: the sequences' det/det.txt (MOT15 ACF scores, about 0..150). Tuned on TUD-Campus + KITTI-17:
+#     0 / 10 / 20 / 30 / 50 -> 20 best (objective 0.459 / 0.485 / 0.492 / 0.457 / 0.246).
+#   sort_frcnn: SORT's Faster R-CNN detections (0..1). Tuned on TUD-Campus + KITTI-17: 0, 0.3, 0.5 equal (the
+#     files hold no detection below 0.5), 0.7 and 0.9 worse -> 0.
+#   ours: our CenterNet detector (0..1), `benchmark_mot tune --detector` on TUD-Campus + KITTI-17 with the
+#     tracker parameters below and the weights of 23:40 UTC (md5 of models/centernet_mobilenetv2_person.pth in
+#     the report): 0.1 / 0.2 / 0.3 / 0.4 / 0.5 / 0.6 -> 0.2 (objective 0.43 / 0.69 / 0.68 / 0.66 / 0.63 / 0.43).
+#     Rerun it when the weights change. (The detector was trained on these sequences: optimistic there.)
+min_score:
+  public: 20.0
+  sort_frcnn: 0.0
+  ours: 0.2
+
+# ---- Appearance ---------------------------------------------------------------------------------------------
+# embedder: cnn (models/reid_mot.pt, the re-ID CNN trained on the train sequences) or histogram.
+embedder: cnn
+reid_weights: models/reid_mot.pt
+
+# ---- Our detector (the "ours + our detector" row; --no-detector skips it) ------------------------------------
+detector:
+  model: mobilenetv2
+  weights: models/centernet_mobilenetv2_person.pth
+  input_size: 384          # config/detector.yaml's value for these weights
+  score_threshold: 0.05    # decode threshold; min_score.ours filters afterwards
+
+# ---- Ground-plane positions and output (benchmark.mot_benchmark.RunConfig) ----------------------------------
+run:
+  # Foot-point pixel noise: pixel_sigma + pixel_sigma_rel * box height (px), propagated through the camera
+  # model's Jacobian. Reasoned: a box's bottom edge is off by a few pixels, more for big (near) boxes.
+  pixel_sigma: 2.0
+  pixel_sigma_rel: 0.02
+  # std of the fixed height z = 0 (m). Reasoned (a 3D tracker needs a finite z variance).
+  sigma_z: 0.1
+  # Write a track's frames from before its confirmation once it is confirmed (offline). Tuned: true.
+  backfill_tentative: true
+  # Linear interpolation of gaps up to this many seconds (offline; 0 = off). Tuned: 0 / 0.5 / 1 / 2 -> 0
+  # (no gain > margin).
+  interpolate_max_gap: 0.0
+
+# ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
+# Tuned on train (coordinate descent); the others keep config/tracker.yaml's defaults. The default of each
+# tuned key and its candidates:
+#   n_init                  3    [1, 2, 3, 4, 5, 6]          -> 5  (hits, not seconds: see the README note)
+#   max_age (s)             2.5  [0.5, 1, 2, 3, 5]           -> 2
+#   accel_noise_xy (m/s^2)  1.5  [0.5, 1, 1.5, 3]            -> 0.5
+#   max_cosine_distance     0.25 [0.1, 0.2, ..., 0.6]        -> 0.25 (no gain > margin)
+#   max_euclidean_distance  1.5  [0.75, 1, 1.5, 2, 2.5, 3]   -> 1.5  (no gain > margin)
+#   Train objective: (MOTA + IDF1) / 2 = 0.601 (MOTA 0.552, IDF1 0.650); motion only 0.578.
+tracker:
+  n_init: 5
+  max_age: 2.0
+  accel_noise_xy: 0.5
+  max_cosine_distance: 0.25
+  max_euclidean_distance: 1.5
+
+# ---- Wildtrack (benchmark.wildtrack.WildtrackConfig) --------------------------------------------------------
+# Not tuned (no train split of Wildtrack exists): config/tracker.yaml's defaults, reasoned pixel noise.
+wildtrack:
+  pixel_sigma: 3.0          # px, HD (1920 x 1080) annotated boxes
+  pixel_sigma_rel: 0.02
+  sigma_z: 0.1
+  max_range: 60.0           # m from the grid origin; farther foot points (near a horizon) are dropped
+  merge_distance: 1.0       # m, per-camera tracks merged afterwards: mean distance over common frames
+  merge_min_overlap: 2      # frames the two tracks must coexist
+  tracker: {}

@@ -1,0 +1,437 @@
+"""Camera models that map an image point to the ground plane and back (ROS-free, numpy only).
+
+Three models, one interface (``GroundModel``): ``image_to_ground(uv) -> (N, 2)`` metres on the ground plane
+z = 0 of the world frame, ``ground_to_image(xy) -> (N, 2)`` pixels, and ``ground_covariance(uv, sigma_px)``
+-> (N, 2, 2), the covariance of the ground point for an isotropic pixel noise (first order: J diag(s^2) J^T
+with J the 2x2 Jacobian of image -> ground at that pixel, by central differences; a far person's foot pixel
+spans more metres, so far people get a larger covariance).
+
+- ``TsaiCamera``: the Tsai model of the PETS 2009 calibration files (``View_00N.xml``; R. Willson's
+  conventions): world (mm) -> camera ``Xc = R Xw + T`` with ``R = Rz(rz) Ry(ry) Rx(rx)``; undistorted sensor
+  point ``xu = f Xc / Zc`` (mm); radial distortion ``xu = xd (1 + kappa1 rd^2)``; pixels
+  ``u = sx xd / dpx + cx``, ``v = yd / dpy + cy``. Results are returned in metres (world mm / 1000).
+- ``HomographyGround``: a 3x3 H with ``[x, y, 1] ~ H [u, v, 1]`` (image pixels -> ground metres), e.g. fitted
+  by ``fit_homography`` from ground-truth foot points and their world coordinates (TUD-Stadtmitte).
+- ``OpenCvCamera``: K, distortion, rvec, tvec of an OpenCV calibration (Wildtrack). ``unit`` is the length
+  unit of the extrinsic (Wildtrack: centimetres, ``unit=0.01``), results are metres.
+
+``fit_homography(image_points, world_points)``: normalised DLT (Hartley), optionally inside RANSAC.
+"""
+import json
+import xml.etree.ElementTree as ET
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Optional, Tuple
+
+import numpy as np
+
+
+class CalibrationError(ValueError):
+    """A calibration file or matrix that cannot be used; the message says which and why."""
+
+
+def _points(p, what: str = 'points') -> np.ndarray:
+    a = np.asarray(p, dtype=float)
+    if a.ndim == 1:
+        a = a.reshape(1, -1)
+    if a.ndim != 2 or a.shape[1] != 2:
+        raise ValueError(f'{what}: expected (N, 2), got shape {a.shape}')
+    return a
+
+
+class GroundModel:
+    """Image <-> ground plane. Subclasses implement image_to_ground and ground_to_image."""
+
+    def image_to_ground(self, uv) -> np.ndarray:   # pragma: no cover - interface
+        raise NotImplementedError
+
+    def ground_to_image(self, xy) -> np.ndarray:   # pragma: no cover - interface
+        raise NotImplementedError
+
+    def ground_jacobian(self, uv, step: float = 0.5) -> np.ndarray:
+        """(N, 2, 2): d(x, y) / d(u, v) at each pixel (central differences, `step` pixels)."""
+        uv = _points(uv)
+        du = np.array([step, 0.0])
+        dv = np.array([0.0, step])
+        ju = (self.image_to_ground(uv + du) - self.image_to_ground(uv - du)) / (2 * step)
+        jv = (self.image_to_ground(uv + dv) - self.image_to_ground(uv - dv)) / (2 * step)
+        return np.stack([ju, jv], axis=2)
+
+    def ground_covariance(self, uv, sigma_px) -> np.ndarray:
+        """(N, 2, 2) covariance (m^2) of the ground point of each pixel for an isotropic pixel noise sigma_px
+        (a scalar or one per point)."""
+        uv = _points(uv)
+        j = self.ground_jacobian(uv)
+        s2 = np.broadcast_to(np.asarray(sigma_px, float) ** 2, (len(uv),))
+        return np.einsum('nij,nkj->nik', j, j) * s2[:, None, None]
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Tsai (PETS 2009)
+# ---------------------------------------------------------------------------------------------------------
+def tsai_rotation(rx: float, ry: float, rz: float) -> np.ndarray:
+    """R = Rz(rz) Ry(ry) Rx(rx), as in Willson's Tsai calibration code."""
+    sa, ca = np.sin(rx), np.cos(rx)
+    sb, cb = np.sin(ry), np.cos(ry)
+    sg, cg = np.sin(rz), np.cos(rz)
+    return np.array([[cb * cg, cg * sa * sb - ca * sg, sa * sg + ca * cg * sb],
+                     [cb * sg, sa * sb * sg + ca * cg, ca * sb * sg - cg * sa],
+                     [-sb, cb * sa, ca * cb]])
+
+
+@dataclass
+class TsaiCamera(GroundModel):
+    focal: float        # mm
+    kappa1: float       # 1/mm^2
+    cx: float           # px
+    cy: float           # px
+    sx: float           # horizontal scale factor
+    dpx: float          # mm per px (effective, = dx * ncx / nfx)
+    dpy: float          # mm per px
+    R: np.ndarray       # (3, 3) world -> camera
+    T: np.ndarray       # (3,) mm
+    width: int = 0
+    height: int = 0
+    unit: float = 1e-3  # world length unit in metres (PETS: mm)
+
+    @classmethod
+    def from_xml(cls, path) -> 'TsaiCamera':
+        path = Path(path)
+        try:
+            root = ET.parse(path).getroot()
+            g, i, e = root.find('Geometry'), root.find('Intrinsic'), root.find('Extrinsic')
+            if g is None or i is None or e is None:
+                raise CalibrationError(f'{path}: expected <Geometry>, <Intrinsic> and <Extrinsic> elements')
+            f = lambda el, k: float(el.attrib[k])  # noqa: E731
+            dx, ncx, nfx, dy = f(g, 'dx'), f(g, 'ncx'), f(g, 'nfx'), f(g, 'dy')
+            dpx = float(g.attrib['dpx']) if 'dpx' in g.attrib else dx * ncx / nfx
+            dpy = float(g.attrib['dpy']) if 'dpy' in g.attrib else dy
+            return cls(focal=f(i, 'focal'), kappa1=f(i, 'kappa1'), cx=f(i, 'cx'), cy=f(i, 'cy'), sx=f(i, 'sx'),
+                       dpx=dpx, dpy=dpy, R=tsai_rotation(f(e, 'rx'), f(e, 'ry'), f(e, 'rz')),
+                       T=np.array([f(e, 'tx'), f(e, 'ty'), f(e, 'tz')]),
+                       width=int(float(g.attrib.get('width', 0))), height=int(float(g.attrib.get('height', 0))))
+        except (ET.ParseError, KeyError, ValueError) as err:
+            if isinstance(err, CalibrationError):
+                raise
+            raise CalibrationError(f'{path}: not a Tsai calibration file ({err})') from None
+
+    @property
+    def centre(self) -> np.ndarray:
+        """Camera centre in world units."""
+        return -self.R.T @ self.T
+
+    def distorted_sensor(self, uv) -> np.ndarray:
+        uv = _points(uv)
+        return np.stack([self.dpx * (uv[:, 0] - self.cx) / self.sx, self.dpy * (uv[:, 1] - self.cy)], axis=1)
+
+    def undistort_sensor(self, xd: np.ndarray) -> np.ndarray:
+        r2 = (xd ** 2).sum(axis=1, keepdims=True)
+        return xd * (1.0 + self.kappa1 * r2)
+
+    def distort_sensor(self, xu: np.ndarray, iterations: int = 30) -> np.ndarray:
+        """Inverse of undistort_sensor (fixed point xd = xu / (1 + k |xd|^2), converges for |k r^2| << 1)."""
+        xd = xu.copy()
+        for _ in range(iterations):
+            xd = xu / (1.0 + self.kappa1 * (xd ** 2).sum(axis=1, keepdims=True))
+        return xd
+
+    def rays(self, uv) -> np.ndarray:
+        """(N, 3) world-frame directions of the rays through the pixels (not normalised)."""
+        xu = self.undistort_sensor(self.distorted_sensor(uv))
+        dc = np.concatenate([xu, np.full((len(xu), 1), self.focal)], axis=1)
+        return dc @ self.R      # = (R^T dc^T)^T
+
+    def image_to_ground(self, uv) -> np.ndarray:
+        d = self.rays(uv)
+        c = self.centre
+        with np.errstate(divide='ignore', invalid='ignore'):
+            t = -c[2] / d[:, 2]
+        p = c[None, :] + t[:, None] * d
+        p[~(t > 0)] = np.nan         # ray parallel to or pointing away from the ground
+        return p[:, :2] * self.unit
+
+    def world_to_image(self, xyz) -> np.ndarray:
+        """(N, 3) world points in metres -> (N, 2) pixels (NaN behind the camera)."""
+        w = np.asarray(xyz, float).reshape(-1, 3) / self.unit
+        pc = w @ self.R.T + self.T
+        with np.errstate(divide='ignore', invalid='ignore'):
+            xu = self.focal * pc[:, :2] / pc[:, 2:3]
+        xd = self.distort_sensor(xu)
+        uv = np.stack([self.sx * xd[:, 0] / self.dpx + self.cx, xd[:, 1] / self.dpy + self.cy], axis=1)
+        uv[~(pc[:, 2] > 0)] = np.nan
+        return uv
+
+    def ground_to_image(self, xy) -> np.ndarray:
+        xy = _points(xy)
+        return self.world_to_image(np.concatenate([xy, np.zeros((len(xy), 1))], axis=1))
+
+
+# ---------------------------------------------------------------------------------------------------------
+# Homography
+# ---------------------------------------------------------------------------------------------------------
+def _apply_h(H: np.ndarray, p: np.ndarray) -> np.ndarray:
+    q = np.concatenate([p, np.ones((len(p), 1))], axis=1) @ H.T
+    with np.errstate(divide='ignore', invalid='ignore'):
+        return q[:, :2] / q[:, 2:3]
+
+
+@dataclass
+class HomographyGround(GroundModel):
+    H: np.ndarray       # (3, 3): [x, y, 1] ~ H [u, v, 1], image pixels -> ground metres
+
+    def __post_init__(self):
+        self.H = np.asarray(self.H, float).reshape(3, 3)
+        if not np.isfinite(self.H).all() or abs(np.linalg.det(self.H)) < 1e-300:
+            raise CalibrationError('homography: expected a finite, invertible 3x3 matrix')
+        self.H_inv = np.linalg.inv(self.H)
+
+    def image_to_ground(self, uv) -> np.ndarray:
+        return _apply_h(self.H, _points(uv))
+
+    def ground_to_image(self, xy) -> np.ndarray:
+        return _apply_h(self.H_inv, _points(xy))
+
+    def to_dict(self) -> dict:
+        return {'type': 'homography', 'maps': 'image pixels (u, v) -> ground plane metres (x, y)',
+                'H': [[float(v) for v in row] for row in self.H]}
+
+    def save(self, path) -> None:
+        """json (.json) or yaml (any other suffix; the yaml is written by hand, no PyYAML needed)."""
+        path = Path(path)
+        d = self.to_dict()
+        if path.suffix == '.json':
+            path.write_text(json.dumps(d, indent=2) + '\n')
+        else:
+            rows = '\n'.join(f'  - [{", ".join(repr(v) for v in row)}]' for row in d['H'])
+            path.write_text(f"# {d['maps']}: [x, y, 1] ~ H [u, v, 1]\ntype: homography\nH:\n{rows}\n")
+
+    @classmethod
+    def load(cls, path) -> 'HomographyGround':
+        path = Path(path)
+        text = path.read_text()
+        try:
+            if path.suffix == '.json':
+                d = json.loads(text)
+            else:
+                import yaml
+                d = yaml.safe_load(text)
+            return cls(np.asarray(d['H'], float))
+        except (KeyError, TypeError, ValueError) as err:
+            raise CalibrationError(f'{path}: not a homography file ({err})') from None
+
+
+def _normaliser(p: np.ndarray) -> np.ndarray:
+    """Hartley: translate to the centroid, scale to a mean distance of sqrt(2)."""
+    c = p.mean(axis=0)
+    d = np.sqrt(((p - c) ** 2).sum(axis=1)).mean()
+    s = np.sqrt(2) / d if d > 0 else 1.0
+    return np.array([[s, 0, -s * c[0]], [0, s, -s * c[1]], [0, 0, 1]])
+
+
+def _dlt(src: np.ndarray, dst: np.ndarray) -> np.ndarray:
+    Ts, Td = _normaliser(src), _normaliser(dst)
+    s = _apply_h(Ts, src)
+    d = _apply_h(Td, dst)
+    n = len(s)
+    A = np.zeros((2 * n, 9))
+    A[0::2, 0:2] = s
+    A[0::2, 2] = 1
+    A[0::2, 6:8] = -d[:, :1] * s
+    A[0::2, 8] = -d[:, 0]
+    A[1::2, 3:5] = s
+    A[1::2, 5] = 1
+    A[1::2, 6:8] = -d[:, 1:2] * s
+    A[1::2, 8] = -d[:, 1]
+    _, _, vt = np.linalg.svd(A)
+    Hn = vt[-1].reshape(3, 3)
+    H = np.linalg.inv(Td) @ Hn @ Ts
+    return H / H[2, 2] if abs(H[2, 2]) > 1e-12 else H / np.linalg.norm(H)
+
+
+@dataclass
+class HomographyFit:
+    H: np.ndarray
+    inliers: np.ndarray         # (N,) bool
+    rms: float                  # m, RMS ground error of the inliers
+    median: float               # m, median ground error of all points
+
+    @property
+    def model(self) -> HomographyGround:
+        return HomographyGround(self.H)
+
+
+def fit_homography(image_points, world_points, ransac_threshold: Optional[float] = None,
+                   iterations: int = 2000, seed: int = 0) -> HomographyFit:
+    """H with [x, y, 1] ~ H [u, v, 1] from >= 4 correspondences (normalised DLT, least squares in algebraic
+    error). With ``ransac_threshold`` (metres on the ground), RANSAC on minimal 4-point samples first, then a
+    refit on the inliers."""
+    src, dst = _points(image_points, 'image_points'), _points(world_points, 'world_points')
+    if len(src) != len(dst):
+        raise ValueError(f'got {len(src)} image points and {len(dst)} world points')
+    ok = np.isfinite(src).all(axis=1) & np.isfinite(dst).all(axis=1)
+    src, dst = src[ok], dst[ok]
+    if len(src) < 4:
+        raise ValueError(f'a homography needs at least 4 finite correspondences, got {len(src)}')
+    inliers = np.ones(len(src), bool)
+    if ransac_threshold is not None:
+        rng = np.random.default_rng(seed)
+        best = -1
+        for _ in range(int(iterations)):
+            pick = rng.choice(len(src), 4, replace=False)
+            try:
+                H = _dlt(src[pick], dst[pick])
+            except np.linalg.LinAlgError:
+                continue
+            err = np.linalg.norm(_apply_h(H, src) - dst, axis=1)
+            inl = err <= ransac_threshold
+            if inl.sum() > best:
+                best, inliers = inl.sum(), inl
+        if inliers.sum() < 4:
+            raise ValueError('RANSAC found fewer than 4 inliers; raise ransac_threshold')
+    H = _dlt(src[inliers], dst[inliers])
+    err = np.linalg.norm(_apply_h(H, src) - dst, axis=1)
+    full = np.zeros(len(ok), bool)
+    full[np.flatnonzero(ok)[inliers]] = True
+    return HomographyFit(H, full, float(np.sqrt(np.mean(err[inliers] ** 2))), float(np.median(err)))
+
+
+def foot_points(boxes_xywh) -> np.ndarray:
+    """Bottom centre (u, v) of MOT boxes (x, y, w, h)."""
+    b = np.asarray(boxes_xywh, float).reshape(-1, 4)
+    return np.stack([b[:, 0] + 0.5 * b[:, 2], b[:, 1] + b[:, 3]], axis=1)
+
+
+def fit_homography_from_gt(gt_path, ransac_threshold: Optional[float] = 0.5) -> HomographyFit:
+    """Fit image -> ground from a MOT15 ground-truth file: foot points (bottom centre of each box) against
+    the world columns wx, wy (metres); rows without world coordinates are skipped."""
+    from ..evaluation.mot_io import read_mot
+    gt = read_mot(gt_path)
+    if gt.layout != 'mot15':
+        raise ValueError(f'{gt_path}: needs a MOT15 file with world columns (wx, wy), got layout {gt.layout}')
+    keep = (gt.conf != 0) & np.isfinite(gt.world).all(axis=1)
+    if keep.sum() < 4:
+        raise ValueError(f'{gt_path}: fewer than 4 rows with world coordinates')
+    return fit_homography(foot_points(gt.boxes[keep]), gt.world[keep, :2], ransac_threshold=ransac_threshold)
+
+
+# ---------------------------------------------------------------------------------------------------------
+# OpenCV calibration (Wildtrack)
+# ---------------------------------------------------------------------------------------------------------
+def _rodrigues(rvec) -> np.ndarray:
+    r = np.asarray(rvec, float).reshape(3)
+    theta = np.linalg.norm(r)
+    if theta < 1e-12:
+        return np.eye(3)
+    k = r / theta
+    Kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(theta) * Kx + (1 - np.cos(theta)) * Kx @ Kx
+
+
+def _opencv_numbers(node) -> np.ndarray:
+    data = node.find('data')
+    text = data.text if data is not None else node.text
+    return np.array([float(v) for v in (text or '').split()])
+
+
+@dataclass
+class OpenCvCamera(GroundModel):
+    K: np.ndarray               # (3, 3)
+    dist: np.ndarray            # (k1, k2, p1, p2[, k3])
+    R: np.ndarray               # (3, 3) world -> camera
+    t: np.ndarray               # (3,) in `unit`
+    unit: float = 0.01          # metres per world unit of the extrinsic (Wildtrack: cm)
+    name: str = ''
+
+    @classmethod
+    def from_xml(cls, intrinsic_path, extrinsic_path, unit: float = 0.01, name: str = '') -> 'OpenCvCamera':
+        try:
+            ri, re_ = ET.parse(intrinsic_path).getroot(), ET.parse(extrinsic_path).getroot()
+            K = _opencv_numbers(ri.find('camera_matrix')).reshape(3, 3)
+            dnode = ri.find('distortion_coefficients')
+            dist = _opencv_numbers(dnode) if dnode is not None else np.zeros(5)
+            rvec = _opencv_numbers(re_.find('rvec'))
+            tvec = _opencv_numbers(re_.find('tvec'))
+            if rvec.size != 3 or tvec.size != 3:
+                raise ValueError(f'rvec/tvec need 3 values, got {rvec.size}/{tvec.size}')
+        except (ET.ParseError, AttributeError, ValueError) as err:
+            raise CalibrationError(f'{intrinsic_path} / {extrinsic_path}: not an OpenCV calibration ({err})') \
+                from None
+        return cls(K, dist, _rodrigues(rvec), tvec, unit, name)
+
+    def _distort(self, xn: np.ndarray) -> np.ndarray:
+        d = np.zeros(5)
+        d[:min(5, self.dist.size)] = self.dist[:5]
+        k1, k2, p1, p2, k3 = d
+        x, y = xn[:, 0], xn[:, 1]
+        r2 = x * x + y * y
+        radial = 1 + k1 * r2 + k2 * r2 ** 2 + k3 * r2 ** 3
+        return np.stack([x * radial + 2 * p1 * x * y + p2 * (r2 + 2 * x * x),
+                         y * radial + p1 * (r2 + 2 * y * y) + 2 * p2 * x * y], axis=1)
+
+    def _undistort(self, xd: np.ndarray, iterations: int = 20) -> np.ndarray:
+        if not np.any(self.dist):
+            return xd
+        xn = xd.copy()
+        for _ in range(iterations):
+            xn = xn + (xd - self._distort(xn))
+        return xn
+
+    def world_to_image(self, xyz_m) -> np.ndarray:
+        w = np.asarray(xyz_m, float).reshape(-1, 3) / self.unit
+        pc = w @ self.R.T + self.t
+        with np.errstate(divide='ignore', invalid='ignore'):
+            xn = pc[:, :2] / pc[:, 2:3]
+        xd = self._distort(xn)
+        uv = xd @ self.K[:2, :2].T + self.K[:2, 2]
+        uv[~(pc[:, 2] > 0)] = np.nan
+        return uv
+
+    def ground_to_image(self, xy) -> np.ndarray:
+        xy = _points(xy)
+        return self.world_to_image(np.concatenate([xy, np.zeros((len(xy), 1))], axis=1))
+
+    def image_to_ground(self, uv) -> np.ndarray:
+        uv = _points(uv)
+        xd = (uv - self.K[:2, 2]) @ np.linalg.inv(self.K[:2, :2]).T
+        xn = self._undistort(xd)
+        dc = np.concatenate([xn, np.ones((len(xn), 1))], axis=1)
+        d = dc @ self.R                      # world directions
+        c = -self.R.T @ self.t
+        with np.errstate(divide='ignore', invalid='ignore'):
+            s = -c[2] / d[:, 2]
+        p = c[None, :] + s[:, None] * d
+        p[~(s > 0)] = np.nan
+        return p[:, :2] * self.unit
+
+
+def load_ground_model(path) -> GroundModel:
+    """A ground model from a file: Tsai xml (PETS) or a homography json/yaml written by HomographyGround.save."""
+    path = Path(path)
+    if path.suffix == '.xml':
+        return TsaiCamera.from_xml(path)
+    return HomographyGround.load(path)
+
+
+def ground_positions(model: GroundModel, boxes_xywh, sigma_px: float = 2.0, sigma_rel: float = 0.0,
+                     z: float = 0.0, sigma_z: float = 0.1) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Foot points of MOT boxes -> ground positions (N, 3) at height z, covariances (N, 3, 3) and a validity
+    mask. The foot pixel's noise is ``sigma_px + sigma_rel * box height`` (a box's bottom edge is less
+    certain for large boxes, and a truncated box even more); z gets sigma_z."""
+    b = np.asarray(boxes_xywh, float).reshape(-1, 4)
+    uv = foot_points(b)
+    xy = model.image_to_ground(uv)
+    valid = np.isfinite(xy).all(axis=1)
+    cov = np.zeros((len(b), 3, 3))
+    if len(b):
+        s = sigma_px + sigma_rel * b[:, 3]
+        c2 = model.ground_covariance(uv, s)
+        cov[:, :2, :2] = c2
+        cov[:, 2, 2] = sigma_z ** 2
+        valid &= np.isfinite(cov).all(axis=(1, 2))
+    pos = np.concatenate([xy, np.full((len(b), 1), z)], axis=1)
+    return pos, cov, valid
+
+
+__all__ = ['CalibrationError', 'GroundModel', 'TsaiCamera', 'HomographyGround', 'HomographyFit', 'OpenCvCamera',
+           'fit_homography', 'fit_homography_from_gt', 'foot_points', 'load_ground_model', 'ground_positions',
+           'tsai_rotation']

@@ -1,0 +1,307 @@
+"""The offline MOT benchmark runner (ROS-free): detections -> ground plane -> appearance -> tracker -> scores.
+
+One sequence in MOTChallenge layout (``img1/``, ``gt/gt.txt``, ``seqinfo.ini``) and a ground model
+(ground_plane.py) give:
+
+1. detections: a MOT-format file (the sequence's ``det/det.txt``, SORT's Faster R-CNN detections, ...) or our
+   CenterNet detector run on the images (``detect_sequence``, cached as a MOT file);
+2. ``min_score``: detections below it are dropped (one threshold per detection source, chosen on train data);
+3. the foot point of each box (bottom centre) -> the ground plane through the camera model, with the
+   covariance of a pixel noise ``pixel_sigma + pixel_sigma_rel * box height`` propagated through the
+   projection's Jacobian (far people get larger covariance), z = 0 with ``sigma_z``;
+4. an appearance embedding of the image crop (CnnEmbedder / HistogramEmbedder; none for motion only);
+5. the C++ tracker, one DetectionBatch per frame at stamp = frame / fps;
+6. output: every confirmed track updated in the frame, with its filtered ground position and the box of the
+   detection it was matched to (for the 2D IoU metrics); ``backfill_tentative`` also writes the frames of a
+   track before it was confirmed (offline only: the track is known to be real once confirmed);
+   ``interpolate_max_gap`` (s) fills short gaps of a track linearly (offline only; 0 = off);
+7. scores: CLEAR MOT, IDF1 and HOTA in world coordinates (distance <= 1 m, as the 3D MOT 2015 benchmark) and
+   the 2D IoU metrics (IoU >= 0.5), by ``evaluation.Evaluator``, the same code for every row.
+
+Other trackers' MOT files (reference/sort, reference/deepsort) are scored the same way: the foot points of
+their boxes are mapped to the ground through the same camera model (``reference_world``).
+
+Ground-truth rows for the world metrics: ``world_gt='all'`` keeps every row of gt.txt (the figures of issue 7,
+e.g. SORT on PETS09-S2L1 MOTA 0.717, are measured so); ``'devkit'`` drops conf = 0 rows like the 2D devkit.
+"""
+import configparser
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Callable, Dict, List, Optional, Tuple
+
+import numpy as np
+
+from ..evaluation.evaluator import Evaluator, EvaluatorConfig, MotResult
+from ..evaluation.mot_io import MotTable, mot_frames, read_mot
+from .ground_plane import GroundModel, foot_points, ground_positions
+
+
+@dataclass
+class RunConfig:
+    """How detections become tracks. ``tracker``: TrackerConfig keywords (config/tracker.yaml)."""
+    min_score: float = 0.0
+    pixel_sigma: float = 2.0         # px, foot-point noise
+    pixel_sigma_rel: float = 0.02    # extra px per px of box height
+    sigma_z: float = 0.1             # m, std of the (fixed) height
+    appearance: bool = True          # use the embeddings (False: motion only)
+    backfill_tentative: bool = True
+    interpolate_max_gap: float = 0.0  # s; 0: off
+    tracker: Dict[str, float] = field(default_factory=dict)
+
+
+@dataclass
+class Sequence:
+    name: str
+    path: Path
+    fps: float
+    length: int
+    width: int
+    height: int
+    image_ext: str = '.jpg'
+
+    @classmethod
+    def load(cls, path) -> 'Sequence':
+        path = Path(path)
+        ini = path / 'seqinfo.ini'
+        if not ini.is_file():
+            raise FileNotFoundError(f'{path}: no seqinfo.ini (expected a MOTChallenge sequence folder)')
+        cp = configparser.ConfigParser()
+        cp.read(ini)
+        s = cp['Sequence']
+        return cls(s.get('name', path.name).strip(), path, float(s['frameRate']), int(s['seqLength']),
+                   int(s.get('imWidth', 0)), int(s.get('imHeight', 0)), s.get('imExt', '.jpg').strip())
+
+    @property
+    def gt_path(self) -> Path:
+        return self.path / 'gt' / 'gt.txt'
+
+    @property
+    def det_path(self) -> Path:
+        return self.path / 'det' / 'det.txt'
+
+    def image_path(self, frame: int) -> Path:
+        return self.path / 'img1' / f'{int(frame):06d}{self.image_ext}'
+
+    def frames(self) -> List[int]:
+        """Frame numbers with an image (all of 1..length when there are no images)."""
+        img = self.path / 'img1'
+        if img.is_dir():
+            found = sorted(int(p.stem) for p in img.glob(f'*{self.image_ext}') if p.stem.isdigit())
+            if found:
+                return found
+        return list(range(1, self.length + 1))
+
+
+@dataclass
+class FrameDetections:
+    frame: int
+    boxes: np.ndarray        # (N, 4) x, y, w, h
+    scores: np.ndarray       # (N,)
+    positions: np.ndarray    # (N, 3) m
+    covariances: np.ndarray  # (N, 3, 3)
+    embeddings: Optional[np.ndarray] = None   # (N, D)
+
+
+def _load_rgb(path: Path) -> Optional[np.ndarray]:
+    import cv2
+    img = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    return None if img is None else np.ascontiguousarray(img[:, :, ::-1])
+
+
+def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score: float,
+                       embedder=None, frames: Optional[List[int]] = None) -> List[FrameDetections]:
+    """Per frame: the detections >= min_score with a ground position (``lift(boxes) -> pos, cov, valid``)
+    and, with an embedder, the embedding of each crop (frames without an image get none)."""
+    from ..detection.crops import crop
+    frames = frames if frames is not None else seq.frames()
+    keep = dets.conf >= min_score
+    table = dets.select(keep)
+    by_frame: Dict[int, np.ndarray] = {}
+    fr = table.frame.astype(int)
+    for i, f in enumerate(fr):
+        by_frame.setdefault(int(f), []).append(i)
+    out = []
+    for f in frames:
+        idx = np.asarray(by_frame.get(int(f), []), int)
+        boxes = table.boxes[idx].reshape(-1, 4)
+        pos, cov, valid = lift(boxes)
+        boxes, pos, cov = boxes[valid], pos[valid], cov[valid]
+        scores = table.conf[idx][valid]
+        emb = None
+        if embedder is not None and len(boxes):
+            img = _load_rgb(seq.image_path(f))
+            if img is not None:
+                xyxy = np.concatenate([boxes[:, :2], boxes[:, :2] + boxes[:, 2:]], axis=1)
+                cs = [crop(img, b, (64, 128)) for b in xyxy]
+                ok = np.array([c is not None for c in cs])
+                boxes, pos, cov, scores = boxes[ok], pos[ok], cov[ok], scores[ok]
+                emb = embedder.embed([c for c in cs if c is not None]) if ok.any() else None
+        out.append(FrameDetections(int(f), boxes, scores, pos, cov, emb))
+    return out
+
+
+def ground_lift(model: GroundModel, config: RunConfig) -> Callable:
+    return lambda boxes: ground_positions(model, boxes, config.pixel_sigma, config.pixel_sigma_rel,
+                                          0.0, config.sigma_z)
+
+
+@dataclass
+class TrackOutput:
+    table: MotTable                 # frame, id, box, world x, y (layout mot15)
+    tracker_seconds: float          # wall time inside Tracker.update
+    frames: int
+
+
+def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig) -> TrackOutput:
+    """Feed the prepared detections to the C++ tracker; one batch per frame at stamp = frame / fps."""
+    from ..tracking import AssociationOutcome, Detection, DetectionBatch, Tracker, TrackerConfig
+    kwargs = dict(config.tracker)
+    kwargs.setdefault('reorder_latency', 0.0)
+    kwargs['duplicate_time_window'] = 0.0   # one camera: no multi-camera duplicate rule
+    tracker = Tracker(TrackerConfig(**kwargs))
+    rows: List[Tuple[int, int, np.ndarray, np.ndarray]] = []
+    pending: Dict[int, list] = {}
+    confirmed: set = set()
+    spent = 0.0
+    matched_outcomes = (AssociationOutcome.MATCHED, AssociationOutcome.NEW_TRACK)
+    for fd in frames:
+        dets = []
+        for i in range(len(fd.boxes)):
+            emb = fd.embeddings[i].tolist() if (config.appearance and fd.embeddings is not None) else []
+            dets.append(Detection(fd.positions[i].tolist(), covariance=fd.covariances[i], embedding=emb, index=i,
+                                  score=float(fd.scores[i])))
+        t0 = time.perf_counter()
+        result = tracker.update(DetectionBatch(fd.frame / fps, 'camera', 'det', dets))
+        states = tracker.tracks()
+        spent += time.perf_counter() - t0
+        box_of = {o.track_id: o.index for o in result.detections if o.outcome in matched_outcomes}
+        for s in states:
+            if s.id not in box_of or s.time_since_update > 1e-9:
+                continue
+            rec = (fd.frame, int(s.id), fd.boxes[box_of[s.id]].copy(), np.array(s.position[:2], float))
+            if s.confirmed:
+                if s.id not in confirmed:
+                    confirmed.add(s.id)
+                    if config.backfill_tentative:
+                        rows.extend(pending.pop(s.id, []))
+                rows.append(rec)
+            else:
+                pending.setdefault(s.id, []).append(rec)
+        for d in result.deleted_track_ids:
+            pending.pop(d, None)
+    if config.interpolate_max_gap > 0:
+        rows = interpolate(rows, int(round(config.interpolate_max_gap * fps)))
+    return TrackOutput(rows_to_table(rows), spent, len(frames))
+
+
+def interpolate(rows, max_gap_frames: int):
+    """Linear interpolation of box and position over gaps of at most max_gap_frames missing frames."""
+    by_id: Dict[int, list] = {}
+    for r in rows:
+        by_id.setdefault(r[1], []).append(r)
+    out = list(rows)
+    for tid, rs in by_id.items():
+        rs.sort(key=lambda r: r[0])
+        for a, b in zip(rs, rs[1:]):
+            gap = b[0] - a[0] - 1
+            if 0 < gap <= max_gap_frames:
+                for k in range(1, gap + 1):
+                    w = k / (gap + 1)
+                    out.append((a[0] + k, tid, (1 - w) * a[2] + w * b[2], (1 - w) * a[3] + w * b[3]))
+    return out
+
+
+def rows_to_table(rows) -> MotTable:
+    rows = sorted(rows, key=lambda r: (r[0], r[1]))
+    k = len(rows)
+    frame = np.array([r[0] for r in rows], float)
+    ids = np.array([r[1] for r in rows], np.int64)
+    boxes = np.array([r[2] for r in rows], float).reshape(k, 4)
+    world = np.array([r[3] for r in rows], float).reshape(k, 2)
+    return MotTable(frame, ids, boxes, world, np.ones(k), None, 'mot15')
+
+
+def write_mot(table: MotTable, path) -> None:
+    """MOT15 layout: frame, id, x, y, w, h, 1, wx, wy, -1 (world columns in metres)."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, 'w') as f:
+        for i in range(len(table)):
+            x, y, w, h = table.boxes[i]
+            wx, wy = (table.world[i] if np.isfinite(table.world[i]).all() else (-1, -1))
+            f.write(f'{int(table.frame[i])},{int(table.ids[i])},{x:.2f},{y:.2f},{w:.2f},{h:.2f},1,'
+                    f'{wx:.4f},{wy:.4f},-1\n')
+
+
+def table_from_detections(frames: List[int], dets_per_frame) -> MotTable:
+    """MOT det table from per-frame lists of (x1, y1, x2, y2, score)."""
+    rows = [(f, -1, np.array([d[0], d[1], d[2] - d[0], d[3] - d[1]]), d[4]) for f, ds in zip(frames, dets_per_frame)
+            for d in ds]
+    k = len(rows)
+    return MotTable(np.array([r[0] for r in rows], float), np.full(k, -1, np.int64),
+                    np.array([r[2] for r in rows], float).reshape(k, 4), np.full((k, 2), np.nan),
+                    np.array([r[3] for r in rows], float), None, 'mot15')
+
+
+def write_det(table: MotTable, path) -> None:
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with open(path, 'w') as f:
+        for i in range(len(table)):
+            x, y, w, h = table.boxes[i]
+            f.write(f'{int(table.frame[i])},-1,{x:.2f},{y:.2f},{w:.2f},{h:.2f},{table.conf[i]:.5f},-1,-1,-1\n')
+
+
+def detect_sequence(seq: Sequence, weights: str, input_size: int = 384, score_threshold: float = 0.05,
+                    model: str = 'mobilenetv2', num_threads: int = 1) -> Tuple[MotTable, float]:
+    """Our CenterNet person detector on every image of the sequence -> (MOT det table, seconds spent)."""
+    from ..detection.centernet import CenterNetConfig, CenterNetDetector
+    det = CenterNetDetector(CenterNetConfig(model=model, weights=weights, input_size=input_size,
+                                            score_threshold=score_threshold, num_threads=num_threads,
+                                            max_detections=100))
+    frames, per_frame = [], []
+    t0 = time.perf_counter()
+    for f in seq.frames():
+        img = _load_rgb(seq.image_path(f))
+        if img is None:
+            continue
+        (ds,) = det.detect([img])
+        frames.append(f)
+        per_frame.append([(*d.box, d.score) for d in ds if d.label == 'person' or len(det.class_names) == 1])
+    return table_from_detections(frames, per_frame), time.perf_counter() - t0
+
+
+# ------------------------------------------------------------------------------------------------------
+# Scoring
+# ------------------------------------------------------------------------------------------------------
+def score_world(gt: MotTable, hyp: MotTable, max_distance: float = 1.0, world_gt: str = 'all') -> MotResult:
+    """CLEAR MOT / IDF1 / HOTA on the ground plane (hyp.world, gt.world), matching within max_distance m."""
+    if world_gt not in ('all', 'devkit'):
+        raise ValueError(f"world_gt: got {world_gt!r}, allowed: all, devkit")
+    ev = Evaluator(EvaluatorConfig(matching='distance', max_distance=max_distance))
+    for frame, gi, gd, hi, hd in mot_frames(gt, hyp, world=True, preprocess=world_gt == 'devkit'):
+        okg = np.isfinite(gd).all(axis=1)
+        okh = np.isfinite(hd).all(axis=1)
+        ev.update(frame, gi[okg].tolist(), gd[okg], hi[okh].tolist(), hd[okh])
+    return ev.result()
+
+
+def score_iou(gt: MotTable, hyp: MotTable, min_iou: float = 0.5) -> MotResult:
+    """The 2D MOTChallenge metrics on the boxes (devkit preprocessing)."""
+    ev = Evaluator(EvaluatorConfig(matching='iou', min_iou=min_iou))
+    for frame, gi, gd, hi, hd in mot_frames(gt, hyp, world=False):
+        ev.update(frame, gi.tolist(), gd, hi.tolist(), hd)
+    return ev.result()
+
+
+def reference_world(hyp: MotTable, model: GroundModel) -> MotTable:
+    """Another tracker's output with its boxes' foot points mapped to the ground through `model`."""
+    out = MotTable(hyp.frame, hyp.ids, hyp.boxes, model.image_to_ground(foot_points(hyp.boxes)), hyp.conf,
+                   hyp.classes, hyp.layout)
+    return out
+
+
+__all__ = ['RunConfig', 'Sequence', 'FrameDetections', 'prepare_detections', 'ground_lift',
+           'run_tracker', 'interpolate', 'write_mot', 'write_det', 'detect_sequence', 'score_world', 'score_iou',
+           'reference_world', 'read_mot', 'TrackOutput', 'table_from_detections']

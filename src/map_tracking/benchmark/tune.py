@@ -1,0 +1,179 @@
+"""Choosing the benchmark's tracker parameters on TRAIN sequences only (ROS-free).
+
+The held-out sequences (PETS09-S2L1, TUD-Stadtmitte) are never looked at here. The train sequences
+(TUD-Campus, KITTI-17, MOT16-09-half; data README) have no camera model, so each gets a level-camera ground
+homography fitted from its own ground-truth boxes (``level_camera_homography``: horizon row and camera height
+from box height vs foot row, a 1.7 m person, focal = ``focal`` px or the image height), the detections are
+lifted through it exactly as in the benchmark (foot point, pixel-noise covariance) and the tracks are scored
+with the 2D IoU metrics (their boxes are the matched detections' boxes). The objective is
+the mean over sequences of (MOTA + IDF1) / 2. The tracker parameters are chosen on TUD-Campus and KITTI-17 with
+SORT's Faster R-CNN detections (at the min_score chosen for them) plus MOT16-09-half with its public DPM
+detections at score >= 0.3 (DeepSORT's MOTChallenge default, not tuned). Coordinate descent: each parameter in turn over its candidate
+values, the others fixed at the best so far, ``passes`` times. Appearance: the CNN embeddings of the crops.
+"""
+import itertools
+import time
+from dataclasses import replace
+from typing import Dict, List, Sequence
+
+import numpy as np
+
+from .mot_benchmark import RunConfig, Sequence as MotSequence, prepare_detections, read_mot, run_tracker, \
+    score_iou
+
+# name -> (sequence folder under mot/, detection file relative to the data root, focal px or None = image height)
+TRAIN_SETS = {
+    'sort_frcnn': [('TUD-Campus', 'public_detections/sort_frcnn/TUD-Campus/det/det.txt', None),
+                   ('KITTI-17', 'public_detections/sort_frcnn/KITTI-17/det/det.txt', 721.5)],
+    'public': [('TUD-Campus', 'mot/TUD-Campus/det/det.txt', None),
+               ('KITTI-17', 'mot/KITTI-17/det/det.txt', 721.5)],
+}
+
+TRACKER_GRID = {
+    'n_init': [1, 2, 3, 4, 5, 6],
+    'max_age': [0.5, 1.0, 2.0, 3.0, 5.0],
+    'accel_noise_xy': [0.5, 1.0, 1.5, 3.0],
+    'max_cosine_distance': [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
+    'max_euclidean_distance': [0.75, 1.0, 1.5, 2.0, 2.5, 3.0],
+}
+RUN_GRID = {
+    'interpolate_max_gap': [0.0, 0.5, 1.0, 2.0],
+    'backfill_tentative': [False, True],
+}
+
+
+EXTRA_TRACKER_SETS = [('MOT16-09-half', 'mot/MOT16-09-half/det/det.txt', None, 0.3)]
+
+
+def level_camera_homography(gt, focal: float, cx: float, width: int, height: int, person_height: float = 1.7):
+    """A ground model for a train sequence without calibration, from its ground-truth boxes: for a level camera
+    at height Hc, a person of height H whose feet are at row v has a box height h = (H / Hc) (v - v_horizon).
+    A least-squares line h(v) over the boxes that lie inside the image (not truncated) gives v_horizon and
+    Hc = H / slope; with the focal length f, the foot pixel (u, v) is on the ground at
+    x = (u - cx) Hc / (v - v_h), y = f Hc / (v - v_h) -- a homography (the same kind of model as the
+    benchmark's, with foot-point noise through its Jacobian)."""
+    from .ground_plane import HomographyGround
+    b = gt.boxes
+    keep = (gt.conf != 0) & (b[:, 1] > 2) & (b[:, 1] + b[:, 3] < height - 2) & (b[:, 0] > 2) \
+        & (b[:, 0] + b[:, 2] < width - 2)
+    if gt.classes is not None:
+        keep &= gt.classes == 1
+    v = b[keep, 1] + b[keep, 3]
+    h = b[keep, 3]
+    for _ in range(3):                           # trimmed least squares (occluded / sitting people)
+        slope, icpt = np.polyfit(v, h, 1)
+        r = np.abs(h - (slope * v + icpt))
+        ok = r <= 2.5 * np.median(r) + 1e-9
+        v, h = v[ok], h[ok]
+    if slope <= 0:
+        raise ValueError('box height does not grow towards the image bottom: not a ground-plane scene')
+    v_h = -icpt / slope
+    hc = person_height / slope
+    return HomographyGround(np.array([[hc, 0.0, -cx * hc], [0.0, 0.0, focal * hc], [0.0, 1.0, -v_h]])), v_h, hc
+
+
+def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: RunConfig = RunConfig()):
+    from .mot_benchmark import ground_lift
+    sets = []
+    for seq_name, det_rel, focal, min_score in [(*s, min_score) for s in TRAIN_SETS[source]] + list(extra):
+        seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
+        model, _, _ = level_camera_homography(read_mot(seq.gt_path), focal or seq.height, seq.width / 2.0,
+                                              seq.width, seq.height)
+        lift = ground_lift(model, run)
+        dets = read_mot(f'{data_root}/{det_rel}')
+        frames = prepare_detections(seq, dets, lift, min_score, embedder)
+        sets.append((seq, read_mot(seq.gt_path), frames))
+    return sets
+
+
+def objective(sets, config: RunConfig) -> Dict[str, float]:
+    motas, idf1s = [], []
+    for seq, gt, frames in sets:
+        s = score_iou(gt, run_tracker(frames, seq.fps, config).table).summary()
+        motas.append(s['MOTA'])
+        idf1s.append(s['IDF1'])
+    return {'MOTA': float(np.mean(motas)), 'IDF1': float(np.mean(idf1s)),
+            'score': float(np.mean(motas) + np.mean(idf1s)) / 2}
+
+
+def min_score_sweep(data_root, source: str, values: Sequence[float], base: RunConfig, embedder) -> List[dict]:
+    """The objective for each detection score threshold (detections prepared once at the lowest)."""
+    out = []
+    low = prepare(data_root, source, embedder, min(values))
+    for v in values:
+        sets = [(seq, gt, [_above(f, v) for f in frames]) for seq, gt, frames in low]
+        out.append({'min_score': v, **objective(sets, base)})
+    return out
+
+
+def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunConfig, embedder, cache_dir,
+                   input_size: int = 384, log=print) -> List[dict]:
+    """min_score of OUR detector on the train sequences (the detector runs once per sequence, cached in
+    cache_dir as MOT det files)."""
+    from pathlib import Path
+    from .mot_benchmark import detect_sequence, write_det
+    sets = []
+    for seq_name, _, focal in TRAIN_SETS['sort_frcnn']:
+        seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
+        path = Path(cache_dir) / f'{seq_name}_ours.txt'
+        table, spent = detect_sequence(seq, weights, input_size, min(values))
+        write_det(table, path)
+        log(f'our detector on {seq_name}: {spent:.1f} s -> {path}')
+        from .mot_benchmark import ground_lift
+        model, _, _ = level_camera_homography(read_mot(seq.gt_path), focal or seq.height, seq.width / 2.0,
+                                              seq.width, seq.height)
+        frames = prepare_detections(seq, table, ground_lift(model, base), min(values), embedder)
+        sets.append((seq, read_mot(seq.gt_path), frames))
+    out = []
+    for v in values:
+        out.append({'min_score': v, **objective([(a, b, [_above(f, v) for f in c]) for a, b, c in sets], base)})
+        log(f'ours min_score {v:g}: MOTA {out[-1]["MOTA"]:.3f} IDF1 {out[-1]["IDF1"]:.3f}')
+    return out
+
+
+def _above(fd, v):
+    from .mot_benchmark import FrameDetections
+    k = fd.scores >= v
+    return FrameDetections(fd.frame, fd.boxes[k], fd.scores[k], fd.positions[k], fd.covariances[k],
+                           None if fd.embeddings is None else fd.embeddings[k])
+
+
+def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0.003, log=print) -> RunConfig:
+    """A candidate replaces the best so far only when it raises the objective by more than ``margin``: on a few
+    short train sequences, smaller gains are noise, and the defaults are kept unless the data says otherwise."""
+    best = base
+    best_score = objective(sets, best)['score']
+    for _ in range(passes):
+        for key, values in itertools.chain(TRACKER_GRID.items(), RUN_GRID.items()):
+            for v in values:
+                if key in TRACKER_GRID:
+                    cand = replace(best, tracker={**best.tracker, key: v})
+                else:
+                    cand = replace(best, **{key: v})
+                r = objective(sets, cand)
+                if r['score'] > best_score + margin:
+                    best, best_score = cand, r['score']
+                    log(f'  {key} = {v}: MOTA {r["MOTA"]:.3f} IDF1 {r["IDF1"]:.3f} -> best')
+    return best
+
+
+def tune(data_root, embedder, log=print) -> Dict[str, object]:
+    t0 = time.perf_counter()
+    report: Dict[str, object] = {}
+    base = RunConfig(appearance=True, backfill_tentative=True)
+    for source, values in (('sort_frcnn', [0.0, 0.3, 0.5, 0.7, 0.9]), ('public', [0.0, 10.0, 20.0, 30.0, 50.0])):
+        sweep = min_score_sweep(data_root, source, values, base, embedder)
+        for r in sweep:
+            log(f'{source} min_score {r["min_score"]:g}: MOTA {r["MOTA"]:.3f} IDF1 {r["IDF1"]:.3f}')
+        report[f'min_score_{source}'] = max(sweep, key=lambda r: r['score'])['min_score']
+        report[f'sweep_{source}'] = sweep
+    sets = prepare(data_root, 'sort_frcnn', embedder, float(report['min_score_sort_frcnn']), EXTRA_TRACKER_SETS)
+    log(f'coordinate descent on sort_frcnn detections (min_score {report["min_score_sort_frcnn"]}):')
+    best = coordinate_descent(sets, base, log=log)
+    report['tracker'] = dict(best.tracker)
+    report['interpolate_max_gap'] = best.interpolate_max_gap
+    report['backfill_tentative'] = best.backfill_tentative
+    report['train_objective'] = objective(sets, best)
+    report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False))
+    report['seconds'] = time.perf_counter() - t0
+    return report

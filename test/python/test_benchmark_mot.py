@@ -1,0 +1,383 @@
+"""The real-data benchmark's pieces: camera models to the ground plane, the homography fit, the monocular
+ground-plane lift, the offline runner on a synthetic sequence, Wildtrack parsing; and, with the shared data,
+PETS09-S2L1's calibration and the scoring of SORT's output against the issue's figures."""
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from map_tracking.benchmark.ground_plane import (HomographyGround, OpenCvCamera, TsaiCamera, fit_homography,
+                                                 fit_homography_from_gt, foot_points, ground_positions,
+                                                 tsai_rotation)
+from map_tracking.detection.ground_plane import (GroundPlaneConfig, GroundPlaneError, intersect_ground,
+                                                 lift_boxes, plane_from_transform)
+
+DATA = Path(os.environ.get('MAP_TRACKING_DATA', Path(__file__).resolve().parents[2].parent / 'shared' / 'data'))
+
+
+def _bindings():
+    try:
+        import map_tracking.tracking  # noqa: F401
+    except ImportError as e:
+        pytest.skip(f'map_tracking.tracking bindings not importable ({e}); build the workspace and source '
+                    f'devel/setup.bash')
+
+
+# --- camera models -----------------------------------------------------------------------------------
+def _tsai(kappa1=5e-3):
+    # A camera 10 m up, 15 m back, looking at the origin (PETS-like numbers, world in mm).
+    C = np.array([0.0, -15000.0, 10000.0])
+    z = -C / np.linalg.norm(C)
+    x = np.cross(z, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    R = np.stack([x, np.cross(z, x), z])
+    return TsaiCamera(focal=5.5, kappa1=kappa1, cx=384.0, cy=288.0, sx=1.09, dpx=0.0051, dpy=0.00465, R=R,
+                      T=-R @ C, width=768, height=576)
+
+
+def test_tsai_round_trips_ground_points_with_distortion():
+    cam = _tsai()
+    xy = np.array([[0.0, 0.0], [3.0, 2.0], [-4.0, -3.0], [5.0, 6.0]])
+    uv = cam.ground_to_image(xy)
+    assert np.isfinite(uv).all()
+    assert ((uv > 0) & (uv < [768, 576])).all(), uv
+    np.testing.assert_allclose(cam.image_to_ground(uv), xy, atol=1e-6)
+    # distortion matters: without kappa1 the same pixels land elsewhere
+    assert np.abs(_tsai(kappa1=0.0).image_to_ground(uv) - xy).max() > 0.05
+
+
+def test_tsai_reads_the_pets_xml_layout(tmp_path):
+    p = tmp_path / 'cam.xml'
+    p.write_text('<Camera name="x"><Geometry width="768" height="576" ncx="795" nfx="752" dx="4.85e-03" '
+                 'dy="4.65e-03" dpx="5.1273e-03" dpy="4.65e-03"/><Intrinsic focal="5.55" kappa1="5.1e-03" '
+                 'cx="324.2" cy="282.6" sx="1.09"/><Extrinsic tx="828" ty="-3175" tz="35469" rx="2.04" '
+                 'ry="-0.89" rz="-0.43"/></Camera>')
+    cam = TsaiCamera.from_xml(p)
+    # Willson's convention R = Rz Ry Rx
+    rx = np.array([[1, 0, 0], [0, np.cos(2.04), -np.sin(2.04)], [0, np.sin(2.04), np.cos(2.04)]])
+    ry = np.array([[np.cos(-0.89), 0, np.sin(-0.89)], [0, 1, 0], [-np.sin(-0.89), 0, np.cos(-0.89)]])
+    rz = np.array([[np.cos(-0.43), -np.sin(-0.43), 0], [np.sin(-0.43), np.cos(-0.43), 0], [0, 0, 1]])
+    np.testing.assert_allclose(cam.R, rz @ ry @ rx, atol=1e-12)
+    np.testing.assert_allclose(tsai_rotation(2.04, -0.89, -0.43), cam.R)
+    assert cam.focal == pytest.approx(5.55) and cam.width == 768
+    np.testing.assert_allclose(cam.R @ cam.R.T, np.eye(3), atol=1e-12)
+    (tmp_path / 'bad.xml').write_text('<Camera/>')
+    with pytest.raises(ValueError, match='Geometry'):
+        TsaiCamera.from_xml(tmp_path / 'bad.xml')
+
+
+def test_homography_round_trip_and_save_load(tmp_path):
+    H = np.array([[0.02, 0.001, -5.0], [0.0005, 0.05, -12.0], [1e-5, 4e-4, 1.0]])
+    g = HomographyGround(H)
+    uv = np.array([[100.0, 300.0], [400.0, 500.0], [650.0, 250.0]])
+    np.testing.assert_allclose(g.ground_to_image(g.image_to_ground(uv)), uv, atol=1e-8)
+    for name in ('h.yaml', 'h.json'):
+        g.save(tmp_path / name)
+        np.testing.assert_allclose(HomographyGround.load(tmp_path / name).H, H)
+
+
+def test_fit_homography_recovers_a_known_h_from_noisy_points():
+    H = np.array([[0.02, 0.001, -5.0], [0.0005, 0.05, -12.0], [1e-5, 4e-4, 1.0]])
+    rng = np.random.default_rng(1)
+    uv = rng.uniform([0, 100], [768, 576], (300, 2))
+    xy = HomographyGround(H).image_to_ground(uv)
+    noisy = xy + rng.normal(0, 0.02, xy.shape)
+    noisy[:15] += rng.uniform(3, 6, (15, 2))           # gross outliers
+    fit = fit_homography(uv, noisy, ransac_threshold=0.2)
+    assert fit.inliers[15:].mean() > 0.95 and not fit.inliers[:15].any()
+    test_uv = rng.uniform([0, 100], [768, 576], (50, 2))
+    err = np.linalg.norm(fit.model.image_to_ground(test_uv) - HomographyGround(H).image_to_ground(test_uv), axis=1)
+    assert err.max() < 0.05, err.max()
+    plain = fit_homography(uv[15:], noisy[15:])          # plain least squares on clean points
+    assert np.linalg.norm(plain.model.image_to_ground(test_uv) - HomographyGround(H).image_to_ground(test_uv),
+                          axis=1).max() < 0.05
+    with pytest.raises(ValueError, match='at least 4'):
+        fit_homography(uv[:3], xy[:3])
+
+
+def test_fit_homography_from_a_mot15_gt_file(tmp_path):
+    H = np.array([[0.02, 0.0, -5.0], [0.0, 0.05, -12.0], [0.0, 4e-4, 1.0]])
+    g = HomographyGround(H)
+    lines = []
+    rng = np.random.default_rng(2)
+    for k in range(40):
+        x, y, w, h = rng.uniform(50, 600), rng.uniform(50, 300), 30.0, 80.0
+        wx, wy = g.image_to_ground([[x + w / 2, y + h]])[0]
+        lines.append(f'{k + 1},1,{x},{y},{w},{h},1,{wx},{wy},0')
+    (tmp_path / 'gt.txt').write_text('\n'.join(lines) + '\n')
+    fit = fit_homography_from_gt(tmp_path / 'gt.txt')
+    assert fit.rms < 1e-3
+    from map_tracking.benchmark.cli import main
+    assert main(['fit-homography', '--gt', str(tmp_path / 'gt.txt'), '--out', str(tmp_path / 'H.json')]) == 0
+    np.testing.assert_allclose(json.loads((tmp_path / 'H.json').read_text())['H'], fit.H)
+
+
+def test_ground_covariance_grows_with_distance():
+    g = HomographyGround(np.array([[0.02, 0.0, -5.0], [0.0, 0.05, -12.0], [0.0, 4e-4, 1.0]]))
+    near, far = np.array([[300.0, 550.0]]), np.array([[300.0, 150.0]])
+    d_near = np.linalg.norm(g.image_to_ground(near))
+    d_far = np.linalg.norm(g.image_to_ground(far))
+    c_near, c_far = g.ground_covariance(near, 2.0)[0], g.ground_covariance(far, 2.0)[0]
+    assert np.trace(c_far) > np.trace(c_near) and np.linalg.eigvalsh(c_near).min() > 0
+    pos, cov, valid = ground_positions(g, [[290.0, 500.0, 20.0, 50.0]], sigma_px=2.0, sigma_z=0.1)
+    assert valid.all() and pos[0, 2] == 0.0 and cov[0, 2, 2] == pytest.approx(0.01)
+    assert d_far != d_near
+
+
+def test_opencv_camera_round_trip_and_units():
+    rvec = np.array([1.76, 0.47, -0.33])
+    from map_tracking.benchmark.ground_plane import _rodrigues
+    R = _rodrigues(rvec)
+    cam = OpenCvCamera(np.array([[1743.0, 0, 934.0], [0, 1735.0, 444.0], [0, 0, 1]]),
+                       np.array([-0.2, 0.05, 0.001, 0.001, 0.0]), R, np.array([-525.0, 45.0, 986.0]), unit=0.01)
+    xy = np.array([[2.0, 5.0], [0.0, 8.0]])
+    uv = cam.ground_to_image(xy)
+    np.testing.assert_allclose(cam.image_to_ground(uv), xy, atol=1e-6)
+    cv2 = pytest.importorskip('cv2')
+    ref, _ = cv2.projectPoints(np.c_[xy * 100, np.zeros(2)], rvec, cam.t, cam.K, cam.dist)
+    np.testing.assert_allclose(uv, ref.reshape(-1, 2), atol=1e-6)
+
+
+# --- monocular ground-plane lift -----------------------------------------------------------------------
+def test_ground_plane_lift_hand_computed_case():
+    # Camera 1.0 m above a level floor, optical axis horizontal (optical frame: x right, y down, z forward):
+    # the floor is y = 1 in the camera frame, normal up = (0, -1, 0), n . X + d = 0 with d = 1.
+    K = np.array([[500.0, 0, 320], [0, 500.0, 240], [0, 0, 1]])
+    n, d = np.array([0.0, -1.0, 0.0]), 1.0
+    # foot pixel (320, 340): ray (0, 0.2, 1) meets y = 1 at z = 5 m; body centre 0.9 m up: (0, 0.1, 5).
+    box = [300.0, 140.0, 340.0, 340.0]
+    cfg = GroundPlaneConfig(body_height=0.9, height_sigma=0.1, pixel_sigma=1.0, pixel_sigma_rel=0.0)
+    pos, cov, valid = lift_boxes([box], K, n, d, cfg)
+    assert valid[0]
+    np.testing.assert_allclose(pos[0], [0.0, 0.1, 5.0], atol=1e-12)
+    # dF/dv: F = (0, 1, 500 / (v - 240)), dz/dv = -500 / 100^2 = -0.05 m/px; dF/du: dx/du = s / f = 0.01.
+    np.testing.assert_allclose(cov[0], np.diag([0.01 ** 2, 0.1 ** 2, 0.05 ** 2]), atol=1e-12)
+    F, s, J = intersect_ground([[320.0, 340.0]], K, n, d)
+    np.testing.assert_allclose(J[0], [[0.01, 0.0], [0.0, 0.0], [0.0, -0.05]], atol=1e-12)
+    # a far person has a larger covariance; a foot above the horizon has no position
+    pos2, cov2, valid2 = lift_boxes([[300.0, 200.0, 340.0, 260.0], [300.0, 100.0, 340.0, 200.0]], K, n, d, cfg)
+    assert valid2.tolist() == [True, False] and np.isnan(pos2[1]).all()
+    assert cov2[0, 2, 2] > cov[0, 2, 2]
+    assert np.linalg.eigvalsh(cov[0]).min() > 0
+
+
+def test_plane_from_transform_and_bad_input():
+    # ground frame (z up) seen from a camera 1.2 m up looking along the ground x axis
+    R = np.array([[0.0, -1.0, 0.0], [0.0, 0.0, -1.0], [1.0, 0.0, 0.0]])   # ground -> optical frame
+    t = R @ np.array([0.0, 0.0, -1.2])
+    n, d = plane_from_transform(R, t)
+    np.testing.assert_allclose(n, [0, -1, 0], atol=1e-12)
+    assert d == pytest.approx(1.2)
+    with pytest.raises(GroundPlaneError, match='K'):
+        lift_boxes([[0, 0, 1, 1]], np.zeros((3, 3)), n, d)
+    with pytest.raises(GroundPlaneError, match='height_sigma'):
+        lift_boxes([[0, 0, 1, 1]], np.eye(3), n, d, GroundPlaneConfig(height_sigma=0.0))
+
+
+# --- the runner on a synthetic sequence ------------------------------------------------------------------
+def _synthetic_sequence(tmp_path, remove=None):
+    """3 people walking across a 640 x 480 view for 30 frames at 10 fps; ground = a homography; gt with
+    world columns; det = the gt boxes (perfect detections)."""
+    seq = tmp_path / 'SYN-01'
+    (seq / 'gt').mkdir(parents=True)
+    (seq / 'det').mkdir()
+    (seq / 'seqinfo.ini').write_text('[Sequence]\nname=SYN-01\nimDir=img1\nframeRate=10\nseqLength=30\n'
+                                     'imWidth=640\nimHeight=480\nimExt=.jpg\n')
+    g = HomographyGround(np.array([[0.02, 0.0, -6.0], [0.0, 0.05, -10.0], [0.0, 0.0, 1.0]]))
+    gt, det = [], []
+    for f in range(1, 31):
+        for pid, (u0, v0, du) in enumerate([(60, 300, 12), (580, 380, -10), (100, 450, 8)], 1):
+            u, v = u0 + du * f, v0
+            w, h = 30.0, 80.0
+            wx, wy = g.image_to_ground([[u, v]])[0]
+            gt.append(f'{f},{pid},{u - w / 2},{v - h},{w},{h},1,{wx},{wy},0')
+            if remove != (f, pid):
+                det.append(f'{f},-1,{u - w / 2},{v - h},{w},{h},0.9,-1,-1,-1')
+    (seq / 'gt' / 'gt.txt').write_text('\n'.join(gt) + '\n')
+    (seq / 'det' / 'det.txt').write_text('\n'.join(det) + '\n')
+    return seq, g
+
+
+def _run(seq_dir, g, **kw):
+    from map_tracking.benchmark import mot_benchmark as mb
+    seq = mb.Sequence.load(seq_dir)
+    cfg = mb.RunConfig(appearance=False, tracker={'n_init': 2, 'max_age': 1.0}, **kw)
+    frames = mb.prepare_detections(seq, mb.read_mot(seq.det_path), mb.ground_lift(g, cfg), 0.5, None)
+    out = mb.run_tracker(frames, seq.fps, cfg)
+    gt = mb.read_mot(seq.gt_path)
+    return mb.score_world(gt, out.table), mb.score_iou(gt, out.table), out
+
+
+def test_runner_perfect_detections_give_mota_1(tmp_path):
+    _bindings()
+    seq, g = _synthetic_sequence(tmp_path)
+    world, iou, out = _run(seq, g, backfill_tentative=True)
+    assert world.mota == pytest.approx(1.0) and world.idf1 == pytest.approx(1.0)
+    assert iou.mota == pytest.approx(1.0)
+    assert len(np.unique(out.table.ids)) == 3
+    # without the backfill, the first frame of each track (tentative, n_init = 2) is missing
+    world_nb, _, _ = _run(seq, g, backfill_tentative=False)
+    assert world_nb.clear.fn == 3 and world_nb.mota < 1.0
+
+
+def test_runner_loses_points_with_a_removed_detection(tmp_path):
+    _bindings()
+    seq, g = _synthetic_sequence(tmp_path, remove=(15, 2))
+    world, iou, _ = _run(seq, g, backfill_tentative=True)
+    assert world.clear.fn == 1 and world.mota < 1.0 and iou.mota < 1.0
+    # the offline interpolation fills the one-frame gap again
+    world_i, _, _ = _run(seq, g, backfill_tentative=True, interpolate_max_gap=0.2)
+    assert world_i.mota == pytest.approx(1.0)
+
+
+def test_reference_output_scored_through_the_camera_model(tmp_path):
+    from map_tracking.benchmark import mot_benchmark as mb
+    seq, g = _synthetic_sequence(tmp_path)
+    gt = mb.read_mot(seq / 'gt' / 'gt.txt')
+    ref = mb.read_mot(seq / 'gt' / 'gt.txt')          # a perfect "tracker": the gt boxes themselves
+    ref.world[:] = np.nan                             # world unknown: must come from the boxes
+    r = mb.score_world(gt, mb.reference_world(ref, g))
+    assert r.mota == pytest.approx(1.0)
+    shifted = mb.reference_world(ref, HomographyGround(g.H @ np.array([[1, 0, 80], [0, 1, 0], [0, 0, 1]])))
+    assert mb.score_world(gt, shifted).mota < 0.0     # 80 px = 1.6 m off: every point missed
+
+
+# --- Wildtrack ----------------------------------------------------------------------------------------
+def test_wildtrack_parsing_and_global_tracker_on_a_tiny_fake(tmp_path):
+    from map_tracking.benchmark import wildtrack as wt
+    assert wt.position_to_ground(480 * 10 + 40).tolist() == pytest.approx([-3.0 + 1.0, -9.0 + 0.25])
+    root = tmp_path / 'wildtrack'
+    (root / 'annotations_positions').mkdir(parents=True)
+    for sub in ('intrinsic_zero', 'extrinsic'):
+        (root / 'calibrations' / sub).mkdir(parents=True)
+    K = '1000 0 960 0 1000 540 0 0 1'
+    # two cameras 5 m (500 cm) up at x = -10 m and x = +10 m... (world in cm), looking at the origin
+    import cv2
+    cams = []
+    for k, cx in enumerate((-1000.0, 1000.0)):
+        C = np.array([cx, -1000.0, 500.0])
+        z = -C / np.linalg.norm(C)
+        x = np.cross(z, [0, 0, 1.0])
+        x /= np.linalg.norm(x)
+        y = np.cross(z, x)
+        R = np.stack([x, y, z])
+        rvec = cv2.Rodrigues(R)[0].ravel()
+        t = -R @ C
+        name = f'CAM{k}'
+        (root / 'calibrations' / 'intrinsic_zero' / f'intr_{name}.xml').write_text(
+            f'<?xml version="1.0"?><opencv_storage><camera_matrix type_id="opencv-matrix"><rows>3</rows>'
+            f'<cols>3</cols><dt>d</dt><data>{K}</data></camera_matrix><distortion_coefficients '
+            f'type_id="opencv-matrix"><rows>5</rows><cols>1</cols><dt>d</dt><data>0 0 0 0 0</data>'
+            f'</distortion_coefficients></opencv_storage>')
+        (root / 'calibrations' / 'extrinsic' / f'extr_{name}.xml').write_text(
+            f'<?xml version="1.0"?><opencv_storage><rvec>{" ".join(map(str, rvec))}</rvec>'
+            f'<tvec>{" ".join(map(str, t))}</tvec></opencv_storage>')
+        cams.append(name)
+    cameras = wt.load_cameras(root, names=cams)
+    for i in range(12):                                # one person walking along x at 2 Hz
+        X, Y = -2.0 + 0.5 * i, 1.0
+        pid = int(round((X + 3.0) / 0.025)) + 480 * int(round((Y + 9.0) / 0.025))
+        views = []
+        for c in cameras:
+            u, v = c.ground_to_image([[X, Y]])[0]
+            views.append({'viewNum': len(views), 'xmin': int(round(u - 20)), 'xmax': int(round(u + 20)),
+                          'ymin': int(round(v - 150)), 'ymax': int(round(v))})
+        (root / 'annotations_positions' / f'{5 * i:08d}.json').write_text(
+            json.dumps([{'personID': 7, 'positionID': pid, 'views': views}]))
+    frames = wt.load_annotations(root, num_cameras=2)
+    assert len(frames) == 12 and frames[1].stamp == pytest.approx(0.5)
+    pos, _ = wt.camera_detections(cameras[0], frames[3].boxes[0], wt.WildtrackConfig())
+    np.testing.assert_allclose(pos[0, :2], frames[3].gt_xy[0], atol=0.05)
+    _bindings()
+    cfg = wt.WildtrackConfig(tracker={'n_init': 2})
+    g, _ = wt.run_global(frames, cameras, cfg)
+    rg = wt.score(frames, g)
+    assert rg.clear.fp == 0 and rg.clear.idsw == 0 and rg.mota > 0.85     # one identity for both views
+    merged, raw = wt.run_per_camera(frames, cameras, cfg)
+    assert len({k for f in raw.values() for k in f}) == 2                   # one track per camera ...
+    assert len({k for f in merged.values() for k in f}) == 1                # ... merged into one person
+    unmerged = {f: {i: p for i, (k, p) in enumerate(d.items())} for f, d in raw.items()}
+    assert wt.score(frames, unmerged).clear.fp > 0
+
+
+# --- real data (skips without /work/shared/data) -------------------------------------------------------------
+PETS = DATA / 'mot' / 'PETS09-S2L1'
+
+
+def _need_pets():
+    if not (PETS / 'gt' / 'gt.txt').is_file() or not (DATA / 'calibration' / 'pets2009' / 'View_001.xml').is_file():
+        pytest.skip(f'shared data absent ({PETS}); set MAP_TRACKING_DATA to run the real-data checks')
+
+
+def test_pets_view_001_maps_gt_foot_points_onto_the_world_columns():
+    _need_pets()
+    from map_tracking.evaluation.mot_io import read_mot
+    cam = TsaiCamera.from_xml(DATA / 'calibration' / 'pets2009' / 'View_001.xml')
+    gt = read_mot(PETS / 'gt' / 'gt.txt')
+    err = np.linalg.norm(cam.image_to_ground(foot_points(gt.boxes)) - gt.world, axis=1)
+    assert np.median(err) < 0.2 and np.percentile(err, 95) < 0.35, (np.median(err), np.percentile(err, 95))
+
+
+def test_sort_on_pets_through_the_fitted_homography_matches_the_issue_figure():
+    _need_pets()
+    ref = DATA / 'reference' / 'sort' / 'PETS09-S2L1.txt'
+    if not ref.is_file():
+        pytest.skip(f'{ref} absent')
+    from map_tracking.benchmark import mot_benchmark as mb
+    model = fit_homography_from_gt(PETS / 'gt' / 'gt.txt').model
+    r = mb.score_world(mb.read_mot(PETS / 'gt' / 'gt.txt'), mb.reference_world(mb.read_mot(ref), model),
+                       1.0, world_gt='all')
+    # issue 7: MOTA 0.717, IDF1 0.378, 105 ID switches, 156 fragmentations
+    assert r.mota == pytest.approx(0.717, abs=0.005)
+    assert r.idf1 == pytest.approx(0.378, abs=0.005)
+    assert abs(r.clear.idsw - 105) <= 3
+    assert abs(r.clear.frag - 156) <= 5
+
+
+def test_level_camera_homography_recovers_horizon_and_camera_height():
+    from map_tracking.benchmark.tune import level_camera_homography
+    from map_tracking.evaluation.mot_io import MotTable
+    # level camera 1.2 m up, f = 500 px, horizon at row 200: a 1.7 m person at distance Z has feet at
+    # v = 200 + 500 * 1.2 / Z and a box of 500 * 1.7 / Z px.
+    rng = np.random.default_rng(4)
+    Z = rng.uniform(3, 20, 200)
+    X = rng.uniform(-4, 4, 200)
+    v = 200 + 500 * 1.2 / Z
+    h = 500 * 1.7 / Z + rng.normal(0, 0.5, 200)
+    u = 320 + 500 * X / Z
+    boxes = np.stack([u - 0.2 * h, v - h, 0.4 * h, h], axis=1)
+    gt = MotTable(np.arange(200.0), np.arange(200), boxes, np.full((200, 2), np.nan), np.ones(200), None, 'mot15')
+    model, v_h, hc = level_camera_homography(gt, 500.0, 320.0, 640, 480)
+    assert v_h == pytest.approx(200.0, abs=2.0) and hc == pytest.approx(1.2, abs=0.03)
+    xy = model.image_to_ground(foot_points(boxes))
+    assert np.median(np.abs(xy[:, 1] - Z) / Z) < 0.03 and np.median(np.abs(xy[:, 0] - X)) < 0.1
+
+
+def test_benchmark_command_end_to_end_on_a_synthetic_data_folder(tmp_path, capsys):
+    _bindings()
+    data = tmp_path / 'data'
+    (data / 'mot').mkdir(parents=True)
+    seq, g = _synthetic_sequence(data / 'mot')
+    g.save(data / 'SYN-01_H.yaml')
+    ref = data / 'reference' / 'sort'
+    ref.mkdir(parents=True)
+    (ref / 'SYN-01.txt').write_text((seq / 'gt' / 'gt.txt').read_text())   # a perfect "SORT"
+    cfg = tmp_path / 'bench.yaml'
+    cfg.write_text('sequences:\n  SYN-01: {ground: SYN-01_H.yaml}\nmax_distance: 1.0\nworld_gt: all\n'
+                   'min_score: {public: 0.5, sort_frcnn: 0.5, ours: 0.5}\nembedder: histogram\n'
+                   'run: {backfill_tentative: true}\ntracker: {n_init: 2, max_age: 1.0}\n')
+    from map_tracking.benchmark.cli import main
+    out = tmp_path / 'out'
+    assert main(['--data', str(data), '--config', str(cfg), '--out', str(out), '--no-detector',
+                 '--no-wildtrack']) == 0
+    printed = capsys.readouterr().out
+    assert '## SYN-01' in printed and 'no SORT FRCNN det' in printed and 'row skipped' in printed
+    res = json.loads((out / 'results.json').read_text())['results'][0]
+    rows = {r['name']: r for r in res['rows']}
+    assert set(rows) == {'ours + public det', 'ours motion-only + public det', 'SORT'}
+    assert rows['ours + public det']['world']['MOTA'] == pytest.approx(1.0)
+    assert rows['SORT']['world']['MOTA'] == pytest.approx(1.0) and rows['SORT']['iou']['MOTA'] == pytest.approx(1.0)
+    assert '| ours + public det | 100.0 | 100.0 |' in (out / 'results.md').read_text()
+    assert (out / 'SYN-01' / 'ours_with_public_det.txt').is_file()
