@@ -123,10 +123,12 @@ tf_timeout: 0.05
 # crop_size: [width, height] in pixels of the rgb8 crop in each Detection; [0, 0] = no crops. Default: [64, 128].
 crop_size: [64, 128]
 # embedder: appearance embedding per detection. histogram (weight-free: HSV histograms of the upper and lower
-#   crop halves, 256-d), cnn (DeepSORT-style CNN, 128-d, needs ~embedder_weights; trained in a later issue) or
-#   none (empty embedding: the tracker associates on motion only). Default: histogram.
+#   crop halves, 256-d), cnn (the DeepSORT-style re-ID CNN, 128-d, needs ~embedder_weights) or none (empty
+#   embedding: the tracker associates on motion only). Default: histogram -- on the real held-out identities the
+#   shipped re-ID network does not beat it yet (README, model card); the demo (simulated people) uses cnn.
 embedder: histogram
-# embedder_weights: weights file of the cnn embedder; missing file stops the node. Default: "".
+# embedder_weights: weights file of the cnn embedder (relative: to the package), e.g. models/reid_mot.pt; a
+#   missing file stops the node. Default: "".
 embedder_weights: ""
 
 # diagnostics_period: seconds between /diagnostics messages. Default: 1.0.
