@@ -60,11 +60,12 @@ device: cpu
 num_threads: 0
 
 # runtime: how the forward pass runs: eager (plain PyTorch) or torchscript (torch.jit.trace + freeze, one trace
-#   per batch shape, made on the first batch of that shape). Default: eager (bench_detector --runtime eager
-#   torchscript compares them; README "Runtime").
-runtime: eager
-# channels_last: NHWC memory format for the convolutions (can be faster on CPUs with oneDNN). Default: false.
-channels_last: false
+#   per batch shape, made on the first batch of that shape: about 0.4-1.2 s once). Default: torchscript (with
+#   channels_last it halves the CPU forward time of mobilenetv2 at 384: 63 -> 31 ms per frame, bench_detector
+#   --runtime eager torchscript --channels-last off on; README "Runtime").
+runtime: torchscript
+# channels_last: NHWC memory format for the convolutions (faster with oneDNN on CPUs). Default: true.
+channels_last: true
 # fp16: half-precision forward pass; CUDA only (the node stops with a clear error on cpu). Default: false.
 fp16: false
 

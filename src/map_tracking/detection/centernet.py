@@ -154,7 +154,10 @@ class CenterNetDetector:
         """A frozen trace of the model for this input shape (traces may bake in shapes, so one per shape)."""
         key = tuple(x.shape)
         if key not in self._traced:
-            traced = torch.jit.trace(self.model, x, strict=False, check_trace=False)
+            import warnings
+            with warnings.catch_warnings():   # shape checks become constants: intended, one trace per shape
+                warnings.simplefilter('ignore', torch.jit.TracerWarning)
+                traced = torch.jit.trace(self.model, x, strict=False, check_trace=False)
             self._traced[key] = torch.jit.freeze(traced)
         return self._traced[key]
 

@@ -334,12 +334,12 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
         if not isinstance(params.get(key, 'x'), str):
             raise ConfigError(f'~{key}: got {params[key]!r}, expected a string')
     threads = _number(params, 'num_threads', 0, low=0, integer=True)
-    runtime = params.get('runtime', 'eager')
+    runtime = params.get('runtime', 'torchscript')
     if runtime not in ('eager', 'torchscript'):
         raise ConfigError(f'~runtime: got {runtime!r}, allowed: eager, torchscript')
     flags = {}
-    for key in ('channels_last', 'fp16'):
-        flags[key] = params.get(key, False)
+    for key, default in (('channels_last', True), ('fp16', False)):
+        flags[key] = params.get(key, default)
         if not isinstance(flags[key], bool):
             raise ConfigError(f'~{key}: got {flags[key]!r}, expected true or false')
     if flags['fp16'] and not device.startswith('cuda'):

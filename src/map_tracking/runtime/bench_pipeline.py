@@ -60,6 +60,9 @@ def default_setups() -> Dict[str, DetectorSetup]:
     return {
         'default': DetectorSetup('mobilenetv2 384 (shipped weights, histogram embeddings)', 'mobilenetv2', 384,
                                  'models/centernet_mobilenetv2_person.pth', extra={'labels': ['person']}),
+        'default_eager': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), eager, NCHW', 'mobilenetv2', 384,
+                                       'models/centernet_mobilenetv2_person.pth',
+                                       extra={'labels': ['person'], 'runtime': 'eager', 'channels_last': False}),
         'default_1thread': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), 1 torch thread', 'mobilenetv2',
                                          384, 'models/centernet_mobilenetv2_person.pth',
                                          extra={'labels': ['person'], 'num_threads': 1}),
