@@ -82,11 +82,14 @@ class TestRgbdSimulator(unittest.TestCase):
             stamps = {t: {m.header.stamp for m in self.got(f'/{cam}/{t}')} for t in TOPICS}
             color = sorted(stamps['color/image_raw'])[:-2]     # the newest may still be in flight
             self.assertGreaterEqual(len(color), 5)
-            # A loaded machine may drop a message of one topic at the subscriber, but no topic may carry a
-            # stamp the camera's colour stream never had, and most frames arrive on all four topics.
+            # A loaded machine may drop messages of any topic at the subscriber (the 900 kB colour images
+            # first), so a stamp missing from one topic proves nothing; but every stamp of every topic must be
+            # a frame time of the camera (on its 15 Hz grid of sim time), and most frames arrive on all four.
+            period = 1.0 / 15.0
             for t in TOPICS:
-                foreign = {s for s in stamps[t] if s <= color[-1]} - set(stamps['color/image_raw'])
-                self.assertFalse(foreign, f'{cam}/{t}: stamps that no colour image has')
+                off = [((s - color[0]).to_sec() / period) for s in stamps[t]]
+                foreign = [round(o, 4) for o in off if abs(o - round(o)) * period > 1e-3]
+                self.assertFalse(foreign, f'{cam}/{t}: stamps off the camera frame times (in periods)')
             common = [s for s in color if all(s in stamps[t] for t in TOPICS)]
             self.assertGreaterEqual(len(common), 0.5 * len(color), f'{cam}: too few frames on all four topics')
             # 15 Hz frames of sim time
