@@ -22,8 +22,8 @@ detector stage of the batch + transformer + tracker), per batch; the latency add
 batch window, a frame waiting while the previous batch runs).
 """
 import argparse
+import contextlib
 import os
-import platform
 import shutil
 import signal
 import socket
@@ -420,26 +420,55 @@ def publish_static_tf(poses: Dict[str, np.ndarray]) -> object:
     return br
 
 
-def run_cell(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Sequence[str], player: CameraPlayer,
-             probe: Probe, args) -> Optional[dict]:
-    launch = os.path.join(tmp, f'{setup_key}_{len(cams)}.launch')
-    write_launch(launch, os.path.join(tmp, f'{setup_key}_{len(cams)}_gate.yaml'), cams, setup, args.threads,
-                 args.batch_timeout)
-    log = open(os.path.join(tmp, f'{setup_key}_{len(cams)}.log'), 'w')
+def stop_process_group(proc: subprocess.Popen, wait: float = 20.0) -> None:
+    """SIGINT to a process group we started (roslaunch, roscore), SIGKILL if it does not end within `wait` s."""
+    try:
+        os.killpg(proc.pid, signal.SIGINT)
+        proc.wait(wait)
+    except (ProcessLookupError, subprocess.TimeoutExpired):
+        try:
+            os.killpg(proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+
+
+@contextlib.contextmanager
+def running_pipeline(name: str, port: int, tmp: str, setup: DetectorSetup, cams: Sequence[str],
+                     player: CameraPlayer, probe: Probe, args):
+    """Launch the pipeline for `cams`, play their frames and wait for the first tracks; yields whether they came
+    within args.startup_timeout (then waits args.warmup more). Stops the cameras and the launch on exit."""
+    launch = os.path.join(tmp, f'{name}.launch')
+    write_launch(launch, os.path.join(tmp, f'{name}_gate.yaml'), cams, setup, args.threads, args.batch_timeout)
+    log = open(os.path.join(tmp, f'{name}.log'), 'w')
     proc = subprocess.Popen(['roslaunch', '-p', str(port), '--wait', launch], stdout=log, stderr=subprocess.STDOUT,
                             start_new_session=True)
     try:
         player.cameras = list(cams)
         probe.first_tracks.clear()
         deadline = time.monotonic() + args.startup_timeout
-        while not probe.first_tracks.wait(0.5):
-            if proc.poll() is not None or time.monotonic() > deadline:
-                print(f'bench_pipeline: {setup_key} x {len(cams)}: no tracks within {args.startup_timeout:.0f} s '
-                      f'(log: {log.name})', file=sys.stderr)
-                return None
-        time.sleep(args.warmup)
+        up = False
+        while proc.poll() is None and time.monotonic() < deadline:
+            if probe.first_tracks.wait(0.5):
+                up = True
+                break
+        if up:
+            time.sleep(args.warmup)
+        else:
+            print(f'bench_pipeline: {name}: no tracks within {args.startup_timeout:.0f} s (log: {log.name})',
+                  file=sys.stderr)
+        yield up
+    finally:
+        player.cameras = []
+        stop_process_group(proc)
+        log.close()
+
+
+def run_cell(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Sequence[str], player: CameraPlayer,
+             probe: Probe, args) -> Optional[dict]:
+    with running_pipeline(f'{setup_key}_{len(cams)}', port, tmp, setup, cams, player, probe, args) as up:
+        if not up:
+            return None
         pids = node_pids(NODES)
-        cpu0 = {n: proc_cpu_seconds(p) for n, p in pids.items()}
         time.sleep(1.2)   # a fresh /diagnostics of every node
         d0 = probe.snapshot()
         t0 = time.monotonic()
@@ -456,7 +485,6 @@ def run_cell(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Se
             rss, hwm = proc_memory_mb(p)
             resources[n] = {'pid': p, 'cpu_percent': 100.0 * (c1[n] - c0[n]) / window, 'rss_mb': rss,
                             'peak_mb': hwm}
-        del cpu0
         g0, g1 = d0.get('camera_gate', {}), d1.get('camera_gate', {})
         gate = {'frames': g1.get('frames_timed', 0) - g0.get('frames_timed', 0),
                 'callback': g1.get('total_callback_ms', 0) - g0.get('total_callback_ms', 0),
@@ -466,42 +494,25 @@ def run_cell(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Se
         return summarise(setup.name, len(cams), window, arrivals, gate, det,
                          e1.get('batches', 0) - e0.get('batches', 0),
                          e1.get('frames_published', 0) - e0.get('frames_published', 0), resources)
-    finally:
-        player.cameras = []
-        try:
-            os.killpg(proc.pid, signal.SIGINT)
-            proc.wait(20)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            try:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        log.close()
-        time.sleep(1.0)
+    # (after the launch has ended) a pause, so that the next cell's nodes start on a quiet machine
+    time.sleep(1.0)
 
 
 def soak(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Sequence[str], player: CameraPlayer,
          probe: Probe, args) -> Optional[List[dict]]:
     """Run one configuration for args.soak s; RSS of every node every args.soak_period s."""
-    launch = os.path.join(tmp, f'soak_{setup_key}_{len(cams)}.launch')
-    write_launch(launch, os.path.join(tmp, f'soak_{setup_key}_{len(cams)}_gate.yaml'), cams, setup, args.threads,
-                 args.batch_timeout)
-    log = open(os.path.join(tmp, f'soak_{setup_key}_{len(cams)}.log'), 'w')
-    proc = subprocess.Popen(['roslaunch', '-p', str(port), '--wait', launch], stdout=log, stderr=subprocess.STDOUT,
-                            start_new_session=True)
     samples = []
-    try:
-        player.cameras = list(cams)
-        probe.first_tracks.clear()
-        if not probe.first_tracks.wait(args.startup_timeout):
-            print(f'bench_pipeline: soak: no tracks within {args.startup_timeout:.0f} s (log: {log.name})',
-                  file=sys.stderr)
+    with running_pipeline(f'soak_{setup_key}_{len(cams)}', port, tmp, setup, cams, player, probe, args) as up:
+        if not up:
             return None
-        time.sleep(args.warmup)
         pids = node_pids(NODES)
         t0 = time.monotonic()
         while True:
             el = time.monotonic() - t0
+            gone = [n for n, p in pids.items() if not os.path.exists(f'/proc/{p}')]
+            if gone:
+                print(f'bench_pipeline: soak: {", ".join(gone)} ended after {el:.0f} s', file=sys.stderr)
+                break
             row = {'t_s': round(el, 1)}
             for n, p in pids.items():
                 row[n] = proc_memory_mb(p)[0]
@@ -509,21 +520,10 @@ def soak(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Sequen
             row['tracks_created'] = diag.get('tracks_created', float('nan'))
             samples.append(row)
             print('bench_pipeline: soak ' + ', '.join(f'{k} {v:.1f}' for k, v in row.items()), file=sys.stderr)
-            if el >= args.soak or proc.poll() is not None:
+            if el >= args.soak:
                 break
             time.sleep(min(args.soak_period, max(0.0, args.soak - el)))
-        return samples
-    finally:
-        player.cameras = []
-        try:
-            os.killpg(proc.pid, signal.SIGINT)
-            proc.wait(20)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            try:
-                os.killpg(proc.pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
-        log.close()
+    return samples
 
 
 def format_soak(samples: Sequence[dict]) -> str:
@@ -533,17 +533,6 @@ def format_soak(samples: Sequence[dict]) -> str:
     for r in samples:
         lines.append(f"| {r['t_s']:.0f} | " + ' | '.join(f'{r[k]:.1f}' for k in keys) + ' |')
     return '\n'.join(lines)
-
-
-def cpu_model() -> str:
-    try:
-        with open('/proc/cpuinfo') as f:
-            for line in f:
-                if line.startswith('model name'):
-                    return line.split(':', 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine()
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -627,15 +616,12 @@ def main(argv=None) -> int:
                       f"{r['latency_tracks_ms']:.0f} ms", file=sys.stderr)
         player.stop()
     finally:
-        try:
-            os.killpg(core.pid, signal.SIGINT)
-            core.wait(20)
-        except (ProcessLookupError, subprocess.TimeoutExpired):
-            os.killpg(core.pid, signal.SIGKILL)
+        stop_process_group(core)
     if not rows:
         print('bench_pipeline: no cell measured', file=sys.stderr)
         return 1
     import torch
+    from map_tracking.detection.bench import cpu_model
     header = (f'bench_pipeline on {cpu_model()} ({os.cpu_count()} cores), torch {torch.__version__}, '
               f'{args.duration:.0f} s per cell after {args.warmup:.0f} s warm-up, cameras at {args.rate:g} Hz '
               f'(640x480 rgb8 + 16UC1), {args.people} simulated people, detector batch_timeout '
