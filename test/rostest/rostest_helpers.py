@@ -1,8 +1,25 @@
 """Helpers shared by the rostest nodes in this folder (imported from the test script's directory)."""
 import threading
 
+import numpy as np
 import rospy
 from geometry_msgs.msg import TransformStamped
+
+
+def quat_mul(a, b):
+    """Hamilton product of (x, y, z, w) quaternions."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
+
+
+def rotation(q):
+    """3x3 rotation matrix of an (x, y, z, w) unit quaternion."""
+    x, y, z, w = q
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 def static_tf(parent, child, translation, quaternion):

@@ -23,7 +23,7 @@ import tf2_ros
 from geometry_msgs.msg import TransformStamped
 
 from reliability_helpers import LOAD, LOAD_REASON, DiagnosticsWatch, RosoutWatch, node_alive, node_pid, rss_kb, wait_for
-from rostest_helpers import Recorder, static_tf
+from rostest_helpers import Recorder, quat_mul, rotation, static_tf
 
 from map_tracking.msg import Detection, Detections, Track, Tracks
 
@@ -34,20 +34,6 @@ MAX_AGE = 1.5       # reliability_tracker.test
 RATE = 10.0         # Hz, both cameras
 SIDE_LAG = 0.05     # s: the side camera's frames are this much older than the front ones published just before
 TR, TK = ': map_transformer', ': tracker'
-
-
-def quat_mul(a, b):
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
-
-
-def rotation(q):
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 CAMERAS = {FRONT: ((0.0, 0.0, 1.0), OPTICAL_Q), SIDE: ((0.0, 0.0, 1.0), quat_mul(YAW_180, OPTICAL_Q))}

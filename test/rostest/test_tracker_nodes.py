@@ -30,7 +30,7 @@ import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray
 from visualization_msgs.msg import Marker, MarkerArray
 
-from rostest_helpers import Recorder, static_tf
+from rostest_helpers import Recorder, quat_mul, rotation, static_tf
 
 from map_tracking.msg import Detection, Detections, Tracks, Track
 
@@ -56,21 +56,6 @@ def truth_map(t):
 def truth_optical(t):
     x_m, y_m, z_m = truth_map(t)
     return (x_m - 2.0, 1.1 - z_m, y_m - 1.2)
-
-
-def quat_mul(a, b):
-    """Hamilton product of (x, y, z, w) quaternions."""
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b
-    return (aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz)
-
-
-def rotation(q):
-    x, y, z, w = q
-    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
 
 
 OPTICAL_Q = (-0.5, 0.5, -0.5, 0.5)
