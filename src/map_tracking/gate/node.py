@@ -53,7 +53,7 @@ class CameraGateNode:
         params = {key: rospy.get_param('~' + key) for key in _PARAM_KEYS if rospy.has_param('~' + key)}
         self.config = gate_config_from_params(params)  # ConfigError propagates to main()
         self._lock = threading.Lock()
-        self._timing = {'frames': 0, 'callback_s': 0.0, 'stamp_to_forward_s': 0.0}
+        self._timing = {'frames': 0, 'callback_s': 0.0, 'callback_cpu_s': 0.0, 'stamp_to_forward_s': 0.0}
         self._core = GateCore(self.config.cameras, self.config.detectors)
         self._inputs = {}
         # One latched-free publisher per detector, created up front: a detector that starts (or
@@ -112,7 +112,7 @@ class CameraGateNode:
 
     # --- frames ---------------------------------------------------------------------------------
     def _on_frame(self, color, depth, color_info, *rest):
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.thread_time()
         camera = rest[-1]
         depth_info = rest[0] if len(rest) == 2 else color_info
         problem = frame_problem(ImageFacts.of(color), ImageFacts.of(depth))
@@ -135,10 +135,13 @@ class CameraGateNode:
         with self._lock:
             for detector in targets:
                 self._core.count_forwarded(camera, detector)
-            # Running sums for benchmarks: time in this callback (build + serialise + send the RGBDFrame) and
-            # image stamp -> forwarded (driver, transport, synchronisation and this callback).
+            # Running sums for benchmarks: time in this callback (build + serialise + send the RGBDFrame), wall
+            # and this thread's CPU, and image stamp -> forwarded (driver, transport, synchronisation and this
+            # callback). Wall exceeds CPU mostly inside publish(): rospy's queued connection ends each send
+            # with time.sleep(0), handing the GIL to the threads receiving the next images.
             self._timing['frames'] += 1
             self._timing['callback_s'] += time.perf_counter() - start
+            self._timing['callback_cpu_s'] += time.thread_time() - start_cpu
             self._timing['stamp_to_forward_s'] += latency
 
     # --- diagnostics ----------------------------------------------------------------------------
@@ -152,6 +155,7 @@ class CameraGateNode:
             timing = dict(self._timing)
         status.values.append(KeyValue('frames_timed', str(timing['frames'])))
         status.values.append(KeyValue('total_callback_ms', f"{1000.0 * timing['callback_s']:.3f}"))
+        status.values.append(KeyValue('total_callback_cpu_ms', f"{1000.0 * timing['callback_cpu_s']:.3f}"))
         status.values.append(KeyValue('total_stamp_to_forward_ms', f"{1000.0 * timing['stamp_to_forward_s']:.3f}"))
         for s in states:
             key = f'{s.camera} -> {s.detector}'

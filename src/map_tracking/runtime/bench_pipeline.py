@@ -17,9 +17,12 @@ over ``--duration`` s:
   end-to-end from the image stamp to the arrival of ``/tracks``;
 - CPU (% of one core) and peak resident memory (VmHWM) of every node, from /proc.
 
-The compute share of the CNN forward pass is inference / (gate callbacks of the batch's frames + every
-detector stage of the batch + transformer + tracker), per batch; the latency adds the waits (transport, the
-batch window, a frame waiting while the previous batch runs).
+The compute share of the CNN forward pass ("CNN share") is inference / (gate callbacks of the batch's frames +
+every detector stage of the batch + transformer + tracker), per batch, as if every stage ran in series; the CNN
+time share is the fraction of the run's wall time the detector spent in the forward pass (batches per second x
+inference per batch), in which the stages of the other processes overlap the CNN; the latency adds the waits
+(transport, the batch window, a frame waiting while the previous batch runs). The gate's callback is also
+reported in CPU time (its thread's), apart from the sum.
 """
 import argparse
 import contextlib
@@ -134,13 +137,16 @@ STAGES = ('gate_callback', 'decode', 'preprocess', 'inference', 'postprocess', '
 
 def format_breakdown(rows: Sequence[dict]) -> str:
     """Markdown: per configuration and camera count, ms per batch of each stage, CNN share, latencies."""
-    lines = ['| configuration | cams | batch | ' + ' | '.join(STAGES) + ' | CNN share | stamp->tracks ms |',
-             '|---|---:|---:|' + '---:|' * (len(STAGES) + 2)]
+    lines = ['| configuration | cams | batch | ' + ' | '.join(STAGES)
+             + ' | (gate CPU) | CNN share | CNN time share | stamp->tracks ms |',
+             '|---|---:|---:|' + '---:|' * (len(STAGES) + 4)]
     for r in rows:
         b = r['batch_ms']
         lines.append(f"| {r['config']} | {r['cameras']} | {r['mean_batch']:.2f} | "
                      + ' | '.join(f'{b.get(s, float("nan")):.2f}' for s in STAGES)
-                     + f" | {100 * r['cnn_share']:.1f} % | {r['latency_tracks_ms']:.0f} |")
+                     + f" | {r['gate_callback_cpu_ms'] * r['mean_batch']:.2f}"
+                     + f" | {100 * r['cnn_share']:.1f} % | {100 * r['cnn_time_share']:.1f} %"
+                     + f" | {r['latency_tracks_ms']:.0f} |")
     return '\n'.join(lines)
 
 
@@ -192,8 +198,14 @@ def summarise(config: str, cameras: int, window: float, arrivals: Dict[str, Dict
         'hz_per_camera': hz, 'images_per_s': images / window, 'per_camera': per_cam,
         'mean_batch': mean_batch, 'batch_ms': batch_ms,
         'cnn_share': batch_ms['inference'] / total if total > 0 else float('nan'),
+        # The pipeline's own view: of each second of the run, the time the detector spent in the forward pass
+        # (batches per second x inference per batch) -- the stages in other processes overlap it. Batches per
+        # second from the images that arrived in the window (the diagnostics' sums span a slightly longer one).
+        'cnn_time_share': images / window / mean_batch * batch_ms['inference'] / 1000.0 if window > 0 else float('nan'),
         'non_cnn_share': 1 - batch_ms['inference'] / total if total > 0 else float('nan'),
         'gate_stamp_to_forward_ms': gate.get('stamp_to_forward', 0.0) / gate_frames,
+        'gate_callback_ms': gate.get('callback', 0.0) / gate_frames,
+        'gate_callback_cpu_ms': gate.get('callback_cpu', 0.0) / gate_frames,
         'latency_detections_ms': 1000.0 * float(np.mean(lat_det)) if lat_det else float('nan'),
         'latency_tracks_ms': 1000.0 * float(np.mean(lat_tracks)) if lat_tracks else float('nan'),
         'nodes': resources,
@@ -488,6 +500,7 @@ def run_cell(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Se
         g0, g1 = d0.get('camera_gate', {}), d1.get('camera_gate', {})
         gate = {'frames': g1.get('frames_timed', 0) - g0.get('frames_timed', 0),
                 'callback': g1.get('total_callback_ms', 0) - g0.get('total_callback_ms', 0),
+                'callback_cpu': g1.get('total_callback_cpu_ms', 0) - g0.get('total_callback_cpu_ms', 0),
                 'stamp_to_forward': g1.get('total_stamp_to_forward_ms', 0) - g0.get('total_stamp_to_forward_ms', 0)}
         e0, e1 = d0.get(DETECTOR, {}), d1.get(DETECTOR, {})
         det = diag_deltas(e0, e1)
@@ -612,8 +625,9 @@ def main(argv=None) -> int:
                 rows.append(r)
                 print(f"bench_pipeline: {setups[key].name}, {n} camera(s): {r['hz_per_camera']:.2f} Hz per camera, "
                       f"{r['images_per_s']:.1f} images/s, inference {r['batch_ms']['inference']:.1f} ms per batch "
-                      f"of {r['mean_batch']:.2f}, CNN share {100 * r['cnn_share']:.1f} %, stamp->tracks "
-                      f"{r['latency_tracks_ms']:.0f} ms", file=sys.stderr)
+                      f"of {r['mean_batch']:.2f}, CNN share {100 * r['cnn_share']:.1f} % (of the time {100 * r['cnn_time_share']:.1f} %), stamp->tracks "
+                      f"{r['latency_tracks_ms']:.0f} ms; gate callback {r['gate_callback_ms']:.2f} ms per frame "
+                      f"({r['gate_callback_cpu_ms']:.2f} ms of it on a core)", file=sys.stderr)
         player.stop()
     finally:
         stop_process_group(core)
