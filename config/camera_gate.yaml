@@ -7,6 +7,9 @@
 #     color_info: <name>/color/camera_info                      (sensor_msgs/CameraInfo)
 #     depth_info: <name>/aligned_depth_to_color/camera_info     (sensor_msgs/CameraInfo); "" when depth is
 #                 registered to colour and has no info topic: color_info is then forwarded as depth_info.
+#   depth: "" is a camera without depth (a plain colour camera): the gate subscribes to color and color_info
+#   only and forwards an empty depth image (width = height = 0, no encoding) with color_info as depth_info; a
+#   detector with ~lift_mode ground_plane or auto lifts its detections onto the floor.
 #   Relative names resolve in the gate's namespace. A list of names, e.g. [front, back], takes all the
 #   defaults (an empty map, front: {}, cannot be stored on the parameter server).
 #   Subscriptions exist only while a camera has at least one connection.

@@ -101,6 +101,33 @@ max_depth: 20.0
 #   elsewhere). A position is never made up. Default: true.
 drop_without_depth: true
 
+# ---- Monocular ground-plane lift (cameras without depth) ----------------------------------------------------
+# lift_mode: depth = the median depth around the box centre (above; a frame without depth is dropped);
+#   ground_plane = every detection's foot point (bottom centre of its box) where its viewing ray meets the floor,
+#   depth ignored; auto = depth where the frame has a depth image, the ground plane where it has none (the gate
+#   sends an empty depth image for a camera configured with depth: ""). The floor is the z = 0 plane of
+#   ground_frame, looked up in tf at the image stamp (a failed lookup drops the frame: throttled warning,
+#   counted in tf_failures and frames_bad). The position is the body centre ground_body_height above the foot
+#   point; its covariance propagates the foot pixel's noise through the ray-plane intersection (it grows with
+#   distance) plus ground_height_sigma along the floor normal. A box whose foot ray misses the floor in front
+#   of the camera, or meets it beyond ground_max_range, has no position (drop_without_depth decides).
+#   Default: depth.
+lift_mode: depth
+# ground_frame: tf frame whose z = 0 plane is the floor (base_footprint on REP 105 robots). Default: base_footprint.
+ground_frame: base_footprint
+# ground_body_height: m from the foot point up to the reported position (the torso the depth lift measures), >= 0.
+#   Default 0.9.
+ground_body_height: 0.9
+# ground_height_sigma: std (m) of that height, > 0. Default 0.15.
+ground_height_sigma: 0.15
+# ground_pixel_sigma / ground_pixel_sigma_rel: the foot pixel's noise, ground_pixel_sigma (px, > 0) +
+#   ground_pixel_sigma_rel (>= 0) x box height (px). Defaults 2.0 and 0.02.
+ground_pixel_sigma: 2.0
+ground_pixel_sigma_rel: 0.02
+# ground_max_range: m; foot points farther from the camera have no position (near the horizon a pixel spans
+#   metres), > 0. Default 30.
+ground_max_range: 30.0
+
 # Depth noise model of position_covariance: sigma_z = depth_noise_a + depth_noise_b * z^2 (m, z in m); the image
 #   position (box centre / keypoint) has pixel_sigma pixels of noise, i.e. a lateral noise of
 #   pixel_sigma * z / f metres. Both are propagated through the back-projection Jacobian (full 3x3 covariance).

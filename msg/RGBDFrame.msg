@@ -16,7 +16,9 @@ string camera
 sensor_msgs/Image color
 
 # Depth image: encoding 16UC1 (millimetres, 0 = invalid) or 32FC1 (metres, NaN = invalid), as
-# image_geometry / depth_image_proc define them.
+# image_geometry / depth_image_proc define them. Empty (width = height = 0, encoding "", no data) for a camera
+# without depth (gate ~cameras/<name>/depth: ""); a detector with ~lift_mode ground_plane or auto lifts such
+# frames onto the floor.
 sensor_msgs/Image depth
 
 # Intrinsics of the colour image (K, D, P in colour pixels).

@@ -402,6 +402,10 @@ def test_detector_params_defaults_and_random_weights():
     ({'weights': 'random', 'runtime': 'onnx'}, '~runtime'),
     ({'weights': 'random', 'fp16': True}, '~fp16'),
     ({'weights': 'random', 'channels_last': 'yes'}, '~channels_last'),
+    ({'weights': 'random', 'lift_mode': 'stereo'}, '~lift_mode'),
+    ({'weights': 'random', 'ground_frame': ''}, '~ground_frame'),
+    ({'weights': 'random', 'ground_height_sigma': 0}, '~ground_height_sigma'),
+    ({'weights': 'random', 'ground_max_range': -1}, '~ground_max_range'),
     ({'weights': 'random', 'labels': 'person,chair'.split(',') + [3]}, '~labels'),
 ])
 def test_detector_params_errors_name_the_key(params, key):
@@ -491,3 +495,89 @@ def test_batch_window_closes_early_once_every_streaming_camera_has_a_frame():
     assert batch_window_closed(10.0, 10.05, {'a': 10.0}, {'a'}, True)  # one camera: no wait
     assert not batch_window_closed(10.0, 10.05, seen, {'a', 'b'}, False)   # full window
     assert batch_window_closed(10.06, 10.05, seen, {'a'}, False)       # deadline
+
+
+# -- monocular ground-plane lift in the pipeline (cameras without depth) -----------------------------------
+def level_camera_plane(height):
+    """The floor seen by a level camera `height` m above it: optical y points down, so the floor is y = height
+    (n = (0, -1, 0) points up, n . X + d = 0 with d = height)."""
+    return np.array([0.0, -1.0, 0.0]), float(height)
+
+
+def foot_on_floor(u, v, height):
+    """Where the ray of pixel (u, v) meets the floor y = height of a level camera (optical frame)."""
+    z = FY * height / (v - CY)
+    return np.array([(u - CX) * z / FX, height, z])
+
+
+ON_FLOOR = [Det((280, 140, 360, 340), 0.9, 0, 'person'), Det((500, 260, 540, 400), 0.7, 0, 'person')]
+
+
+@pytest.mark.parametrize('mode', ['ground_plane', 'auto'])
+def test_a_frame_without_depth_is_lifted_onto_the_ground(mode):
+    from map_tracking.detection.ground_plane import GroundPlaneConfig
+    pipe = DetectionPipeline(StandInDetector(ON_FLOOR), PipelineConfig(crop_size=(32, 64), lift_mode=mode,
+                                                                       ground=GroundPlaneConfig(body_height=0.9)))
+    f = frame('mono', depth=None, depth_encoding='', ground_plane=level_camera_plane(1.2))
+    (r,) = pipe.process([f])
+    assert r.problem is None and len(r.objects) == 2
+    for o, (x1, y1, x2, y2) in zip(r.objects, [b.box for b in ON_FLOOR]):
+        foot = foot_on_floor(0.5 * (x1 + x2), y2, 1.2)
+        np.testing.assert_allclose(o.position, foot + [0.0, -0.9, 0.0], atol=1e-9)   # 0.9 m above the foot
+        assert np.all(np.linalg.eigvalsh(o.covariance) > 0) and o.crop.shape == (64, 32, 3)
+
+
+def test_a_foot_above_the_horizon_has_no_position_and_is_dropped_or_flagged():
+    up = Det((300, 50, 340, 200), 0.8, 0, 'person')       # bottom row 200 < cy 240: the ray goes up
+    for drop in (True, False):
+        pipe = DetectionPipeline(StandInDetector([up, BOXES[0]]),
+                                 PipelineConfig(lift_mode='ground_plane', drop_without_depth=drop))
+        (r,) = pipe.process([frame('mono', depth=None, ground_plane=level_camera_plane(1.2))])
+        assert r.problem is None
+        assert (r.dropped_without_depth, r.flagged_without_depth) == ((1, 0) if drop else (0, 1))
+        positions = [o.position for o in r.objects]
+        assert len(positions) == (1 if drop else 2) and positions[-1] is not None
+        if not drop:
+            assert positions[0] is None and r.objects[0].covariance is None
+
+
+def test_far_people_get_a_larger_ground_covariance():
+    near, far = Det((300, 200, 340, 460), 0.9, 0, 'person'), Det((310, 230, 330, 300), 0.9, 0, 'person')
+    pipe = DetectionPipeline(StandInDetector([near, far]), PipelineConfig(lift_mode='ground_plane'))
+    (r,) = pipe.process([frame('mono', depth=None, ground_plane=level_camera_plane(1.2))])
+    c_near, c_far = (np.linalg.eigvalsh(o.covariance).max() for o in r.objects)
+    assert r.objects[1].position[2] > 3 * r.objects[0].position[2] and c_far > 10 * c_near
+
+
+def test_ground_plane_mode_ignores_depth_and_depth_mode_refuses_a_frame_without_depth():
+    with_depth = frame('rgbd', '32FC1', 2.0, ground_plane=level_camera_plane(1.2))
+    (r,) = DetectionPipeline(StandInDetector(BOXES[:1]), PipelineConfig(lift_mode='ground_plane')).process(
+        [with_depth])
+    x1, y1, x2, y2 = BOXES[0].box
+    np.testing.assert_allclose(r.objects[0].position, foot_on_floor(0.5 * (x1 + x2), y2, 1.2) + [0, -0.9, 0],
+                               atol=1e-9)
+    # auto: depth where there is depth, the floor where there is none -- both in one batch.
+    det = StandInDetector(BOXES[:1])
+    a, b = DetectionPipeline(det, PipelineConfig(lift_mode='auto')).process(
+        [with_depth, frame('mono', depth=None, ground_plane=level_camera_plane(1.2))])
+    assert len(det.calls) == 1 and len(det.calls[0]) == 2
+    np.testing.assert_allclose(a.objects[0].position, expected(320, 240, 2.0), atol=1e-6)
+    np.testing.assert_allclose(b.objects[0].position, r.objects[0].position, atol=1e-9)
+    # depth (default): a frame without depth is refused with the way out named.
+    (c,) = DetectionPipeline(StandInDetector(BOXES), PipelineConfig()).process([frame('mono', depth=None)])
+    assert 'no depth image' in c.problem and 'ground_plane or auto' in c.problem and not c.objects
+
+
+def test_ground_lift_without_a_plane_is_a_problem_not_a_crash():
+    (r,) = DetectionPipeline(StandInDetector(BOXES), PipelineConfig(lift_mode='auto')).process(
+        [frame('mono', depth=None)])
+    assert 'no ground plane' in r.problem
+
+
+def test_ground_parameters_reach_the_pipeline():
+    from map_tracking.detection.pipeline import detector_params
+    p = detector_params({'weights': 'random', 'lift_mode': 'auto', 'ground_frame': 'base_link',
+                         'ground_body_height': 1.0, 'ground_max_range': 12.0})
+    assert p.pipeline.lift_mode == 'auto' and p.ground_frame == 'base_link'
+    assert p.pipeline.ground.body_height == 1.0 and p.pipeline.ground.max_range == 12.0
+    assert detector_params({'weights': 'random'}).pipeline.lift_mode == 'depth'

@@ -27,6 +27,22 @@ def test_partial_camera_map_keeps_the_other_defaults():
     assert config.cameras['cam'].depth_info == ''
 
 
+def test_a_camera_without_depth_subscribes_colour_and_info_only():
+    config = gate_config_from_params({'cameras': {'mono': {'color': 'mono/image', 'depth': '',
+                                                           'color_info': 'mono/info'}}, 'detectors': ['d']})
+    topics = config.cameras['mono']
+    assert not topics.has_depth and topics.depth_info == ''     # the RealSense depth_info default is dropped
+    assert gate_config_from_params({'cameras': ['x'], 'detectors': ['d']}).cameras['x'].has_depth
+    with pytest.raises(ConfigError, match='depth_info .* without a depth topic'):
+        gate_config_from_params({'cameras': {'m': {'depth': '', 'depth_info': 'm/depth_info'}}, 'detectors': ['d']})
+
+
+def test_frames_of_a_camera_without_depth_check_the_colour_only():
+    assert frame_problem(facts('rgb8'), None) is None
+    assert 'unsupported colour encoding' in frame_problem(facts('mono8'), None)
+    assert 'empty colour image' in frame_problem(facts('rgb8', width=0), None)
+
+
 def test_full_config_is_read():
     config = gate_config_from_params({
         'cameras': ['a', 'b'], 'detectors': ['d1', 'd2'],

@@ -22,8 +22,8 @@ GATE = '/camera_gate'
 class FakeCamera:
     """Publishes colour, depth and camera info of one camera with one stamp per frame."""
 
-    def __init__(self, name, with_depth_info):
-        topics = [('color', Image), ('depth', Image), ('color_info', CameraInfo)]
+    def __init__(self, name, with_depth_info, with_depth=True):
+        topics = [('color', Image)] + ([('depth', Image)] if with_depth else []) + [('color_info', CameraInfo)]
         if with_depth_info:
             topics.append(('depth_info', CameraInfo))
         self.name = name
@@ -100,6 +100,7 @@ class TestCameraGate(unittest.TestCase):
         cls.list = rospy.ServiceProxy(f'{GATE}/list_connections', ListConnections)
         cls.cam_a = FakeCamera('cam_a', with_depth_info=False)
         cls.cam_b = FakeCamera('cam_b', with_depth_info=True)
+        cls.cam_mono = FakeCamera('cam_mono', with_depth_info=False, with_depth=False)
         cls.det1, cls.det2 = Detector('det1'), Detector('det2')
         assert wait_for(lambda: cls.det1.sub.get_num_connections() and cls.det2.sub.get_num_connections(), 10)
 
@@ -177,6 +178,19 @@ class TestCameraGate(unittest.TestCase):
         self.assertEqual(frame.depth.encoding, '32FC1')
         self.assertEqual(frame.depth_info.K[0], 50.0, 'depth_info must come from the depth_info topic')
 
+    def test_a_camera_without_depth_is_forwarded_with_an_empty_depth_image(self):
+        self.open('cam_mono', 'det1')
+        self.prime(self.cam_mono, self.det1)
+        self.assertEqual({t for t in self.gate_subscriptions() if t.startswith('/cam_mono/')},
+                         {'/cam_mono/color', '/cam_mono/color_info'})
+        sent = self.stream(self.cam_mono, frames=5)
+        self.assertEqual(self.det1.stamps('cam_mono'), [s for s, _ in sent])
+        frame = self.det1.frames[0][0]
+        self.assertEqual(frame.color.encoding, 'rgb8')
+        self.assertEqual((frame.depth.width, frame.depth.height, frame.depth.encoding, len(frame.depth.data)),
+                         (0, 0, '', 0))
+        self.assertEqual(frame.depth_info.K, frame.color_info.K)
+
     def test_last_removal_unregisters_the_cameras_subscriptions(self):
         self.open('cam_a', 'det1')
         self.open('cam_a', 'det2')
@@ -216,7 +230,7 @@ class TestCameraGate(unittest.TestCase):
             self.assertIn(reason, response.message)
         listing = self.list()
         self.assertEqual([(c.camera, c.detector) for c in listing.connections], [('cam_a', 'det1')])
-        self.assertEqual(list(listing.cameras), ['cam_a', 'cam_b'])
+        self.assertEqual(list(listing.cameras), ['cam_a', 'cam_b', 'cam_mono'])
         self.assertEqual(list(listing.detectors), ['det1', 'det2'])
 
     def test_bad_frames_are_dropped_counted_and_the_gate_goes_on(self):

@@ -211,6 +211,45 @@ class TestDetectorNode(unittest.TestCase):
         # The plane at z = 2 m of the depth camera is at z = 1.9 m in the colour optical frame.
         self.check_positions(msgs[0], 1.9)
 
+    def test_4b_a_frame_without_depth_is_lifted_onto_the_ground(self):
+        """~lift_mode auto (this node): an empty depth image -> foot point on the z = 0 plane of ~ground_frame."""
+        theta, height = np.radians(60.0), 1.5        # camera 1.5 m up, pitched 60 deg down: every ray hits the floor
+        c, s_ = np.cos(theta), np.sin(theta)
+        R = np.array([[0.0, -s_, c], [-1.0, 0.0, 0.0], [0.0, -c, -s_]])   # optical axes x, y, z in ground coords
+        w = 0.5 * np.sqrt(1.0 + np.trace(R))
+        quat = [(R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w), w]
+        broadcaster = tf2_ros.StaticTransformBroadcaster()
+        t = TransformStamped()
+        t.header.stamp = rospy.Time(0)
+        t.header.frame_id = 'ground'
+        t.child_frame_id = 'cam_g_color_optical_frame'
+        t.transform.translation.z = height
+        (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w) = quat
+        broadcaster.sendTransform(t)
+        time.sleep(0.5)
+        f = make_frame('cam_g', self.stamp(), 2.0)
+        f.depth = Image()                              # what the gate sends for a camera without depth
+        self.pub.publish(f)
+        msgs = self.collector.take(1)
+        self.assertEqual(len(msgs), 1)
+        self.assertGreater(len(msgs[0].detections), 0)
+        fx, fy, cx, cy = 120.0, 125.0, 80.0, 60.0
+        centre = np.array([0.0, 0.0, height])
+        for d in msgs[0].detections:
+            ray = R @ np.array([(0.5 * (d.x1 + d.x2) - cx) / fx, (max(d.y1, d.y2) - cy) / fy, 1.0])
+            foot = centre + (height / -ray[2]) * ray                     # on z = 0 of the ground frame
+            expected = R.T @ (foot + [0.0, 0.0, 0.9] - centre)          # 0.9 m up, in the optical frame
+            np.testing.assert_allclose([d.position.x, d.position.y, d.position.z], expected, atol=1e-3)
+            cov = np.array(d.position_covariance).reshape(3, 3)
+            self.assertTrue(np.all(np.linalg.eigvalsh(cov) > 0), cov)
+        # Without tf for the ground frame the frame is dropped and counted, the node goes on.
+        bad0 = self.collector.counter('frames_bad')
+        f = make_frame('cam_no_tf', self.stamp(), 2.0)
+        f.depth = Image()
+        self.pub.publish(f)
+        self.assertEqual(self.collector.take(0, timeout=0), [])
+        self.assertEqual(self.collector.wait_diag('frames_bad', bad0 + 1), bad0 + 1)
+
     def test_5_debug_image_while_subscribed(self):
         images = []
         sub = rospy.Subscriber(f'/{NODE}/debug_image', Image, images.append, queue_size=5)

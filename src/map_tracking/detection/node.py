@@ -24,9 +24,10 @@ from sensor_msgs.msg import Image
 from map_tracking.msg import Detection, Detections, Keypoint, RGBDFrame
 from map_tracking.rosnode import run_node
 
+from .ground_plane import GroundPlaneError, plane_from_transform
 from .lift import DEPTH_ENCODINGS
 from .pipeline import (COLOR_ENCODINGS, PARAM_KEYS, ConfigError, DetectionPipeline, FrameInput, FrameResult,
-                       annotate, batch_window_closed, detector_params, image_from_buffer)
+                       annotate, batch_window_closed, detector_params, image_from_buffer, lifts_on_ground)
 
 THROTTLE_S = 5.0
 TIMED_STAGES = ('decode', 'preprocess', 'inference', 'postprocess', 'lift', 'crops', 'embed', 'publish')
@@ -222,24 +223,43 @@ class DetectorNode:
 
     def _frame_input(self, msg: RGBDFrame) -> Optional[FrameInput]:
         c, d = msg.color, msg.depth
+        # A camera without depth (the gate's ~cameras/<name>/depth: "") sends an empty depth image.
+        mode = self.params.pipeline.lift_mode
+        # ground_plane ignores the depth image, if any: it is not even decoded.
+        no_depth = mode == 'ground_plane' or (d.width == 0 and d.height == 0 and not d.encoding and not d.data)
         try:
             if c.encoding not in COLOR_ENCODINGS:
                 raise ValueError(f"unsupported colour encoding '{c.encoding}' (expected rgb8 or bgr8)")
-            if d.encoding not in DEPTH_ENCODINGS:
+            if no_depth and mode == 'depth':
+                raise ValueError('no depth image (a camera without depth): ~lift_mode ground_plane or auto lifts '
+                                 'its detections onto the ground plane')
+            if not no_depth and d.encoding not in DEPTH_ENCODINGS:
                 raise ValueError(f"unsupported depth encoding '{d.encoding}' (expected 16UC1 or 32FC1)")
             color = image_from_buffer(c.encoding, c.height, c.width, c.step, c.data, bool(c.is_bigendian))
-            depth = image_from_buffer(d.encoding, d.height, d.width, d.step, d.data, bool(d.is_bigendian))
+            depth = None if no_depth else image_from_buffer(d.encoding, d.height, d.width, d.step, d.data,
+                                                            bool(d.is_bigendian))
         except ValueError as e:
             self._bad(msg.camera, str(e))
             return None
         color_frame = msg.header.frame_id or c.header.frame_id
-        depth_frame = d.header.frame_id or color_frame
+        depth_frame = color_frame if no_depth else (d.header.frame_id or color_frame)
         stamp = msg.header.stamp
-        frame = FrameInput(camera=msg.camera, stamp=stamp, color=color, depth=depth, depth_encoding=d.encoding,
+        frame = FrameInput(camera=msg.camera, stamp=stamp, color=color, depth=depth,
+                           depth_encoding='' if no_depth else d.encoding,
                            color_K=np.array(msg.color_info.K, dtype=np.float64),
                            depth_K=np.array(msg.depth_info.K, dtype=np.float64),
                            color_frame_id=color_frame, depth_frame_id=depth_frame)
-        if not frame.registered:
+        if lifts_on_ground(frame, mode):
+            T = self._lookup(color_frame, self.params.ground_frame, stamp)
+            if T is None:
+                self._bad(msg.camera, f'no tf {self.params.ground_frame} -> {color_frame} for the ground-plane lift')
+                return None
+            try:
+                frame.ground_plane = plane_from_transform(T[:3, :3], T[:3, 3])
+            except GroundPlaneError as e:
+                self._bad(msg.camera, f'ground plane from tf {self.params.ground_frame}: {e}')
+                return None
+        elif not frame.registered:
             frame.color_to_depth = self._lookup(depth_frame, color_frame, stamp)
             if frame.color_to_depth is None:
                 self._bad(msg.camera, f'no colour->depth extrinsic {color_frame} -> {depth_frame} from tf')

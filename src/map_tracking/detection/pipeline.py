@@ -18,10 +18,15 @@ import cv2
 import numpy as np
 
 from .crops import crop
+from .ground_plane import GroundPlaneConfig, GroundPlaneError, lift_boxes
 from .lift import DEPTH_ENCODINGS, DepthLifter, LiftConfig, LiftError, depth_to_metres, Intrinsics
 from .pose import TorsoConfig, torso_direction
 
 COLOR_ENCODINGS = ('rgb8', 'bgr8')
+# depth: the median depth around the box centre (the paper's lift; frames without depth are dropped);
+# ground_plane: the foot point on the floor (ground_plane.py), for every frame, depth or not;
+# auto: depth where the frame has a depth image, the ground plane where it has none (a camera without depth).
+LIFT_MODES = ('depth', 'ground_plane', 'auto')
 
 
 @dataclass
@@ -31,6 +36,8 @@ class PipelineConfig:
     crop_size: Tuple[int, int] = (64, 128)   # (width, height) of crops in the results; (0, 0) = no crops
     embed_crop_size: Tuple[int, int] = (64, 128)   # crop size given to the embedder when crop_size is (0, 0)
     drop_without_depth: bool = True          # False: keep such detections, flagged (position None)
+    lift_mode: str = 'depth'                 # one of LIFT_MODES
+    ground: GroundPlaneConfig = field(default_factory=GroundPlaneConfig)
 
 
 @dataclass
@@ -39,7 +46,7 @@ class FrameInput:
     camera: str
     stamp: Any                     # passed through untouched (the adapter's rospy.Time)
     color: np.ndarray              # RGB uint8 H x W x 3
-    depth: np.ndarray              # uint16 (16UC1) or float32 (32FC1), H' x W'
+    depth: Optional[np.ndarray]    # uint16 (16UC1) or float32 (32FC1), H' x W'; None: a camera without depth
     depth_encoding: str
     color_K: np.ndarray            # 3x3 or 9 numbers
     depth_K: np.ndarray
@@ -47,6 +54,9 @@ class FrameInput:
     depth_frame_id: str
     color_to_depth: Optional[np.ndarray] = None   # 4x4; needed when the frame ids differ
     up: Optional[np.ndarray] = None               # up direction in the colour optical frame; None = -y
+    # The floor in the colour optical frame, (unit normal n pointing up, offset d): n . X + d = 0. Needed by
+    # the ground-plane lift (ground_plane.plane_from_transform of the adapter's ~ground_frame).
+    ground_plane: Optional[Tuple[np.ndarray, float]] = None
 
     @property
     def registered(self) -> bool:
@@ -101,11 +111,29 @@ def image_from_buffer(encoding: str, height: int, width: int, step: int, data, i
     return np.ascontiguousarray(arr)
 
 
-def frame_problem(frame: FrameInput) -> Optional[str]:
+def lifts_on_ground(frame: FrameInput, lift_mode: str) -> bool:
+    """Whether `frame` is lifted onto the ground plane (else by its depth) under `lift_mode`."""
+    return lift_mode == 'ground_plane' or (lift_mode == 'auto' and frame.depth is None)
+
+
+def frame_problem(frame: FrameInput, lift_mode: str = 'depth') -> Optional[str]:
     """Why the frame cannot be processed, or None."""
     c, d = frame.color, frame.depth
     if not isinstance(c, np.ndarray) or c.ndim != 3 or c.shape[2] != 3 or c.dtype != np.uint8 or c.size == 0:
         return f'colour image must be RGB uint8 H x W x 3, got {getattr(c, "shape", None)}'
+    if lifts_on_ground(frame, lift_mode):
+        try:
+            Intrinsics.from_K(frame.color_K)
+        except LiftError as e:
+            return f'colour {e}'
+        except (TypeError, ValueError) as e:
+            return f'colour intrinsics unusable: {e}'
+        if frame.ground_plane is None:
+            return 'no ground plane for the ground-plane lift (is tf of ~ground_frame to the camera published?)'
+        return None
+    if d is None:
+        return ('no depth image (a camera without depth): ~lift_mode ground_plane or auto lifts its detections '
+                'onto the ground plane')
     if frame.depth_encoding not in DEPTH_ENCODINGS:
         return f"unsupported depth encoding '{frame.depth_encoding}' (expected {' or '.join(DEPTH_ENCODINGS)})"
     if not isinstance(d, np.ndarray) or d.ndim != 2 or d.size == 0:
@@ -137,8 +165,10 @@ class DetectionPipeline:
         usable = []
         depths = {}
         for i, f in enumerate(frames):
-            problem = frame_problem(f)
-            if problem is None:
+            problem = frame_problem(f, self.config.lift_mode)
+            if problem is None and lifts_on_ground(f, self.config.lift_mode):
+                depths[i] = None
+            elif problem is None:
                 try:
                     depth_m = depth_to_metres(f.depth, f.depth_encoding)
                     if not np.isfinite(depth_m).any():
@@ -172,16 +202,46 @@ class DetectionPipeline:
             results[i].timings['embed'] = share
         return results
 
-    def _frame(self, frame: FrameInput, depth_m: np.ndarray, dets, result: FrameResult) -> list:
-        """Lift, torso and crops of one frame into `result`; returns (result, object index, crop) to embed."""
+    def _lift_on_ground(self, frame: FrameInput, dets, result: FrameResult) -> None:
+        """The foot point of each box on the floor: a position for every box that stands on it in range.
+        Keypoints are not lifted (no depth), so there is no torso direction."""
+        cfg = self.config
+        normal, offset = frame.ground_plane
+        try:
+            positions, covariances, valid = lift_boxes([d.box for d in dets], frame.color_K, normal, offset,
+                                                       cfg.ground)
+        except GroundPlaneError as e:
+            result.problem = str(e)
+            return
+        for det, position, covariance, ok in zip(dets, positions, covariances, valid):
+            if not ok:
+                if cfg.drop_without_depth:
+                    result.dropped_without_depth += 1
+                    continue
+                result.flagged_without_depth += 1
+            obj = ObjectResult(det, position if ok else None, covariance if ok else None)
+            if det.keypoints is not None:
+                n = len(det.keypoints)
+                obj.keypoints_3d, obj.keypoints_valid = np.zeros((n, 3)), np.zeros(n, dtype=bool)
+            result.objects.append(obj)
+
+    def _frame(self, frame: FrameInput, depth_m: Optional[np.ndarray], dets, result: FrameResult) -> list:
+        """Lift, torso and crops of one frame into `result`; returns (result, object index, crop) to embed.
+        depth_m None: the frame is lifted onto the ground plane."""
         cfg = self.config
         t0 = time.perf_counter()
-        try:
-            lifter = DepthLifter(cfg.lift, depth_m, frame.color_K, frame.depth_K,
-                                 None if frame.registered else frame.color_to_depth)
-        except LiftError as e:
-            result.problem = str(e)
-            return []
+        if depth_m is None:
+            self._lift_on_ground(frame, dets, result)
+            if result.problem:
+                return []
+            dets = []
+        else:
+            try:
+                lifter = DepthLifter(cfg.lift, depth_m, frame.color_K, frame.depth_K,
+                                     None if frame.registered else frame.color_to_depth)
+            except LiftError as e:
+                result.problem = str(e)
+                return []
         for det in dets:
             p = lifter.lift_box(det.box)
             if not p.valid:
@@ -242,7 +302,9 @@ PARAM_KEYS = ('model', 'task', 'weights', 'seed', 'input_size', 'score_threshold
               'device', 'num_threads', 'batch_timeout', 'depth_window', 'depth_window_min', 'depth_window_max',
               'keypoint_window', 'min_depth', 'max_depth', 'drop_without_depth', 'depth_noise_a', 'depth_noise_b',
               'pixel_sigma', 'keypoint_score_threshold', 'up_frame', 'tf_timeout', 'crop_size', 'embedder',
-              'embedder_weights', 'diagnostics_period', 'runtime', 'channels_last', 'fp16', 'batch_early_close')
+              'embedder_weights', 'diagnostics_period', 'runtime', 'channels_last', 'fp16', 'batch_early_close',
+              'lift_mode', 'ground_frame', 'ground_body_height', 'ground_height_sigma', 'ground_pixel_sigma',
+              'ground_pixel_sigma_rel', 'ground_max_range')
 
 
 @dataclass
@@ -259,6 +321,7 @@ class DetectorParams:
     up_frame: str
     tf_timeout: float
     diagnostics_period: float
+    ground_frame: str = 'base_footprint'
 
 
 def _number(params, key, default, low=None, high=None, integer=False, low_open=False):
@@ -384,6 +447,18 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
     if embedder == 'cnn' and (not isinstance(embedder_weights, str) or not embedder_weights):
         raise ConfigError("~embedder_weights: required with ~embedder: cnn (a weights file of the appearance "
                           "CNN, e.g. models/reid_mot.pt); use ~embedder: histogram without weights")
+    lift_mode = params.get('lift_mode', 'depth')
+    if lift_mode not in LIFT_MODES:
+        raise ConfigError(f"~lift_mode: got {lift_mode!r}, allowed: {', '.join(LIFT_MODES)}")
+    ground_frame = params.get('ground_frame', 'base_footprint')
+    if not isinstance(ground_frame, str) or not ground_frame:
+        raise ConfigError(f'~ground_frame: got {ground_frame!r}, expected the tf frame whose z = 0 plane is the floor')
+    ground = GroundPlaneConfig(
+        body_height=_number(params, 'ground_body_height', 0.9, low=0.0),
+        height_sigma=_number(params, 'ground_height_sigma', 0.15, low=0.0, low_open=True),
+        pixel_sigma=_number(params, 'ground_pixel_sigma', 2.0, low=0.0, low_open=True),
+        pixel_sigma_rel=_number(params, 'ground_pixel_sigma_rel', 0.02, low=0.0),
+        max_range=_number(params, 'ground_max_range', 30.0, low=0.0, low_open=True))
     up_frame = params.get('up_frame', '')
     if not isinstance(up_frame, str):
         raise ConfigError(f'~up_frame: got {up_frame!r}, expected a tf frame name or "" (camera level)')
@@ -394,8 +469,9 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
         centernet=centernet, random_weights=random_weights,
         seed=_number(params, 'seed', 0, low=0, integer=True),
         pipeline=PipelineConfig(lift=lift, torso=torso, crop_size=(crop_size[0], crop_size[1]),
-                                drop_without_depth=drop),
+                                drop_without_depth=drop, lift_mode=lift_mode, ground=ground),
         embedder=embedder, embedder_weights=embedder_weights or '',
         batch_timeout=_number(params, 'batch_timeout', 0.05, low=0.0), batch_early_close=early,
         up_frame=up_frame, tf_timeout=_number(params, 'tf_timeout', 0.05, low=0.0),
-        diagnostics_period=_number(params, 'diagnostics_period', 1.0, low=0.0, low_open=True))
+        diagnostics_period=_number(params, 'diagnostics_period', 1.0, low=0.0, low_open=True),
+        ground_frame=ground_frame)

@@ -29,6 +29,12 @@ class CameraTopics:
     # camera info is then forwarded as depth_info too.
     depth_info: str = ''
 
+    @property
+    def has_depth(self) -> bool:
+        """False for a camera without depth (depth: ""): its frames carry an empty depth image, for a
+        detector with ~lift_mode ground_plane or auto."""
+        return bool(self.depth)
+
     @classmethod
     def realsense_defaults(cls, camera: str) -> 'CameraTopics':
         """The topic names of realsense2_camera with align_depth enabled, for camera namespace `camera`."""
@@ -63,8 +69,13 @@ def _camera_topics(name: str, value) -> CameraTopics:
         raise ConfigError(f"~cameras/{name}: unknown key(s) {unknown}; allowed: {', '.join(_TOPIC_KEYS)}")
     topics = {k: value.get(k, getattr(defaults, k)) for k in _TOPIC_KEYS}
     for key, topic in topics.items():
-        if not isinstance(topic, str) or (not topic and key != 'depth_info'):
+        if not isinstance(topic, str) or (not topic and key not in ('depth', 'depth_info')):
             raise ConfigError(f"~cameras/{name}/{key}: expected a topic name, got {topic!r}")
+    if not topics['depth'] and 'depth_info' not in value:
+        topics['depth_info'] = ''      # no depth: the RealSense default depth_info does not apply either
+    if not topics['depth'] and topics['depth_info']:
+        raise ConfigError(f"~cameras/{name}: depth_info {topics['depth_info']!r} given without a depth topic "
+                          f"(depth: \"\" is a camera without depth)")
     return CameraTopics(**topics)
 
 
@@ -134,8 +145,11 @@ def _image_problem(kind: str, image: ImageFacts, allowed: Sequence[str]) -> Opti
     return None
 
 
-def frame_problem(color: ImageFacts, depth: ImageFacts) -> Optional[str]:
-    """Why a colour/depth pair cannot be forwarded, or None when it is fine."""
+def frame_problem(color: ImageFacts, depth: Optional[ImageFacts]) -> Optional[str]:
+    """Why a colour/depth pair cannot be forwarded, or None when it is fine. depth None: a camera without
+    depth, only the colour image is checked."""
+    if depth is None:
+        return _image_problem('colour', color, COLOR_ENCODINGS)
     problem = (_image_problem('colour', color, COLOR_ENCODINGS)
                or _image_problem('depth', depth, DEPTH_ENCODINGS))
     if problem:

@@ -26,21 +26,26 @@ class _CameraInput:
     """The synchronised subscribers of one camera; exists only while the camera has a detector."""
 
     def __init__(self, camera, topics, config, callback):
-        registered = not topics.depth_info
-        self.subscribers = [
-            message_filters.Subscriber(topics.color, Image, queue_size=config.queue_size),
-            message_filters.Subscriber(topics.depth, Image, queue_size=config.queue_size),
-            message_filters.Subscriber(topics.color_info, CameraInfo, queue_size=config.queue_size),
-        ]
-        if not registered:
-            self.subscribers.append(
-                message_filters.Subscriber(topics.depth_info, CameraInfo, queue_size=config.queue_size))
+        """callback(camera, color, depth, color_info, depth_info); depth None for a camera without depth."""
+        has_depth, own_depth_info = topics.has_depth, bool(topics.depth_info)
+        sources = [(topics.color, Image)] + ([(topics.depth, Image)] if has_depth else [])
+        sources += [(topics.color_info, CameraInfo)] + ([(topics.depth_info, CameraInfo)] if own_depth_info else [])
+        self.subscribers = [message_filters.Subscriber(topic, data_class, queue_size=config.queue_size)
+                            for topic, data_class in sources]
+
+        def unpack(*messages):
+            messages = list(messages)
+            color = messages.pop(0)
+            depth = messages.pop(0) if has_depth else None
+            color_info = messages.pop(0)
+            callback(camera, color, depth, color_info, messages.pop(0) if own_depth_info else color_info)
+
         if config.sync == 'exact':
             self.sync = message_filters.TimeSynchronizer(self.subscribers, config.queue_size)
         else:
             self.sync = message_filters.ApproximateTimeSynchronizer(
                 self.subscribers, config.queue_size, config.slop)
-        self.sync.registerCallback(callback, camera)
+        self.sync.registerCallback(unpack)
 
     def close(self):
         for subscriber in self.subscribers:
@@ -111,11 +116,9 @@ class CameraGateNode:
             cameras=list(self._core.cameras), detectors=list(self._core.detectors))
 
     # --- frames ---------------------------------------------------------------------------------
-    def _on_frame(self, color, depth, color_info, *rest):
+    def _on_frame(self, camera, color, depth, color_info, depth_info):
         start, start_cpu = time.perf_counter(), time.thread_time()
-        camera = rest[-1]
-        depth_info = rest[0] if len(rest) == 2 else color_info
-        problem = frame_problem(ImageFacts.of(color), ImageFacts.of(depth))
+        problem = frame_problem(ImageFacts.of(color), None if depth is None else ImageFacts.of(depth))
         with self._lock:
             # A callback already queued when the last detector left finds no targets: nothing to do.
             targets = self._core.detectors_of(camera)
@@ -127,6 +130,8 @@ class CameraGateNode:
             rospy.logwarn_throttle_identical(
                 _WARN_PERIOD, f"camera_gate: dropping frames of camera '{camera}': {problem}")
             return
+        if depth is None:   # a camera without depth: an empty image (width = height = 0, no encoding)
+            depth = Image(header=color.header)
         frame = RGBDFrame(header=color.header, camera=camera, color=color, depth=depth,
                           color_info=color_info, depth_info=depth_info)
         for detector in targets:
