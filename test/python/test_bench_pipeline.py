@@ -43,16 +43,17 @@ def test_summarise_splits_the_batch_time_and_counts_images():
         arrivals['tracks'][('', st)] = st + 0.153
     det = {'decode': 10.0, 'preprocess': 50.0, 'inference': 900.0, 'postprocess': 20.0, 'lift': 5.0,
            'crops': 5.0, 'embed': 5.0, 'publish': 5.0}     # ms over 10 batches
-    gate = {'frames': 20, 'callback': 40.0, 'callback_cpu': 10.0, 'stamp_to_forward': 60.0}
+    gate = {'frames': 20, 'callback': 10.0, 'callback_cpu': 4.0, 'sent': 20, 'send': 30.0, 'send_cpu': 6.0,
+            'stamp_to_forward': 60.0}
     r = bp.summarise('cfg', 2, 2.0, arrivals, gate, det, 10, 20, {})
     assert r['images'] == 20 and r['hz_per_camera'] == pytest.approx(5.0) and r['images_per_s'] == 10.0
     assert r['mean_batch'] == 2.0 and r['batch_ms']['inference'] == pytest.approx(90.0)
-    assert r['batch_ms']['gate_callback'] == pytest.approx(4.0)        # 2 ms per frame x 2 frames
+    assert r['batch_ms']['gate'] == pytest.approx(4.0)        # (0.5 callback + 1.5 send) ms per frame x 2 frames
     assert r['batch_ms']['transformer'] == pytest.approx(2.0, abs=1e-6)   # 1 ms per message x 2
     assert r['batch_ms']['tracker'] == pytest.approx(2.0, abs=1e-6)
     total = 1 + 5 + 90 + 2 + 0.5 * 4 + 4 + 2 + 2
     assert r['cnn_share'] == pytest.approx(90.0 / total)
-    assert r['gate_callback_ms'] == pytest.approx(2.0) and r['gate_callback_cpu_ms'] == pytest.approx(0.5)
+    assert r['gate_ms'] == pytest.approx(2.0) and r['gate_cpu_ms'] == pytest.approx(0.5)
     assert r['cnn_time_share'] == pytest.approx(10 / 2.0 * 0.090)   # 5 batches/s x 90 ms
     assert r['latency_tracks_ms'] == pytest.approx(153.0)
     table = bp.format_table2([r], [1, 2])

@@ -154,6 +154,19 @@ def test_counting_on_closed_connections_is_harmless(core):
     assert core.connections() == []
 
 
+def test_a_drop_can_be_counted_on_one_connection_only(core):
+    core.add('front', 'bbox')
+    core.add('front', 'pose')
+    core.count_dropped('front', 'superseded', 'pose')
+    core.count_dropped('front', 'bad frame')
+    counters = {s.detector: s.counters for s in core.connections()}
+    assert (counters['bbox'].dropped, counters['bbox'].last_drop_reason) == (1, 'bad frame')
+    assert (counters['pose'].dropped, counters['pose'].last_drop_reason) == (2, 'bad frame')
+    core.count_dropped('front', 'superseded', 'pose')
+    counters = {s.detector: s.counters for s in core.connections()}
+    assert counters['bbox'].dropped == 1 and counters['pose'].last_drop_reason == 'superseded'
+
+
 # --- frame checks -------------------------------------------------------------------------------
 @pytest.mark.parametrize('color, depth', [
     (facts('rgb8'), facts('16UC1')),

@@ -238,10 +238,12 @@ class GateCore:
         if counters is not None:
             counters.forwarded += 1
 
-    def count_dropped(self, camera: str, reason: str) -> None:
-        for counters in self._connections.get(camera, {}).values():
-            counters.dropped += 1
-            counters.last_drop_reason = reason
+    def count_dropped(self, camera: str, reason: str, detector: Optional[str] = None) -> None:
+        """A frame of `camera` dropped: on every connection of the camera, or on the one to `detector`."""
+        for name, counters in self._connections.get(camera, {}).items():
+            if detector is None or name == detector:
+                counters.dropped += 1
+                counters.last_drop_reason = reason
 
     def connections(self) -> List[ConnectionState]:
         """Open connections, sorted by camera then detector, with a snapshot of their counters."""

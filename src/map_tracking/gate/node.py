@@ -6,6 +6,7 @@ callbacks run in different rospy threads, so every access to the core holds one 
 """
 import threading
 import time
+import warnings
 
 import message_filters
 import rospy
@@ -53,18 +54,67 @@ class _CameraInput:
         self.subscribers = []
 
 
+class _DetectorOutput:
+    """Sends the RGBDFrames of one detector from a thread of its own.
+
+    The camera callbacks only hand a frame over (the newest frame per camera waits while a send is in progress;
+    an older one still waiting is superseded). The send is rospy's synchronous publish (queue_size None): it
+    serialises and writes to the socket in this thread. rospy's queued publisher instead ends every publish()
+    with time.sleep(0), so the camera callback that published waited for the GIL behind the threads receiving
+    the next images -- about 2 of the 3 ms it took per 640x480 frame (bench_pipeline). A detector that stops
+    reading blocks only its own sender; its frames are superseded, the other detectors are fed."""
+
+    def __init__(self, detector, on_sent, on_superseded):
+        self.detector = detector
+        with warnings.catch_warnings():
+            warnings.simplefilter('ignore', SyntaxWarning)   # queue_size None on purpose: see above
+            self.publisher = rospy.Publisher(detector + '/rgbd', RGBDFrame, queue_size=None)
+        self._on_sent, self._on_superseded = on_sent, on_superseded
+        self._cond = threading.Condition()
+        self._waiting = {}           # camera -> (frame, stamp); insertion order = arrival order
+        self._thread = threading.Thread(target=self._run, name=f'camera_gate -> {detector}', daemon=True)
+        self._thread.start()
+
+    def put(self, camera, frame):
+        with self._cond:
+            superseded = self._waiting.pop(camera, None) is not None
+            self._waiting[camera] = frame
+            self._cond.notify()
+        if superseded:
+            self._on_superseded(camera, self.detector)
+
+    def _run(self):
+        while not rospy.is_shutdown():
+            with self._cond:
+                if not self._waiting:
+                    self._cond.wait(0.5)
+                    continue
+                camera = next(iter(self._waiting))
+                frame = self._waiting.pop(camera)
+            start, start_cpu = time.perf_counter(), time.thread_time()
+            try:
+                self.publisher.publish(frame)
+            except (rospy.ROSException, OSError, ValueError) as error:   # shutdown, closed topic or socket
+                if rospy.is_shutdown():
+                    return
+                rospy.logwarn_throttle(_WARN_PERIOD, f'camera_gate: sending to {self.detector} failed: {error}')
+                continue
+            self._on_sent(camera, self.detector, frame.header.stamp, time.perf_counter() - start,
+                          time.thread_time() - start_cpu)
+
+
 class CameraGateNode:
     def __init__(self):
         params = {key: rospy.get_param('~' + key) for key in _PARAM_KEYS if rospy.has_param('~' + key)}
         self.config = gate_config_from_params(params)  # ConfigError propagates to main()
         self._lock = threading.Lock()
-        self._timing = {'frames': 0, 'callback_s': 0.0, 'callback_cpu_s': 0.0, 'stamp_to_forward_s': 0.0}
+        self._timing = {'frames': 0, 'callback_s': 0.0, 'callback_cpu_s': 0.0,
+                        'sent': 0, 'send_s': 0.0, 'send_cpu_s': 0.0, 'stamp_to_forward_s': 0.0}
         self._core = GateCore(self.config.cameras, self.config.detectors)
         self._inputs = {}
-        # One latched-free publisher per detector, created up front: a detector that starts (or
+        # One publisher (and sender thread) per detector, created up front: a detector that starts (or
         # restarts) later connects to it by itself, without any service call.
-        self._publishers = {d: rospy.Publisher(d + '/rgbd', RGBDFrame, queue_size=2)
-                            for d in self.config.detectors}
+        self._outputs = {d: _DetectorOutput(d, self._on_sent, self._on_superseded) for d in self.config.detectors}
         for camera, detector in self.config.connections:
             result = self._add(camera, detector)
             if not result.success:
@@ -135,19 +185,28 @@ class CameraGateNode:
         frame = RGBDFrame(header=color.header, camera=camera, color=color, depth=depth,
                           color_info=color_info, depth_info=depth_info)
         for detector in targets:
-            self._publishers[detector].publish(frame)
-        latency = (rospy.Time.now() - color.header.stamp).to_sec()
+            self._outputs[detector].put(camera, frame)
         with self._lock:
-            for detector in targets:
-                self._core.count_forwarded(camera, detector)
-            # Running sums for benchmarks: time in this callback (build + serialise + send the RGBDFrame), wall
-            # and this thread's CPU, and image stamp -> forwarded (driver, transport, synchronisation and this
-            # callback). Wall exceeds CPU mostly inside publish(): rospy's queued connection ends each send
-            # with time.sleep(0), handing the GIL to the threads receiving the next images.
+            # Running sums for benchmarks (wall and this thread's CPU): the callback checks, builds and hands
+            # over; _on_sent adds the send (serialise + write) and image stamp -> sent.
             self._timing['frames'] += 1
             self._timing['callback_s'] += time.perf_counter() - start
             self._timing['callback_cpu_s'] += time.thread_time() - start_cpu
+
+    def _on_sent(self, camera, detector, stamp, wall, cpu):
+        latency = (rospy.Time.now() - stamp).to_sec()
+        with self._lock:
+            self._core.count_forwarded(camera, detector)
+            self._timing['sent'] += 1
+            self._timing['send_s'] += wall
+            self._timing['send_cpu_s'] += cpu
             self._timing['stamp_to_forward_s'] += latency
+
+    def _on_superseded(self, camera, detector):
+        reason = f"superseded by a newer frame before it was sent: detector '{detector}' is not reading"
+        with self._lock:
+            self._core.count_dropped(camera, reason, detector)
+        rospy.logwarn_throttle_identical(_WARN_PERIOD, f"camera_gate: {camera} -> {detector}: {reason}")
 
     # --- diagnostics ----------------------------------------------------------------------------
     def _publish_diagnostics(self, _event):
@@ -161,6 +220,9 @@ class CameraGateNode:
         status.values.append(KeyValue('frames_timed', str(timing['frames'])))
         status.values.append(KeyValue('total_callback_ms', f"{1000.0 * timing['callback_s']:.3f}"))
         status.values.append(KeyValue('total_callback_cpu_ms', f"{1000.0 * timing['callback_cpu_s']:.3f}"))
+        status.values.append(KeyValue('frames_sent', str(timing['sent'])))
+        status.values.append(KeyValue('total_send_ms', f"{1000.0 * timing['send_s']:.3f}"))
+        status.values.append(KeyValue('total_send_cpu_ms', f"{1000.0 * timing['send_cpu_s']:.3f}"))
         status.values.append(KeyValue('total_stamp_to_forward_ms', f"{1000.0 * timing['stamp_to_forward_s']:.3f}"))
         for s in states:
             key = f'{s.camera} -> {s.detector}'

@@ -9,7 +9,7 @@ rendered once before the run, so the simulator's cost is not in the figures) and
 over ``--duration`` s:
 
 - Table 2: Hz per camera (Detections messages per camera per second) and images per second;
-- per-stage time per frame: the gate's callback (build, serialise, send the RGBDFrame) and its stamp ->
+- per-stage time per frame: the gate's camera callback (check, build, hand over) plus its sender thread (serialise, write) and its stamp ->
   forwarded latency (from its /diagnostics running sums); the detector's decode (message -> arrays),
   pre-processing, inference, post-processing (per batch), 3D lift, crops and embeddings (per frame) and
   publishing (from its /diagnostics running sums); the transformer (arrival of ``/detections`` minus arrival of
@@ -131,7 +131,7 @@ def format_table2(rows: Sequence[dict], counts: Sequence[int]) -> str:
     return '\n'.join(lines)
 
 
-STAGES = ('gate_callback', 'decode', 'preprocess', 'inference', 'postprocess', 'lift', 'crops', 'embed',
+STAGES = ('gate', 'decode', 'preprocess', 'inference', 'postprocess', 'lift', 'crops', 'embed',
           'publish', 'transformer', 'tracker')
 
 
@@ -144,7 +144,7 @@ def format_breakdown(rows: Sequence[dict]) -> str:
         b = r['batch_ms']
         lines.append(f"| {r['config']} | {r['cameras']} | {r['mean_batch']:.2f} | "
                      + ' | '.join(f'{b.get(s, float("nan")):.2f}' for s in STAGES)
-                     + f" | {r['gate_callback_cpu_ms'] * r['mean_batch']:.2f}"
+                     + f" | {r['gate_cpu_ms'] * r['mean_batch']:.2f}"
                      + f" | {100 * r['cnn_share']:.1f} % | {100 * r['cnn_time_share']:.1f} %"
                      + f" | {r['latency_tracks_ms']:.0f} |")
     return '\n'.join(lines)
@@ -179,7 +179,13 @@ def summarise(config: str, cameras: int, window: float, arrivals: Dict[str, Dict
                                                        'lift', 'crops', 'embed', 'publish')}
     mean_batch = frames / batches
     gate_frames = max(gate.get('frames', 0.0), 1.0)
-    batch_ms['gate_callback'] = gate.get('callback', 0.0) / gate_frames * mean_batch
+    gate_sent = max(gate.get('sent', 0.0), 1.0)
+    # The gate's time per frame: its camera callback (check, build, hand over) + its sender thread (serialise,
+    # write to the detector's socket).
+    gate_ms = {'callback': gate.get('callback', 0.0) / gate_frames, 'send': gate.get('send', 0.0) / gate_sent,
+               'callback_cpu': gate.get('callback_cpu', 0.0) / gate_frames,
+               'send_cpu': gate.get('send_cpu', 0.0) / gate_sent}
+    batch_ms['gate'] = (gate_ms['callback'] + gate_ms['send']) * mean_batch
     # transformer: /detections arrival - detector arrival of the same (camera, stamp); tracker: /tracks - /detections
     # (arrival times in different subscriber threads: a few tenths of a ms of jitter, clamped at 0)
     tr = [max(0.0, arrivals['transformer'][k] - dets[k]) for k in arrivals['transformer'] if k in dets]
@@ -203,9 +209,9 @@ def summarise(config: str, cameras: int, window: float, arrivals: Dict[str, Dict
         # second from the images that arrived in the window (the diagnostics' sums span a slightly longer one).
         'cnn_time_share': images / window / mean_batch * batch_ms['inference'] / 1000.0 if window > 0 else float('nan'),
         'non_cnn_share': 1 - batch_ms['inference'] / total if total > 0 else float('nan'),
-        'gate_stamp_to_forward_ms': gate.get('stamp_to_forward', 0.0) / gate_frames,
-        'gate_callback_ms': gate.get('callback', 0.0) / gate_frames,
-        'gate_callback_cpu_ms': gate.get('callback_cpu', 0.0) / gate_frames,
+        'gate_stamp_to_forward_ms': gate.get('stamp_to_forward', 0.0) / gate_sent,
+        'gate_ms': gate_ms['callback'] + gate_ms['send'],
+        'gate_cpu_ms': gate_ms['callback_cpu'] + gate_ms['send_cpu'],
         'latency_detections_ms': 1000.0 * float(np.mean(lat_det)) if lat_det else float('nan'),
         'latency_tracks_ms': 1000.0 * float(np.mean(lat_tracks)) if lat_tracks else float('nan'),
         'nodes': resources,
@@ -501,6 +507,9 @@ def run_cell(port: int, tmp: str, setup_key: str, setup: DetectorSetup, cams: Se
         gate = {'frames': g1.get('frames_timed', 0) - g0.get('frames_timed', 0),
                 'callback': g1.get('total_callback_ms', 0) - g0.get('total_callback_ms', 0),
                 'callback_cpu': g1.get('total_callback_cpu_ms', 0) - g0.get('total_callback_cpu_ms', 0),
+                'sent': g1.get('frames_sent', 0) - g0.get('frames_sent', 0),
+                'send': g1.get('total_send_ms', 0) - g0.get('total_send_ms', 0),
+                'send_cpu': g1.get('total_send_cpu_ms', 0) - g0.get('total_send_cpu_ms', 0),
                 'stamp_to_forward': g1.get('total_stamp_to_forward_ms', 0) - g0.get('total_stamp_to_forward_ms', 0)}
         e0, e1 = d0.get(DETECTOR, {}), d1.get(DETECTOR, {})
         det = diag_deltas(e0, e1)
@@ -626,8 +635,8 @@ def main(argv=None) -> int:
                 print(f"bench_pipeline: {setups[key].name}, {n} camera(s): {r['hz_per_camera']:.2f} Hz per camera, "
                       f"{r['images_per_s']:.1f} images/s, inference {r['batch_ms']['inference']:.1f} ms per batch "
                       f"of {r['mean_batch']:.2f}, CNN share {100 * r['cnn_share']:.1f} % (of the time {100 * r['cnn_time_share']:.1f} %), stamp->tracks "
-                      f"{r['latency_tracks_ms']:.0f} ms; gate callback {r['gate_callback_ms']:.2f} ms per frame "
-                      f"({r['gate_callback_cpu_ms']:.2f} ms of it on a core)", file=sys.stderr)
+                      f"{r['latency_tracks_ms']:.0f} ms; gate {r['gate_ms']:.2f} ms per frame "
+                      f"({r['gate_cpu_ms']:.2f} ms of it on a core)", file=sys.stderr)
         player.stop()
     finally:
         stop_process_group(core)
