@@ -37,16 +37,17 @@ world_gt: all
 # ---- Detections ---------------------------------------------------------------------------------------------
 # min_score per detection source: detections below it are dropped before the tracker.
 #   public: the sequences' det/det.txt (MOT15 ACF scores, about 0..150). Tuned on TUD-Campus + KITTI-17:
-#     0 / 10 / 20 / 30 / 50 -> 20 best (objective 0.459 / 0.485 / 0.492 / 0.457 / 0.246).
-#   sort_frcnn: SORT's Faster R-CNN detections (0..1). Tuned on TUD-Campus + KITTI-17: 0, 0.3, 0.5 equal (the
-#     files hold no detection below 0.5), 0.7 and 0.9 worse -> 0.
+#     0 / 10 / 20 / 30 / 50 -> 20 best (objective 0.470 / 0.483 / 0.504 / 0.470 / 0.250).
+#   sort_frcnn: SORT's Faster R-CNN detections (0..1). Tuned on TUD-Campus + KITTI-17 (tune of 01:00 UTC Dec 13,
+#     re-ID CNN of that time): 0 / 0.3 / 0.5 / 0.7 / 0.9 -> 0.7 (objective 0.638 / 0.638 / 0.638 / 0.645 / 0.611;
+#     the files hold no detection below 0.5). (An earlier tune, with an older re-ID CNN, had 0.7 a little worse.)
 #   ours: our CenterNet detector (0..1), `benchmark_mot tune --detector` on TUD-Campus + KITTI-17 with the
 #     tracker parameters below and the weights of 23:40 UTC (md5 of models/centernet_mobilenetv2_person.pth in
 #     the report): 0.1 / 0.2 / 0.3 / 0.4 / 0.5 / 0.6 -> 0.2 (objective 0.43 / 0.69 / 0.68 / 0.66 / 0.63 / 0.43).
 #     Rerun it when the weights change. (The detector was trained on these sequences: optimistic there.)
 min_score:
   public: 20.0
-  sort_frcnn: 0.0
+  sort_frcnn: 0.7
   ours: 0.2
 
 # ---- Appearance ---------------------------------------------------------------------------------------------
@@ -65,31 +66,56 @@ detector:
 run:
   # Foot-point pixel noise: pixel_sigma + pixel_sigma_rel * box height (px), propagated through the camera
   # model's Jacobian. Reasoned: a box's bottom edge is off by a few pixels, more for big (near) boxes.
+  # Checked on train (same objective, with the tracker values below; an ad-hoc sweep, Dec 13): pixel_sigma
+  # 1 / 2 / 4 with pixel_sigma_rel 0.02 -> 0.619 / 0.674 / 0.666; pixel_sigma_rel 0 / 0.02 / 0.05 / 0.1 with
+  # 2 px -> 0.509 / 0.674 / 0.637 / 0.607: the reasoned values are the best of these.
   pixel_sigma: 2.0
   pixel_sigma_rel: 0.02
   # std of the fixed height z = 0 (m). Reasoned (a 3D tracker needs a finite z variance).
   sigma_z: 0.1
   # Write a track's frames from before its confirmation once it is confirmed (offline). Tuned: true.
   backfill_tentative: true
-  # Linear interpolation of gaps up to this many seconds (offline; 0 = off). Tuned: 0 / 0.5 / 1 / 2 -> 0
-  # (no gain > margin).
-  interpolate_max_gap: 0.0
+  # Linear interpolation of gaps up to this many seconds (offline; 0 = off). Tuned: 0 / 0.5 / 1 / 2 -> 2
+  # (train objective along the descent 0.595 -> 0.649 -> 0.668 -> 0.671). The earlier tune chose 0 because of a bug: the
+  # interpolation also wrote the frame numbers a sequence skips (MOT16-09-half keeps every 2nd frame), each a
+  # false positive; it now writes only the sequence's frames.
+  interpolate_max_gap: 2.0
+  # Output a confirmed track that was missed for at most this many seconds at its predicted position (an
+  # online gap filling; 0 = off). Tuned: 0 / 0.25 / 0.5 / 1 -> 0 (every track end then gives false positives
+  # while the track waits for max_age).
+  coast_output: 0.0
+  # Offline track stitching (benchmark.mot_benchmark.stitch): a track that ends is joined to one that starts
+  # at most stitch_max_gap s later when their constant-velocity extrapolations to the middle of the gap are
+  # within stitch_max_distance m and their mean embeddings within stitch_max_cosine (cosine distance).
+  # Tuned (`benchmark_mot tune --from-config`, descent from the values of this file): gap 0 / 1 / 2 / 4 / 8 s,
+  # distance 1 / 1.5 / 2 / 3 m, cosine 0.2 / 0.3 / 0.4 / 0.6 / 2 -> off (best +0.003 at 4 s, not more than
+  # the margin: the train sequences have few broken tracks that max_age does not already bridge).
+  stitch_max_gap: 0.0
+  stitch_max_distance: 1.5
+  stitch_max_cosine: 0.3
 
 # ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
-# Tuned on train (coordinate descent); the others keep config/tracker.yaml's defaults. The default of each
-# tuned key and its candidates:
-#   n_init                  3    [1, 2, 3, 4, 5, 6]          -> 5  (hits, not seconds: see the README note)
-#   max_age (s)             2.5  [0.5, 1, 2, 3, 5]           -> 2
-#   accel_noise_xy (m/s^2)  1.5  [0.5, 1, 1.5, 3]            -> 0.5
-#   max_cosine_distance     0.25 [0.1, 0.2, ..., 0.6]        -> 0.25 (no gain > margin)
-#   max_euclidean_distance  1.5  [0.75, 1, 1.5, 2, 2.5, 3]   -> 1.5  (no gain > margin)
-#   Train objective: (MOTA + IDF1) / 2 = 0.601 (MOTA 0.552, IDF1 0.650); motion only 0.578.
+# Tuned on train: `benchmark_mot tune --from-config --config <the previous version of this file>` (Dec 13,
+# ~01:15 UTC). Coordinate descent is path dependent, so it runs twice, with the run keys above in the same
+# descent (2 passes each): from config/tracker.yaml's defaults it ends at max_euclidean_distance 2,
+# interpolate_max_gap 1 (train objective 0.656); from the previous tune's values (n_init 5, max_age 2,
+# accel_noise_xy 0.5, no interpolation) it ends at the values below (0.674, the better one, kept).
+# The others keep config/tracker.yaml's defaults. The default of each tuned key, its candidates, the choice:
+#   n_init                  3    [1, 2, 3, 4, 5, 6]          -> 5    (previous tune; no move > margin now)
+#   n_init_time (s)         0    [0, 0.1, 0.2, 0.3, 0.5]     -> 0    (no gain > margin in either descent:
+#                                                                    the train sets, 10-30 fps, keep hits)
+#   max_age (s)             2.5  [0.5, 1, 2, 3, 5]           -> 2    (previous tune; no move > margin now)
+#   accel_noise_xy (m/s^2)  1.5  [0.5, 1, 1.5, 3]            -> 0.5  (previous tune; no move > margin now)
+#   max_cosine_distance     0.25 [0.1, 0.2, ..., 0.6]        -> 0.4
+#   max_euclidean_distance  1.5  [0.75, 1, 1.5, 2, 2.5, 3]   -> 2.5
+#   Train objective: (MOTA + IDF1) / 2 = 0.674 (MOTA 0.642, IDF1 0.706); motion only 0.612.
+#   (The previous tune, before the interpolation fix and with an older re-ID CNN: 0.601.)
 tracker:
   n_init: 5
   max_age: 2.0
   accel_noise_xy: 0.5
-  max_cosine_distance: 0.25
-  max_euclidean_distance: 1.5
+  max_cosine_distance: 0.4
+  max_euclidean_distance: 2.5
 
 # ---- Wildtrack (benchmark.wildtrack.WildtrackConfig) --------------------------------------------------------
 # Not tuned (no train split of Wildtrack exists): config/tracker.yaml's defaults, reasoned pixel noise.

@@ -73,6 +73,10 @@ second_stage_gating_threshold: 16.2662
 # n_init: hits (associated detections) that confirm a tentative track, >= 1. A tentative track is deleted
 #   at its first miss. Default 3.
 n_init: 3
+# n_init_time: seconds, >= 0. > 0: a tentative track is confirmed once its detections span n_init_time
+#   seconds (first to latest hit, at least 2 hits; still deleted at its first miss) and n_init is not used:
+#   the same evidence at any camera rate (3 hits are 0.1 s at 30 Hz but 0.3 s at 7 Hz). Default 0: n_init hits.
+n_init_time: 0.0
 # max_age: seconds (stamp time, not frames: cameras run at different rates) a confirmed track survives
 #   without an update, > 0. Default 2.5.
 max_age: 2.5

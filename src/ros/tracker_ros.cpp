@@ -56,6 +56,7 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
       p.getDouble("second_stage_gating_threshold", t.second_stage_gating_threshold, 0.0, 1e4, true);
   // Life cycle.
   t.n_init = p.getInt("n_init", t.n_init, 1, 1000);
+  t.n_init_time = p.getDouble("n_init_time", t.n_init_time, 0.0, 3600.0);
   t.max_age = p.getDouble("max_age", t.max_age, 0.0, 3600.0, true);
   // Multiple cameras.
   t.duplicate_time_window = p.getDouble("duplicate_time_window", t.duplicate_time_window, 0.0, 10.0);

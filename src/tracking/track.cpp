@@ -15,7 +15,7 @@ Track::Track(uint64_t id, const Detection& detection, const Eigen::Matrix3d& R,
     last_detector_(detection.detector)
 {
   kf.initiate(detection.position, R, mean_, covariance_);
-  if (params_.n_init <= 1)
+  if (params_.n_init <= 1 && !(params_.n_init_time > 0.0))
     status_ = TrackStatus::Confirmed;
   if (!unit_embedding.empty())
   {
@@ -45,8 +45,15 @@ void Track::update(const Detection& detection, const Eigen::Matrix3d& R,
   last_update_ = std::max(last_update_, detection.stamp);
   last_camera_ = detection.camera;
   last_detector_ = detection.detector;
-  if (status_ == TrackStatus::Tentative && static_cast<int>(hits_) >= params_.n_init)
-    status_ = TrackStatus::Confirmed;
+  if (status_ == TrackStatus::Tentative)
+  {
+    // In seconds: the same evidence at any frame rate (1e-6 s: stamps such as frame / fps round).
+    const bool enough = params_.n_init_time > 0.0
+                            ? hits_ >= 2 && last_update_ - first_stamp_ >= params_.n_init_time - 1e-6
+                            : static_cast<int>(hits_) >= params_.n_init;
+    if (enough)
+      status_ = TrackStatus::Confirmed;
+  }
   if (!unit_embedding.empty())
   {
     if (gallery_.dim() != static_cast<int>(unit_embedding.size()))

@@ -61,6 +61,7 @@ std::string TrackerConfig::validate() const
   if (!positiveFinite(max_euclidean_distance))
     return bad("max_euclidean_distance", max_euclidean_distance, "finite, > 0 m");
   if (n_init < 1) return bad("n_init", n_init, ">= 1");
+  if (!nonNegativeFinite(n_init_time)) return bad("n_init_time", n_init_time, "finite, >= 0 s; 0: n_init hits");
   if (!positiveFinite(max_age)) return bad("max_age", max_age, "finite, > 0 s");
   if (!nonNegativeFinite(duplicate_time_window))
     return bad("duplicate_time_window", duplicate_time_window, "finite, >= 0 s; 0 disables");
@@ -79,6 +80,7 @@ public:
       embedding_dim(c.embedding_dim)
   {
     params.n_init = c.n_init;
+    params.n_init_time = c.n_init_time;
     params.nn_budget = c.nn_budget;
     params.history_length = c.history_length;
     params.yaw_process_noise = c.yaw_process_noise;

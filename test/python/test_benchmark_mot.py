@@ -230,6 +230,13 @@ def test_runner_loses_points_with_a_removed_detection(tmp_path):
     # the offline interpolation fills the one-frame gap again
     world_i, _, _ = _run(seq, g, backfill_tentative=True, interpolate_max_gap=0.2)
     assert world_i.mota == pytest.approx(1.0)
+    # online: coasting output of the confirmed track (its predicted position) fills it too
+    world_c, _, out_c = _run(seq, g, backfill_tentative=True, coast_output=0.15)
+    assert world_c.clear.fn == 0 and world_c.mota == pytest.approx(1.0)
+    assert len(out_c.table) == 90
+    # ... but only for coast_output seconds: 0.05 s is less than the 0.1 s frame interval
+    world_s, _, _ = _run(seq, g, backfill_tentative=True, coast_output=0.05)
+    assert world_s.clear.fn == 1
 
 
 def test_reference_output_scored_through_the_camera_model(tmp_path):
@@ -376,8 +383,16 @@ def test_benchmark_command_end_to_end_on_a_synthetic_data_folder(tmp_path, capsy
     assert '## SYN-01' in printed and 'no SORT FRCNN det' in printed and 'row skipped' in printed
     res = json.loads((out / 'results.json').read_text())['results'][0]
     rows = {r['name']: r for r in res['rows']}
-    assert set(rows) == {'ours + public det', 'ours motion-only + public det', 'SORT'}
+    assert set(rows) == {'ours + public det', 'ours motion-only + public det', 'ours online + public det',
+                         'detection ceiling, public det', 'detection ceiling + ideal gap filling, public det',
+                         'SORT'}
     assert rows['ours + public det']['world']['MOTA'] == pytest.approx(1.0)
+    # perfect detections: the ceiling is 1; online (no backfill) the tentative first frames are missed
+    assert rows['detection ceiling, public det']['world']['MOTA'] == pytest.approx(1.0)
+    assert rows['ours online + public det']['world']['FN'] == 3
+    bd = {b['name']: b for b in res['breakdown']}
+    assert bd['ours online + public det']['FN det unconfirmed'] == 3 and bd['ours + public det']['FN'] == 0
+    assert 'where the rows lose' in printed and 'Where the rows lose' in (out / 'results.md').read_text()
     assert rows['SORT']['world']['MOTA'] == pytest.approx(1.0) and rows['SORT']['iou']['MOTA'] == pytest.approx(1.0)
     assert '| ours + public det | 100.0 | 100.0 |' in (out / 'results.md').read_text()
     assert (out / 'SYN-01' / 'ours_with_public_det.txt').is_file()

@@ -21,7 +21,7 @@ namespace tracking
 /// DeepSORT life cycle. Values of Tentative and Confirmed equal map_tracking/Track's constants.
 enum class TrackStatus : uint8_t
 {
-  Tentative = 0,  ///< fewer than n_init hits; deleted at its first miss
+  Tentative = 0,  ///< fewer than n_init hits (or hits spanning < n_init_time s); deleted at its first miss
   Confirmed = 1,  ///< at least n_init hits; deleted after max_age seconds without an update
   Deleted = 2,    ///< removed at the end of the update (never reported by the tracker)
 };
@@ -55,6 +55,8 @@ struct TrackState
 struct TrackParams
 {
   int n_init = 3;
+  /// s; > 0: confirmed once its hits span n_init_time seconds (at least 2 hits), n_init unused.
+  double n_init_time = 0.0;
   int nn_budget = 100;
   std::size_t history_length = 50;
   double yaw_process_noise = 0.5;  ///< rad/sqrt(s)
@@ -74,7 +76,8 @@ public:
   void predict(const KalmanFilter& kf, double t);
 
   /// Fuses a detection at the current stamp (predict() to its stamp first): Kalman update,
-  /// hit count, Tentative -> Confirmed after n_init hits, gallery, heading and history.
+  /// hit count, Tentative -> Confirmed after n_init hits (or, with n_init_time > 0, once the
+  /// detections span n_init_time seconds), gallery, heading and history.
   void update(const Detection& detection, const Eigen::Matrix3d& R,
               const std::vector<float>& unit_embedding, double yaw_variance);
 

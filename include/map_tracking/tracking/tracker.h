@@ -90,6 +90,11 @@ struct TrackerConfig
   double second_stage_gating_threshold = 16.2662;
   // Life cycle.
   int n_init = 3;         ///< hits to confirm a track (>= 1)
+  /// s (>= 0); > 0: a tentative track is confirmed once its detections span n_init_time seconds
+  /// (first to latest hit, at least 2 hits) and n_init is not used: the same evidence at any frame
+  /// rate (n_init hits are 0.1 s at 30 Hz but 0.4 s at 7 Hz). It is still deleted at its first miss.
+  /// 0 (default): n_init hits.
+  double n_init_time = 0.0;
   double max_age = 2.5;   ///< s without an update before a confirmed track is deleted
   // Multiple cameras (rule 7 above).
   double duplicate_time_window = 0.05;  ///< s; 0 disables the rule

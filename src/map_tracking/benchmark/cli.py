@@ -3,14 +3,18 @@
     benchmark_mot [run] [--data DIR] [--out DIR] [--config config/benchmark_mot.yaml]
                   [--sequences PETS09-S2L1 TUD-Stadtmitte] [--no-detector] [--no-wildtrack]
     benchmark_mot fit-homography --gt SEQ/gt/gt.txt --out H.yaml [--ransac 0.5]
-    benchmark_mot tune [--data DIR] [--out tune.json]      # choose parameters on the TRAIN sequences
+    benchmark_mot tune [--data DIR] [--out tune.json] [--from-config]   # choose parameters on the TRAIN sequences
     benchmark_mot wildtrack [--data DIR] [--out DIR]
 
 ``run`` prints one table per sequence (world metrics at 1 m, plus the 2D IoU MOTA / IDF1 / IDs) with the rows
-ours + public det, ours + SORT's Faster R-CNN det, ours + our detector, ours motion-only, SORT and DeepSORT
-(where its output exists), the Wildtrack table (global tracker vs per-camera trackers merged afterwards), and
-writes ``results.md``, ``results.json``, the MOT files of every row, the homography it fitted and
-``pets_trajectories.png`` to the output folder.
+ours + public det, ours + SORT's Faster R-CNN det, ours + our detector, ours motion-only, ours online (no
+backfill of tentative frames, no interpolation: what a live node publishes), the detection ceiling of each
+detection source (oracle.py: a perfect tracker on the same detections, without and with ideal gap filling),
+SORT and DeepSORT (where its output exists); then a loss breakdown of each row (misses without a detection,
+inside a track gap, from unconfirmed tracks, other; false positives away from / near a person; IDs); the
+Wildtrack table (global tracker vs per-camera trackers merged afterwards); and writes ``results.md``,
+``results.json``, the MOT files of every row, the homography it fitted and ``pets_trajectories.png`` to the
+output folder.
 """
 import argparse
 import json
@@ -23,6 +27,7 @@ from typing import List, Optional
 import numpy as np
 
 from ..training.data import data_root as default_data_root, repo_root
+from . import oracle
 from .ground_plane import CalibrationError, fit_homography_from_gt, load_ground_model
 
 COLUMNS = ('MOTA', 'IDF1', 'MOTP', 'IDs', 'FM', 'FP', 'FN', 'MT', 'PT', 'ML', 'Rcll', 'Prcn', 'HOTA')
@@ -100,6 +105,8 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
     rows = []
     timings = {}
 
+    breakdown = []
+
     def add(row_name, hyp, tracker_s=None, file=None):
         rows.append({'name': row_name, 'world': _summary(mb.score_world(gt, hyp, max_d, world_gt)),
                      'iou': _summary(mb.score_iou(gt, hyp)), 'tracker_s': tracker_s,
@@ -132,20 +139,53 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         variants = [('ours + ' + label, run_base)]
         if label in ('public det', 'SORT FRCNN det'):
             variants.append((f'ours motion-only + {label}', replace(run_base, appearance=False)))
+        if run_base.interpolate_max_gap > 0 or run_base.backfill_tentative:
+            # what a live node would publish: no backfill of tentative frames, no interpolation
+            variants.append((f'ours online + {label}', replace(run_base, interpolate_max_gap=0.0,
+                                                              backfill_tentative=False)))
         for row_name, rc in variants:
-            res = mb.run_tracker(frames, seq.fps, rc)
+            res = mb.run_tracker(frames, seq.fps, rc, record=True)
             f = out / name / (row_name.replace(' ', '_').replace('+', 'with') + '.txt')
             mb.write_mot(res.table, f)
             add(row_name, res.table, res.tracker_seconds, f)
+            breakdown.append({'name': row_name, **oracle.loss_breakdown(gt, frames, res.table, res.record, max_d,
+                                                                        world_gt)})
             if row_name == 'ours + SORT FRCNN det':
                 tracks_for_plot = res.table
+        # The ceiling of these detections (oracle.py): a perfect tracker, without and with ideal gap filling.
+        for row_name, interp in ((f'detection ceiling, {label}', False),
+                                 (f'detection ceiling + ideal gap filling, {label}', True)):
+            table = oracle.oracle_tracks(gt, frames, max_d, world_gt, interpolate=interp)
+            add(row_name, table)
+            breakdown.append({'name': row_name, **oracle.loss_breakdown(
+                gt, frames, table, _oracle_record(oracle.oracle_assignment(gt, frames, max_d, world_gt)), max_d,
+                world_gt)})
     for ref_name, folder in (('SORT', 'sort'), ('DeepSORT', 'deepsort')):
         path = data / 'reference' / folder / f'{name}.txt'
         if path.is_file():
             add(ref_name, mb.reference_world(mb.read_mot(path), model), None, path)
     return {'sequence': name, 'ground': str(ground_spec), 'fps': seq.fps, 'frames': seq.length, 'rows': rows,
-            'timings': timings, 'world_gt': world_gt, 'max_distance': max_d,
+            'timings': timings, 'world_gt': world_gt, 'max_distance': max_d, 'breakdown': breakdown,
             '_plot': (gt, tracks_for_plot)}
+
+
+def _oracle_record(assign) -> list:
+    return [(f, j, gid) for f, a in assign.items() for j, gid in a.items()]
+
+
+BREAKDOWN_COLUMNS = ('GT', 'TP', 'FN', 'FN no det', 'FN no det, inside a track gap', 'FN det unconfirmed',
+                     'FN det other', 'FP', 'FP no gt', 'FP near gt', 'IDs', 'FM')
+
+
+def breakdown_table(rows: List[dict], markdown: bool = False) -> str:
+    """The loss breakdown (oracle.loss_breakdown) of each row."""
+    head = ['row', *BREAKDOWN_COLUMNS]
+    table = [head] + [[r['name'], *(str(int(r[k])) for k in BREAKDOWN_COLUMNS)] for r in rows]
+    if markdown:
+        return '\n'.join(['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
+                         + ['| ' + ' | '.join(t) + ' |' for t in table[1:]])
+    w = [max(len(t[i]) for t in table) for i in range(len(head))]
+    return '\n'.join(' '.join(c.ljust(w[i]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(t)) for t in table)
 
 
 def plot_trajectories(gt, tracks, path, title: str) -> None:
@@ -229,6 +269,9 @@ def cmd_run(args) -> int:
         print(f'\n## {name} (world: distance <= {r["max_distance"]:g} m, gt rows: {r["world_gt"]}; '
               f'iMOTA/iIDF1/iIDs: 2D IoU >= 0.5)')
         print(text_table(r['rows']))
+        print(f'\nwhere the rows lose (world, gt rows; oracle.py: "no det" = no detection within '
+              f'{r["max_distance"]:g} m of the person in that frame)')
+        print(breakdown_table(r['breakdown']))
         results.append(r)
     if not args.no_wildtrack:
         w = run_wildtrack(cfg, data)
@@ -244,6 +287,8 @@ def cmd_run(args) -> int:
           f'{tracker_total:.2f} s ({100 * tracker_total / total:.1f} %)\n']
     for r in results:
         md.append(f'## {r["sequence"]}\n\n' + markdown_table(r['rows']) + '\n')
+        if r.get('breakdown'):
+            md.append('Where the rows lose:\n\n' + breakdown_table(r['breakdown'], markdown=True) + '\n')
     (out / 'results.md').write_text('\n'.join(md))
     (out / 'results.json').write_text(json.dumps({'results': results, 'seconds': total,
                                                   'tracker_seconds': tracker_total, 'config': cfg}, indent=1))
@@ -270,8 +315,8 @@ def cmd_tune(args) -> int:
     from .tune import tune
     data = Path(args.data) if args.data else default_data_root()
     embedder = make_embedder('cnn', str(repo_root() / 'models' / 'reid_mot.pt'))
+    from .mot_benchmark import RunConfig
     if args.detector:
-        from .mot_benchmark import RunConfig
         from .tune import detector_sweep
         cfg = load_config(args.config)
         base = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
@@ -281,7 +326,11 @@ def cmd_tune(args) -> int:
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
     else:
-        report = tune(data, embedder)
+        start = None
+        if args.from_config:
+            cfg = load_config(args.config)
+            start = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
+        report = tune(data, embedder, start=start)
     text = json.dumps(report, indent=1)
     print(text)
     if args.out:
@@ -322,6 +371,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--detector', action='store_true',
                    help="only the min_score of our detector, with the config's tracker parameters")
     t.add_argument('--config', default=default_cfg)
+    t.add_argument('--from-config', action='store_true',
+                   help="also start the coordinate descent at --config's run/tracker values; keep the better")
     t.add_argument('--cache', default='/tmp', help='folder for our detector\'s train detections')
     w = sub.add_parser('wildtrack', help='the Wildtrack table only')
     w.add_argument('--data')

@@ -15,6 +15,9 @@ One sequence in MOTChallenge layout (``img1/``, ``gt/gt.txt``, ``seqinfo.ini``) 
    detection it was matched to (for the 2D IoU metrics); ``backfill_tentative`` also writes the frames of a
    track before it was confirmed (offline only: the track is known to be real once confirmed);
    ``interpolate_max_gap`` (s) fills short gaps of a track linearly (offline only; 0 = off);
+   ``coast_output`` (s; online) also outputs a confirmed track missed for at most that long, at its predicted
+   position with its last box (0 = off); ``stitch_max_gap`` (s; offline) joins a track that ends to one that
+   starts within that time, near its extrapolation and with a similar mean embedding (``stitch``; 0 = off);
 7. scores: CLEAR MOT, IDF1 and HOTA in world coordinates (distance <= 1 m, as the 3D MOT 2015 benchmark) and
    the 2D IoU metrics (IoU >= 0.5), by ``evaluation.Evaluator``, the same code for every row.
 
@@ -47,6 +50,10 @@ class RunConfig:
     appearance: bool = True          # use the embeddings (False: motion only)
     backfill_tentative: bool = True
     interpolate_max_gap: float = 0.0  # s; 0: off
+    coast_output: float = 0.0        # s; a confirmed track missed for at most this long is output predicted
+    stitch_max_gap: float = 0.0      # s; offline: join a track that ends to one that starts within it (0: off)
+    stitch_max_distance: float = 1.5  # m, between their constant-velocity extrapolations to the gap's middle
+    stitch_max_cosine: float = 0.3   # appearance: cosine distance of their mean embeddings (with appearance)
     tracker: Dict[str, float] = field(default_factory=dict)
 
 
@@ -151,10 +158,14 @@ class TrackOutput:
     table: MotTable                 # frame, id, box, world x, y (layout mot15)
     tracker_seconds: float          # wall time inside Tracker.update
     frames: int
+    # (frame, detection index, track id) of every detection matched or turned into a track (record=True)
+    record: Optional[List[Tuple[int, int, int]]] = None
 
 
-def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig) -> TrackOutput:
-    """Feed the prepared detections to the C++ tracker; one batch per frame at stamp = frame / fps."""
+def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, record: bool = False
+                ) -> TrackOutput:
+    """Feed the prepared detections to the C++ tracker; one batch per frame at stamp = frame / fps.
+    ``record``: also return the track each detection went to (for oracle.loss_breakdown)."""
     from ..tracking import AssociationOutcome, Detection, DetectionBatch, Tracker, TrackerConfig
     kwargs = dict(config.tracker)
     kwargs.setdefault('reorder_latency', 0.0)
@@ -164,6 +175,8 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig) ->
     pending: Dict[int, list] = {}
     confirmed: set = set()
     spent = 0.0
+    fates: List[Tuple[int, int, int]] = []
+    last_box: Dict[int, np.ndarray] = {}
     matched_outcomes = (AssociationOutcome.MATCHED, AssociationOutcome.NEW_TRACK)
     for fd in frames:
         dets = []
@@ -176,9 +189,15 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig) ->
         states = tracker.tracks()
         spent += time.perf_counter() - t0
         box_of = {o.track_id: o.index for o in result.detections if o.outcome in matched_outcomes}
+        if record or config.stitch_max_gap > 0:
+            fates.extend((fd.frame, int(i), int(t)) for t, i in box_of.items())
         for s in states:
             if s.id not in box_of or s.time_since_update > 1e-9:
+                if (config.coast_output > 0 and s.confirmed and s.id in last_box
+                        and 1e-9 < s.time_since_update <= config.coast_output + 1e-6):
+                    rows.append((fd.frame, int(s.id), last_box[s.id].copy(), np.array(s.position[:2], float)))
                 continue
+            last_box[s.id] = fd.boxes[box_of[s.id]]
             rec = (fd.frame, int(s.id), fd.boxes[box_of[s.id]].copy(), np.array(s.position[:2], float))
             if s.confirmed:
                 if s.id not in confirmed:
@@ -190,13 +209,89 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig) ->
                 pending.setdefault(s.id, []).append(rec)
         for d in result.deleted_track_ids:
             pending.pop(d, None)
+            last_box.pop(d, None)
+    if config.stitch_max_gap > 0:
+        rows, root = stitch(rows, fps, config.stitch_max_gap, config.stitch_max_distance,
+                            config.stitch_max_cosine if config.appearance else None,
+                            _track_embeddings(frames, fates) if config.appearance else {})
+        fates = [(f, j, root.get(t, t)) for f, j, t in fates]
     if config.interpolate_max_gap > 0:
-        rows = interpolate(rows, int(round(config.interpolate_max_gap * fps)))
-    return TrackOutput(rows_to_table(rows), spent, len(frames))
+        rows = interpolate(rows, int(round(config.interpolate_max_gap * fps)), [fd.frame for fd in frames])
+    return TrackOutput(rows_to_table(rows), spent, len(frames), fates if record else None)
 
 
-def interpolate(rows, max_gap_frames: int):
-    """Linear interpolation of box and position over gaps of at most max_gap_frames missing frames."""
+
+def _track_embeddings(frames: List[FrameDetections], fates) -> Dict[int, np.ndarray]:
+    """Track id -> the normalised mean of the unit embeddings of its detections."""
+    by_frame = {fd.frame: fd for fd in frames}
+    sums: Dict[int, np.ndarray] = {}
+    for f, j, tid in fates:
+        e = by_frame[f].embeddings
+        if e is None or j >= len(e):
+            continue
+        v = np.asarray(e[j], float)
+        n = np.linalg.norm(v)
+        if n > 0:
+            sums[tid] = sums.get(tid, 0.0) + v / n
+    return {t: v / np.linalg.norm(v) for t, v in sums.items() if np.linalg.norm(v) > 0}
+
+
+def stitch(rows, fps: float, max_gap: float, max_distance: float, max_cosine: Optional[float] = None,
+           embeddings: Optional[Dict[int, np.ndarray]] = None):
+    """Offline track stitching: a track that ends is joined to one that starts at most ``max_gap`` s later
+    when their constant-velocity extrapolations to the middle of the gap (each track's velocity over its
+    last / first second) are within ``max_distance`` m and, with ``max_cosine`` and embeddings of both, their
+    mean embeddings are within that cosine distance. Closest pairs first; a track gets at most one successor
+    and one predecessor; the joined rows take the first track's id (interpolation may then fill the gap).
+    Returns the rows and the map track id -> id after joining."""
+    by_id: Dict[int, list] = {}
+    for r in rows:
+        by_id.setdefault(r[1], []).append(r)
+    ends = {}
+    for tid, rs in by_id.items():
+        rs.sort(key=lambda r: r[0])
+        n = max(2, int(round(fps)) + 1)        # rows of about one second
+        ends[tid] = (rs[0][0] / fps, rs[-1][0] / fps, np.asarray(rs[0][3], float), np.asarray(rs[-1][3], float),
+                     _velocity(rs[:n], fps), _velocity(rs[-n:], fps))
+    embeddings = embeddings or {}
+    pairs = []
+    for a, (_, a_end, _, pa, _, va) in ends.items():
+        for b, (b_start, _, pb, _, vb, _) in ends.items():
+            gap = b_start - a_end
+            if a == b or not (0 < gap <= max_gap + 1e-9):
+                continue
+            d = float(np.linalg.norm((pa + va * gap / 2) - (pb - vb * gap / 2)))
+            if d > max_distance:
+                continue
+            if max_cosine is not None and a in embeddings and b in embeddings:
+                if 1.0 - float(embeddings[a] @ embeddings[b]) > max_cosine:
+                    continue
+            pairs.append((d, a, b))
+    succ, pred = {}, {}
+    for d, a, b in sorted(pairs):
+        if a in succ or b in pred:
+            continue
+        succ[a], pred[b] = b, a             # gap > 0: time order, so no cycle
+    root = {}
+    for tid in by_id:
+        r = tid
+        while r in pred:
+            r = pred[r]
+        root[tid] = r
+    return [(r[0], root[r[1]], r[2], r[3]) for r in rows], root
+
+
+def _velocity(rs, fps: float) -> np.ndarray:
+    if len(rs) < 2 or rs[-1][0] == rs[0][0]:
+        return np.zeros(2)
+    return (np.asarray(rs[-1][3], float) - np.asarray(rs[0][3], float)) / ((rs[-1][0] - rs[0][0]) / fps)
+
+
+def interpolate(rows, max_gap_frames: int, frames: Optional[List[int]] = None):
+    """Linear interpolation of box and position over gaps of at most max_gap_frames frame numbers, written
+    only at the sequence's frames (``frames``; None: every frame number -- wrong for a sequence that keeps
+    every 2nd frame, such as MOT16-09-half, whose skipped numbers have no ground truth)."""
+    allowed = None if frames is None else set(int(f) for f in frames)
     by_id: Dict[int, list] = {}
     for r in rows:
         by_id.setdefault(r[1], []).append(r)
@@ -207,6 +302,8 @@ def interpolate(rows, max_gap_frames: int):
             gap = b[0] - a[0] - 1
             if 0 < gap <= max_gap_frames:
                 for k in range(1, gap + 1):
+                    if allowed is not None and a[0] + k not in allowed:
+                        continue
                     w = k / (gap + 1)
                     out.append((a[0] + k, tid, (1 - w) * a[2] + w * b[2], (1 - w) * a[3] + w * b[3]))
     return out
@@ -303,5 +400,6 @@ def reference_world(hyp: MotTable, model: GroundModel) -> MotTable:
 
 
 __all__ = ['RunConfig', 'Sequence', 'FrameDetections', 'prepare_detections', 'ground_lift',
-           'run_tracker', 'interpolate', 'write_mot', 'write_det', 'detect_sequence', 'score_world', 'score_iou',
+           'run_tracker', 'interpolate', 'stitch', 'write_mot', 'write_det', 'detect_sequence', 'score_world',
+           'score_iou',
            'reference_world', 'read_mot', 'TrackOutput', 'table_from_detections']

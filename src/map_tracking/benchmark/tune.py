@@ -14,7 +14,7 @@ values, the others fixed at the best so far, ``passes`` times. Appearance: the C
 import itertools
 import time
 from dataclasses import replace
-from typing import Dict, List, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
@@ -31,6 +31,8 @@ TRAIN_SETS = {
 
 TRACKER_GRID = {
     'n_init': [1, 2, 3, 4, 5, 6],
+    # seconds instead of hits (0: n_init hits); the train sets run at 10-30 fps, PETS09-S2L1 at 7
+    'n_init_time': [0.0, 0.1, 0.2, 0.3, 0.5],
     'max_age': [0.5, 1.0, 2.0, 3.0, 5.0],
     'accel_noise_xy': [0.5, 1.0, 1.5, 3.0],
     'max_cosine_distance': [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
@@ -38,6 +40,10 @@ TRACKER_GRID = {
 }
 RUN_GRID = {
     'interpolate_max_gap': [0.0, 0.5, 1.0, 2.0],
+    'coast_output': [0.0, 0.25, 0.5, 1.0],
+    'stitch_max_gap': [0.0, 1.0, 2.0, 4.0, 8.0],
+    'stitch_max_distance': [1.0, 1.5, 2.0, 3.0],
+    'stitch_max_cosine': [0.2, 0.3, 0.4, 0.6, 2.0],
     'backfill_tentative': [False, True],
 }
 
@@ -131,6 +137,10 @@ def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunCo
     return out
 
 
+def _run_keys(c: RunConfig) -> Dict[str, object]:
+    return {k: getattr(c, k) for k in RUN_GRID}
+
+
 def _above(fd, v):
     from .mot_benchmark import FrameDetections
     k = fd.scores >= v
@@ -157,7 +167,10 @@ def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0
     return best
 
 
-def tune(data_root, embedder, log=print) -> Dict[str, object]:
+def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None) -> Dict[str, object]:
+    """``start``: a second starting point of the coordinate descent (e.g. a config file's values); the descent
+    runs from the defaults and from it, and the better end point on the train objective is kept (coordinate
+    descent is path dependent)."""
     t0 = time.perf_counter()
     report: Dict[str, object] = {}
     base = RunConfig(appearance=True, backfill_tentative=True)
@@ -170,9 +183,18 @@ def tune(data_root, embedder, log=print) -> Dict[str, object]:
     sets = prepare(data_root, 'sort_frcnn', embedder, float(report['min_score_sort_frcnn']), EXTRA_TRACKER_SETS)
     log(f'coordinate descent on sort_frcnn detections (min_score {report["min_score_sort_frcnn"]}):')
     best = coordinate_descent(sets, base, log=log)
+    report['descent_from_defaults'] = {'tracker': dict(best.tracker), **_run_keys(best), **objective(sets, best)}
+    if start is not None:
+        start = replace(start, appearance=True)
+        log(f'coordinate descent from the given start {start.tracker} {_run_keys(start)}:')
+        other = coordinate_descent(sets, start, log=log)
+        report['descent_from_start'] = {'start': {'tracker': dict(start.tracker), **_run_keys(start)},
+                                        'tracker': dict(other.tracker), **_run_keys(other),
+                                        **objective(sets, other)}
+        if objective(sets, other)['score'] > objective(sets, best)['score']:
+            best = other
     report['tracker'] = dict(best.tracker)
-    report['interpolate_max_gap'] = best.interpolate_max_gap
-    report['backfill_tentative'] = best.backfill_tentative
+    report.update(_run_keys(best))
     report['train_objective'] = objective(sets, best)
     report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False))
     report['seconds'] = time.perf_counter() - t0

@@ -57,6 +57,60 @@ TEST(Track, NInitOfOneConfirmsImmediately)
   EXPECT_TRUE(track.isConfirmed());
 }
 
+TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsNotTheirCount)
+{
+  KalmanFilter kf;
+  TrackParams params;
+  params.n_init = 100;       // not used when n_init_time > 0
+  params.n_init_time = 0.3;  // s
+  // 7 Hz (PETS 2009): the hits at 0, 1/7, 2/7 span 0.286 s < 0.3; the 4th (3/7 = 0.429 s) confirms.
+  Track slow(1, at(0.0, 0.0), R, {}, 0.0, kf, params);
+  for (int k = 1; k <= 3; ++k)
+  {
+    EXPECT_TRUE(slow.isTentative()) << "hit " << k;
+    slow.predict(kf, k / 7.0);
+    slow.update(at(k / 7.0, 0.1 * k), R, {}, 0.0);
+  }
+  EXPECT_TRUE(slow.isConfirmed());
+  EXPECT_EQ(slow.hits(), 4u);
+  // 30 Hz: 0.3 s are 9 frame intervals; the 9th update (t = 0.3 s, 10 hits) confirms, not the 3rd.
+  Track fast(2, at(0.0, 0.0), R, {}, 0.0, kf, params);
+  for (int k = 1; k <= 9; ++k)
+  {
+    EXPECT_TRUE(fast.isTentative()) << "hit " << k;
+    fast.predict(kf, k / 30.0);
+    fast.update(at(k / 30.0, 0.03 * k), R, {}, 0.0);
+  }
+  EXPECT_TRUE(fast.isConfirmed());
+  EXPECT_EQ(fast.hits(), 10u);
+  // Exactly on the span (stamps frame / fps round): confirmed.
+  params.n_init_time = 0.2;
+  Track exact(3, at(0.0, 0.0), R, {}, 0.0, kf, params);
+  exact.predict(kf, 0.1);
+  exact.update(at(0.1, 0.1), R, {}, 0.0);
+  EXPECT_TRUE(exact.isTentative());
+  exact.predict(kf, 0.1 + 0.1);
+  exact.update(at(0.1 + 0.1, 0.2), R, {}, 0.0);
+  EXPECT_TRUE(exact.isConfirmed());
+  // Still deleted at its first miss while tentative.
+  Track missed(4, at(0.0, 0.0), R, {}, 0.0, kf, params);
+  missed.markMissed();
+  EXPECT_TRUE(missed.isDeleted());
+}
+
+TEST(Track, NInitTimeNeedsTwoHitsEvenWithNInitOne)
+{
+  KalmanFilter kf;
+  TrackParams params;
+  params.n_init = 1;
+  params.n_init_time = 0.05;
+  Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, params);
+  EXPECT_TRUE(track.isTentative()) << "one detection spans 0 s";
+  track.predict(kf, 0.1);
+  track.update(at(0.1, 0.1), R, {}, 0.0);
+  EXPECT_TRUE(track.isConfirmed());
+}
+
 TEST(Track, StateAtPredictsWithoutChangingTheTrack)
 {
   KalmanFilter kf;

@@ -63,6 +63,9 @@ TEST(Tracker, InvalidConfigThrowsWithTheKey)
   c = TrackerConfig();
   c.max_cosine_distance = 3.0;
   EXPECT_NE(c.validate().find("max_cosine_distance"), std::string::npos);
+  c = TrackerConfig();
+  c.n_init_time = -0.1;
+  EXPECT_NE(c.validate().find("n_init_time"), std::string::npos);
   EXPECT_EQ(TrackerConfig().validate(), "");
 }
 

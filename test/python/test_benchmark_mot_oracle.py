@@ -1,0 +1,155 @@
+"""The benchmark's detection ceiling (a perfect tracker on given detections) and its loss breakdown, on a
+hand-made case whose numbers are counted by hand; and the frame-step-aware gap interpolation."""
+import numpy as np
+import pytest
+
+from map_tracking.benchmark import oracle
+from map_tracking.benchmark.mot_benchmark import FrameDetections, interpolate, score_world
+from map_tracking.evaluation.mot_io import MotTable
+
+
+def _table(rows):
+    """rows: (frame, id, x, y) -> a MOT15 table with world columns (boxes unused here), frame-sorted."""
+    rows = sorted(rows, key=lambda r: (r[0], r[1]))
+    k = len(rows)
+    return MotTable(np.array([r[0] for r in rows], float), np.array([r[1] for r in rows], np.int64),
+                    np.tile([0.0, 0.0, 10.0, 20.0], (k, 1)), np.array([r[2:4] for r in rows], float).reshape(k, 2),
+                    np.ones(k), None, 'mot15')
+
+
+# Two people walking along x, 1 m per frame: person 1 at (f, 0), person 2 at (f, 5), frames 1..4.
+GT = _table([(f, pid, f, y) for f in range(1, 5) for pid, y in ((1, 0.0), (2, 5.0))])
+
+
+def _frames():
+    """Detections (x, y) per frame. Frame 1: both people (0.1 m off) and a false detection far away;
+    frame 2: person 1 only (person 2 missed); frame 3: person 1 1.5 m off (beyond 1 m: no use), person 2;
+    frame 4: both, plus a second detection 0.5 m from person 1 (one-to-one: only the closer is assigned)."""
+    dets = {1: [(1.1, 0.0), (1.0, 5.1), (10.0, 10.0)],
+            2: [(2.0, 0.1)],
+            3: [(3.0, 1.5), (3.0, 5.0)],
+            4: [(4.0, 0.5), (4.0, 0.1), (4.0, 4.9)]}
+    out = []
+    for f in range(1, 5):
+        xy = np.array(dets[f], float)
+        pos = np.concatenate([xy, np.zeros((len(xy), 1))], axis=1)
+        out.append(FrameDetections(f, np.tile([0.0, 0.0, 10.0, 20.0], (len(xy), 1)), np.ones(len(xy)), pos,
+                                   np.tile(np.eye(3) * 0.01, (len(xy), 1, 1))))
+    return out
+
+
+def test_oracle_assignment_is_one_to_one_within_the_distance():
+    a = oracle.oracle_assignment(GT, _frames(), max_distance=1.0)
+    assert a[1] == {0: 1, 1: 2}                 # the false detection (index 2) is dropped
+    assert a[2] == {0: 1}
+    assert a[3] == {1: 2}                       # 1.5 m off: not assigned
+    assert a[4] == {1: 1, 2: 2}                 # the closer of the two detections of person 1
+
+
+def test_detection_ceiling_counted_by_hand():
+    frames = _frames()
+    r = score_world(GT, oracle.oracle_tracks(GT, frames, 1.0))
+    # 8 gt rows; assigned: 2 + 1 + 1 + 2 = 6; misses: person 2 in frame 2, person 1 in frame 3
+    assert (r.clear.tp, r.clear.fn, r.clear.fp, r.clear.idsw) == (6, 2, 0, 0)
+    assert r.mota == pytest.approx(0.75)
+    assert r.idf1 == pytest.approx(2 * 6 / (2 * 6 + 2))
+    # ideal gap filling: both misses lie between two assigned frames and are interpolated onto the person
+    ri = score_world(GT, oracle.oracle_tracks(GT, frames, 1.0, interpolate=True))
+    assert (ri.clear.tp, ri.clear.fn, ri.clear.fp) == (8, 0, 0)
+    assert ri.mota == pytest.approx(1.0) and ri.idf1 == pytest.approx(1.0)
+    # a tighter threshold changes the ceiling: at 0.05 m only the exact detection (3, 5) counts
+    r5 = score_world(GT, oracle.oracle_tracks(GT, frames, 0.05), max_distance=0.05)
+    assert (r5.clear.tp, r5.clear.fp) == (1, 0)
+
+
+def test_loss_breakdown_counted_by_hand():
+    frames = _frames()
+    # A tracker's output: person 1 as track 7 in frames 1, 2, 4 (exact); person 2 as track 8 in frame 1 and,
+    # 1.5 m off, in frame 4; a false track 10 in frame 1. Person 2's detection of frame 3 went to track 9,
+    # never output (a tentative track).
+    hyp = _table([(1, 7, 1.0, 0.0), (2, 7, 2.0, 0.0), (4, 7, 4.0, 0.0),
+                  (1, 8, 1.0, 5.0), (4, 8, 4.0, 6.5), (1, 10, 10.0, 10.0)])
+    record = [(1, 0, 7), (1, 1, 8), (1, 2, 10), (2, 0, 7), (3, 1, 9), (4, 1, 7), (4, 2, 8)]
+    b = oracle.loss_breakdown(GT, frames, hyp, record, 1.0)
+    assert b['GT'] == 8 and b['TP'] == 4 and b['FN'] == 4
+    assert b['FN no det'] == 2 and b['FN no det, inside a track gap'] == 2   # p2 f2, p1 f3
+    assert b['FN det unconfirmed'] == 1                                    # p2 f3 (track 9)
+    assert b['FN det other'] == 1                                          # p2 f4: track 8 output 1.5 m off
+    assert b['FP'] == 2 and b['FP no gt'] == 2 and b['FP near gt'] == 0
+    assert b['IDs'] == 0
+    # the counts add up
+    assert b['TP'] + b['FN'] == b['GT']
+    assert b['FN no det'] + b['FN det unconfirmed'] + b['FN det other'] == b['FN']
+    # a second track on person 1 in frame 2, 0.3 m away: an FP near a person
+    hyp2 = _table([*zip(hyp.frame.astype(int), hyp.ids, hyp.world[:, 0], hyp.world[:, 1]), (2, 11, 2.3, 0.0)])
+    b2 = oracle.loss_breakdown(GT, frames, hyp2, record, 1.0)
+    assert b2['FP'] == 3 and b2['FP near gt'] == 1
+
+
+def test_ceiling_breakdown_has_only_detection_misses():
+    frames = _frames()
+    table = oracle.oracle_tracks(GT, frames, 1.0)
+    rec = [(f, j, gid) for f, a in oracle.oracle_assignment(GT, frames, 1.0).items() for j, gid in a.items()]
+    b = oracle.loss_breakdown(GT, frames, table, rec, 1.0)
+    assert b['FN'] == b['FN no det'] == 2 and b['FP'] == 0 and b['FN det unconfirmed'] == 0
+
+
+def test_interpolation_writes_only_frames_of_the_sequence():
+    # a track seen at frames 1 and 7 of a sequence that keeps every 2nd frame (1, 3, 5, 7)
+    rows = [(1, 4, np.zeros(4), np.array([0.0, 0.0])), (7, 4, np.full(4, 6.0), np.array([6.0, 0.0]))]
+    every = interpolate(rows, 10)
+    assert sorted(r[0] for r in every) == [1, 2, 3, 4, 5, 6, 7]
+    odd = interpolate(rows, 10, frames=[1, 3, 5, 7])
+    assert sorted(r[0] for r in odd) == [1, 3, 5, 7]
+    np.testing.assert_allclose([r[3][0] for r in sorted(odd, key=lambda r: r[0])], [0, 2, 4, 6])
+    assert len(interpolate(rows, 4, frames=[1, 3, 5, 7])) == 2          # the gap (5 numbers) is too long
+
+
+def test_stitch_joins_a_broken_track_by_motion_and_appearance():
+    from map_tracking.benchmark.mot_benchmark import stitch
+    fps = 10.0
+    box = np.zeros(4)
+    # one person walking 1 m/s along x, lost for frames 11..15 (0.6 s between the two tracks' rows); track 3
+    # starts at the same time 10 m away
+    rows = ([(f, 1, box, np.array([0.1 * f, 0.0])) for f in range(1, 11)]
+            + [(f, 2, box, np.array([0.1 * f, 0.0])) for f in range(16, 26)]
+            + [(f, 3, box, np.array([0.1 * f, 10.0])) for f in range(16, 26)])
+    joined, root = stitch(rows, fps, max_gap=1.0, max_distance=1.0)
+    assert root == {1: 1, 2: 1, 3: 3}
+    assert sorted({r[1] for r in joined}) == [1, 3] and len(joined) == len(rows)
+    # the gap is longer than max_gap: nothing joined
+    assert stitch(rows, fps, max_gap=0.5, max_distance=1.0)[1] == {1: 1, 2: 2, 3: 3}
+    # the extrapolation matters: a track that starts where the person stood 0.6 s before is 0.6 m off
+    back = rows[:10] + [(f, 2, box, np.array([0.1 * f - 0.6, 0.0])) for f in range(16, 26)]
+    assert stitch(back, fps, 1.0, max_distance=0.5)[1][2] == 2
+    assert stitch(back, fps, 1.0, max_distance=0.7)[1][2] == 1
+    # appearance veto: orthogonal mean embeddings are cosine distance 1 apart
+    emb = {1: np.array([1.0, 0.0]), 2: np.array([0.0, 1.0]), 3: np.array([1.0, 0.0])}
+    assert stitch(rows, fps, 1.0, 1.0, max_cosine=0.3, embeddings=emb)[1][2] == 2
+    emb[2] = np.array([0.96, 0.28])
+    assert stitch(rows, fps, 1.0, 1.0, max_cosine=0.3, embeddings=emb)[1][2] == 1
+
+
+def test_tracker_n_init_time_through_the_bindings():
+    """The optional tentative life cycle in seconds (TrackerConfig.n_init_time, default 0 = n_init hits)."""
+    try:
+        from map_tracking.tracking import Detection, DetectionBatch, Tracker, TrackerConfig
+    except ImportError as e:
+        pytest.skip(f'map_tracking.tracking bindings not importable ({e}); build the workspace and source '
+                    f'devel/setup.bash')
+    assert TrackerConfig().n_init_time == 0.0
+
+    def confirmed_after(fps, **kw):
+        tr = Tracker(TrackerConfig(reorder_latency=0.0, **kw))
+        for k in range(40):
+            tr.update(DetectionBatch(k / fps, 'cam', 'det', [Detection([0.1 * k / fps, 0.0, 0.0])]))
+            if any(s.confirmed for s in tr.tracks()):
+                return k + 1                  # hits
+        return None
+
+    assert confirmed_after(7.0, n_init=5) == 5 and confirmed_after(30.0, n_init=5) == 5
+    # 0.3 s: 4 hits at 7 Hz (3/7 = 0.43 s), 10 hits at 30 Hz (9/30 = 0.3 s); n_init is not used
+    assert confirmed_after(7.0, n_init=5, n_init_time=0.3) == 4
+    assert confirmed_after(30.0, n_init=5, n_init_time=0.3) == 10
+    with pytest.raises(ValueError, match='n_init_time'):
+        Tracker(TrackerConfig(n_init_time=-1.0))
