@@ -289,3 +289,107 @@ def test_real_train_sequence_crops():
     assert cs.num_ids == 8 and len(cs) == 24 and cs.crops.shape[1:] == (128, 64, 3)
     assert all(n.startswith('TUD-Campus:') for n in cs.names)
     assert set(TRAIN_SEQUENCES).isdisjoint(HELDOUT_SEQUENCES)
+
+
+# -- validation split, colour jitter, BNNeck, flip averaging ---------------------------------------------
+def test_holdback_split_by_gt_id_is_disjoint_and_filter_independent(tmp_path):
+    from map_tracking.reid.data import CropSet, holdback_split
+    names = ['A:1', 'A:2', 'A:3', 'A:4', 'B:3', 'B:5', 'B:6']
+    labels = np.repeat(np.arange(7), 2)
+    cs = CropSet(np.zeros((14, 4, 2, 3), np.uint8), labels, np.tile([1, 2], 7), np.array(
+        [n.split(':')[0] for n in names for _ in range(2)]), names)
+    train, val = holdback_split(cs, 3)
+    assert val.names == ['A:3', 'B:3', 'B:6'] and train.names == ['A:1', 'A:2', 'A:4', 'B:5']
+    assert len(train) == 8 and len(val) == 6
+    assert set(train.labels) == set(range(4)) and set(val.labels) == set(range(3))
+    # the same gt ids are held back whatever else the set holds (the split must not depend on the crop filter)
+    sub = CropSet(cs.crops[4:], labels[4:] - 2, cs.frames[4:], cs.sequences[4:], names[2:])
+    assert holdback_split(sub, 3)[1].names == val.names
+    assert holdback_split(cs, 0)[1].num_ids == 0 and holdback_split(cs, 0)[0] is cs
+
+
+def test_augment_without_colour_jitter_keeps_the_hue():
+    from map_tracking.reid.train import augment
+    crop = np.zeros((144, 72, 3), np.uint8)
+    crop[..., 0] = 200   # pure red
+    for seed in range(5):
+        out = augment(crop, np.random.default_rng(seed), 0.125, hue_shift=0, saturation_jitter=0.0)
+        # brightness/contrast only: green = blue < red everywhere, i.e. the hue stays exactly red
+        assert np.array_equal(out[..., 1], out[..., 2]) and np.all(out[..., 0] > out[..., 1])
+    out = augment(crop, np.random.default_rng(0), 0.125, hue_shift=20, saturation_jitter=0.0)
+    assert not np.array_equal(out[..., 1], out[..., 2])
+
+
+def _calibrated(model, x):
+    """Batch-norm running statistics of a random-init network set from x (eval mode gives distinct outputs)."""
+    model.train()
+    with torch.no_grad():
+        for _ in range(10):
+            model(x)
+    return model.eval()
+
+
+def test_bnneck_loss_uses_the_pre_batch_norm_embedding():
+    from map_tracking.reid.train import TrainConfig, embed_pre_post_bn, loss_on_batch, make_model_and_head, to_tensor
+    torch.manual_seed(0)
+    rng = np.random.default_rng(0)
+    crops = np.stack([np.clip(rng.normal(60 * (i % 4), 25, (128, 64, 3)), 0, 255).astype(np.uint8)
+                      for i in range(8)])
+    x, y = to_tensor(crops), torch.tensor([0, 1, 2, 3, 0, 1, 2, 3])
+    for arch in ('mobilenetv2', 'deepsort'):
+        cfg = TrainConfig(arch=arch, imagenet='none', bnneck=True)
+        model, head = make_model_and_head(4, cfg)
+        _calibrated(model, x)
+        with torch.no_grad():
+            pre, post = embed_pre_post_bn(model, x)
+            assert torch.allclose(post, model(x), atol=1e-5) and not torch.allclose(pre, post, atol=1e-3)
+            from map_tracking.reid.train import batch_hard_triplet
+            _, tri, _ = loss_on_batch(model, head, x, y, cfg)
+            assert float(tri) == pytest.approx(float(batch_hard_triplet(pre, y, cfg.margin)), abs=1e-5)
+
+
+def test_flip_average_makes_mirror_images_embed_alike(tmp_path):
+    from map_tracking.reid.train import save_weights
+    torch.manual_seed(0)
+    from map_tracking.reid.train import to_tensor
+    rng = np.random.default_rng(2)
+    model = _calibrated(build_cnn_model('deepsort'), to_tensor(rng.integers(0, 256, (8, 128, 64, 3), np.uint8)))
+    path = str(tmp_path / 'w.pt')
+    save_weights(model, path, fp16=False, meta={'flip_average': True}, arch='deepsort')
+    crop = rng.integers(0, 256, (128, 64, 3), dtype=np.uint8)
+    crop[:, :32] //= 4   # a dark left half
+    mirror = np.ascontiguousarray(crop[:, ::-1])
+    on = CnnEmbedder(path)   # meta says flip_average
+    off = CnnEmbedder(path, flip_average=False)
+    assert on.flip_average and not off.flip_average
+    a, b = on.embed([crop, mirror])
+    assert np.allclose(a, b, atol=1e-4) and np.allclose(np.linalg.norm(a), 1, atol=1e-5)
+    a, b = off.embed([crop, mirror])
+    assert not np.allclose(a, b, atol=1e-3)
+
+
+def test_eval_val_scores_only_identities_the_weights_never_saw(tmp_path, capsys):
+    from map_tracking.reid.evaluate import main
+    from map_tracking.reid.train import save_weights
+    seen_all = str(tmp_path / 'all.pt')
+    save_weights(build_cnn_model('deepsort'), seen_all, meta={'sequences': list(TRAIN_SEQUENCES)}, arch='deepsort')
+    assert main(['--val', '--weights', seen_all, '--sim-worlds', '0']) == 2
+    assert 'saw every identity' in capsys.readouterr().err
+    with pytest.raises(SystemExit):   # held-out sequences are never validation data
+        main(['--val', '--weights', seen_all, '--sequences', HELDOUT_SEQUENCES[0], '--sim-worlds', '0'])
+    mot = os.path.join(default_data_root(), 'mot')
+    if not os.path.isdir(os.path.join(mot, 'TUD-Campus')):
+        pytest.skip(f'MOT data not found under {mot} (set MAP_TRACKING_DATA)')
+    loso = str(tmp_path / 'loso.pt')   # trained without TUD-Campus: all its 8 identities are validation data
+    save_weights(build_cnn_model('deepsort'), loso, meta={'sequences': ['KITTI-17']}, arch='deepsort')
+    out = str(tmp_path / 'm.json')
+    assert main(['--val', '--weights', loso, '--sequences', 'TUD-Campus', '--sim-worlds', '0', '--json', out]) == 0
+    import json
+    rows = {(r['sequence'], r['embedder']): r for r in json.load(open(out))}
+    assert rows[('TUD-Campus', 'cnn')]['identities'] == 8 and rows[('TUD-Campus', 'histogram')]['identities'] == 8
+    holdback = str(tmp_path / 'hb.pt')   # trained on TUD-Campus with --holdback 3: ids 3 and 6 are unseen
+    save_weights(build_cnn_model('deepsort'), holdback, meta={'sequences': ['TUD-Campus'], 'holdback': 3},
+                 arch='deepsort')
+    assert main(['--val', '--weights', holdback, '--sequences', 'TUD-Campus', '--sim-worlds', '0', '--json',
+                 out]) == 0
+    assert {r['identities'] for r in json.load(open(out))} == {2}

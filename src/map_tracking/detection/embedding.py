@@ -157,9 +157,14 @@ def weights_arch(state) -> str:
 
 
 class CnnEmbedder:
-    """DeepSORT-style siamese CNN. weights: a torch file holding the state_dict or {'state_dict', 'arch', ...}."""
+    """DeepSORT-style siamese CNN. weights: a torch file holding the state_dict or {'state_dict', 'arch', ...}.
 
-    def __init__(self, weights: str, device: str = 'cpu', batch_size: int = 32):
+    flip_average: embed each crop and its mirror image and average the two (then re-normalise): a person
+    seen walking left or right gets one embedding; twice the forward cost. None: what the weights file's
+    meta['flip_average'] says (False when absent)."""
+
+    def __init__(self, weights: str, device: str = 'cpu', batch_size: int = 32,
+                 flip_average: Optional[bool] = None):
         import torch
         if not weights or not os.path.isfile(weights):
             raise FileNotFoundError(
@@ -169,6 +174,9 @@ class CnnEmbedder:
         self.device = torch.device(device)
         state = torch.load(weights, map_location='cpu')
         self.arch = weights_arch(state)
+        meta = state.get('meta') if isinstance(state, dict) else None
+        self.flip_average = bool((meta or {}).get('flip_average', False)) if flip_average is None \
+            else bool(flip_average)
         try:
             self.model = _build_cnn(self.arch)
         except ValueError as e:
@@ -202,7 +210,11 @@ class CnnEmbedder:
         with torch.no_grad():
             for start in range(0, len(crops), self.batch_size):
                 part = crops[start:start + self.batch_size]
-                out[start:start + len(part)] = self.model(self._tensor(part)).cpu().numpy()
+                x = self._tensor(part)
+                e = self.model(x)
+                if self.flip_average:
+                    e = torch.nn.functional.normalize(e + self.model(torch.flip(x, dims=[3])), dim=1)
+                out[start:start + len(part)] = e.cpu().numpy()
         return out
 
 

@@ -211,3 +211,22 @@ def concat_crop_sets(*sets: CropSet) -> CropSet:
                    np.concatenate([s.labels + o for s, o in zip(sets, offsets)]).astype(np.int64),
                    np.concatenate([s.frames for s in sets]), np.concatenate([s.sequences for s in sets]),
                    [n for s in sets for n in s.names])
+
+
+def holdback_split(cs: CropSet, every: int) -> Tuple[CropSet, CropSet]:
+    """(train, validation) of a crop set of *train* sequences: the identities whose gt id is a multiple of
+    `every` are held back for validation. The split depends on the gt id alone (not on a seed, on the crop
+    filter or on crop counts), so that every model trained with the same `every` is scored on the same
+    identities and never saw them. every <= 0: (cs, empty set)."""
+    if every <= 0:
+        return cs, CropSet(cs.crops[:0], cs.labels[:0], cs.frames[:0], cs.sequences[:0], [])
+    val_ids = [c for c, n in enumerate(cs.names) if int(float(n.rsplit(':', 1)[1])) % every == 0]
+    is_val = np.isin(cs.labels, val_ids)
+
+    def subset(mask: np.ndarray) -> CropSet:
+        ids = np.unique(cs.labels[mask])
+        remap = np.full(cs.num_ids, -1, np.int64)
+        remap[ids] = np.arange(len(ids))
+        return CropSet(cs.crops[mask], remap[cs.labels[mask]], cs.frames[mask], cs.sequences[mask],
+                       [cs.names[i] for i in ids])
+    return subset(~is_val), subset(is_val)

@@ -7,6 +7,15 @@ holds every identity's gallery entries. Gallery entries from the query's own fra
 ranking (same-frame matches). Distance = cosine distance ``1 - dot`` of the unit embeddings, as the tracker's.
 rank-1: fraction of queries whose nearest allowed gallery entry has their identity. mAP: mean over queries of
 the average precision of the ranked allowed gallery (queries with no allowed positive are not counted).
+
+``--val`` scores the same way a validation set built from *train* data only, to choose a model or a setting
+without looking at the held-out sequences, per sequence and pooled, plus simulator identities of unseen worlds
+(seeds 9000..). Its real identities are those the weights never saw (read from the weights file's meta):
+- leave-one-sequence-out: every identity of a train sequence the training left out
+  (``train_reid --sequences`` without it): an unseen scene, camera and lighting, as the held-out sequences are;
+- held-back identities (``train_reid --holdback N``, ``reid.data.holdback_split``) of the sequences it trained
+  on: unseen people in seen scenes -- an easier test, which over-rates the network against the histogram
+  (measured: +4.8 rank-1 points on it where the held-out sequences gave -11).
 """
 import time
 from dataclasses import dataclass
@@ -86,7 +95,8 @@ def evaluate_embedder(embedder, crops: CropSet, cfg: SplitConfig) -> Dict[str, f
     return out
 
 
-def pooled_rows(rows: List[Tuple[str, str, Dict[str, float]]]) -> List[Tuple[str, str, Dict[str, float]]]:
+def pooled_rows(rows: List[Tuple[str, str, Dict[str, float]]], label: str = 'all held-out'
+                ) -> List[Tuple[str, str, Dict[str, float]]]:
     """Per embedder, the metrics over every query of every sequence (each ranked in its own sequence's
     gallery): means weighted by the sequences' query counts."""
     out = []
@@ -95,7 +105,7 @@ def pooled_rows(rows: List[Tuple[str, str, Dict[str, float]]]) -> List[Tuple[str
         q = sum(m['queries'] for m in ms)
         if not q:
             continue
-        out.append(('all held-out', name, {
+        out.append((label, name, {
             'identities': sum(m['identities'] for m in ms), 'queries': q, 'gallery': sum(m['gallery'] for m in ms),
             'rank1': sum(m['rank1'] * m['queries'] for m in ms) / q,
             'mAP': sum(m['mAP'] * m['queries'] for m in ms) / q,
@@ -131,11 +141,23 @@ def main(argv=None) -> int:
     p.add_argument('--query-fraction', type=float, default=d.query_fraction)
     p.add_argument('--gallery-fraction', type=float, default=d.gallery_fraction)
     p.add_argument('--max-per-side', type=int, default=d.max_per_side, help='crops per identity and side')
+    p.add_argument('--min-visibility', type=float, default=CropConfig().min_visibility,
+                   help='MOT16 visibility a scored crop needs (MOT15 layouts carry none: every box counts; '
+                        'default %(default)s)')
     p.add_argument('--threads', type=int, default=1, help='torch CPU threads (default %(default)s)')
-    p.add_argument('--sim-worlds', type=int, default=0,
+    p.add_argument('--sim-worlds', type=int, default=None,
                    help='also score simulator identities of this many worlds (a validation set: training uses '
-                        'seeds 5000..; default 0 = none)')
+                        'seeds 5000..; default 0 = none, 12 with --val)')
     p.add_argument('--sim-seed', type=int, default=9000, help='first world seed of --sim-worlds (default %(default)s)')
+    p.add_argument('--val', action='store_true',
+                   help='score the validation set instead: the train-sequence identities the weights were not '
+                        'trained on (train_reid --holdback) and, unless --sim-worlds says otherwise, 12 unseen '
+                        'simulator worlds')
+    p.add_argument('--holdback', type=int, default=0,
+                   help='--val: the --holdback of the training (default: read from the weights file)')
+    p.add_argument('--flip', action='store_true',
+                   help='score the CNN both with and without flip averaging (rows cnn, cnn+flip; CnnEmbedder '
+                        'flip_average); default: only as the weights file says')
     p.add_argument('--json', help='also write the metrics to this file')
     a = p.parse_args(argv)
     import torch
@@ -144,10 +166,32 @@ def main(argv=None) -> int:
     embedders = [('histogram', HistogramEmbedder())]
     if a.weights:
         try:
-            embedders.insert(0, ('cnn', CnnEmbedder(a.weights)))
+            cnn = CnnEmbedder(a.weights)   # as the weights file asks (what the tracker gets)
+            cnns = [cnn] + ([CnnEmbedder(a.weights, flip_average=not cnn.flip_average)] if a.flip else [])
+            cnns.sort(key=lambda e: e.flip_average)
+            embedders[:0] = [('cnn+flip' if e.flip_average else 'cnn', e) for e in cnns]
         except (FileNotFoundError, ValueError) as e:
             print(f'eval_reid: {e}', file=sys.stderr)
             return 2
+    if a.val:
+        from map_tracking.reid.data import TRAIN_SEQUENCES, holdback_split
+        meta = (torch.load(a.weights, map_location='cpu').get('meta') or {}) if a.weights else {}
+        every = a.holdback or int(meta.get('holdback', 0) or 0)
+        trained_on = set(meta.get('sequences', TRAIN_SEQUENCES))
+        if a.sequences == list(HELDOUT_SEQUENCES):
+            a.sequences = list(TRAIN_SEQUENCES)
+        bad = sorted(set(a.sequences) & set(HELDOUT_SEQUENCES))
+        if bad:
+            p.error(f'--val: {", ".join(bad)} are held-out sequences, not validation data')
+        if every <= 0:   # only the left-out sequences have unseen identities
+            a.sequences = [s for s in a.sequences if s not in trained_on]
+        if not a.sequences:
+            print('eval_reid: --val needs weights trained without some train sequence (train_reid --sequences) '
+                  'or with train_reid --holdback N: these saw every identity of the train sequences',
+                  file=sys.stderr)
+            return 2
+    if a.sim_worlds is None:
+        a.sim_worlds = 12 if a.val else 0
     rows = []
     sim_rows = []
     if a.sim_worlds > 0:
@@ -157,19 +201,20 @@ def main(argv=None) -> int:
             sim_rows.append((f'sim {a.sim_seed}+{a.sim_worlds}', name, evaluate_embedder(emb, sim, split)))
     for seq in a.sequences:
         try:
-            crops = load_crops(os.path.join(a.data, 'mot'), [seq], CropConfig())
+            crops = load_crops(os.path.join(a.data, 'mot'), [seq], CropConfig(min_visibility=a.min_visibility))
+            if a.val and seq in trained_on:
+                crops = holdback_split(crops, every)[1]
         except (FileNotFoundError, ValueError) as e:
             print(f'eval_reid: {e}', file=sys.stderr)
             return 2
         for name, emb in embedders:
             rows.append((seq, name, evaluate_embedder(emb, crops, split)))
     if len(a.sequences) > 1:
-        rows += pooled_rows(rows)
+        rows += pooled_rows(rows, 'all validation' if a.val else 'all held-out')
     rows += sim_rows
     print(format_table(rows))
     if a.weights:
         import numpy as np
-        cnn = embedders[0][1]
         batch = [np.random.default_rng(0).integers(0, 256, (160, 70, 3), dtype=np.uint8) for _ in range(32)]
         cnn.embed(batch[:4])
         t = []

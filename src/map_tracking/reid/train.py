@@ -12,7 +12,13 @@ The classifier is a training-only head; the weights file holds the embedding net
 state_dict layout that ``CnnEmbedder`` loads (fp16 by default: half the size, same embeddings to ~1e-3).
 
 Augmentation per crop: random crop of the context-padded crop (scale and aspect jitter = crop jitter),
-horizontal flip, colour jitter (brightness, contrast, saturation, small hue shift).
+horizontal flip, colour jitter (brightness, contrast, saturation, small hue shift: ``hue_shift`` and
+``saturation_jitter``; colour is what tells people apart in a short static-camera sequence, so a strong colour
+jitter teaches the network to ignore the very cue the colour histogram wins with), low resolution, random
+erasing. ``bnneck``: the triplet loss sees the embedding before the final batch-norm, the cosine-softmax the
+one after it (Luo et al. 2019, "Bag of tricks"); the network and the weights file are the same either way.
+``train_reid --holdback N`` or ``--sequences`` without some train sequence leave identities out for the
+validation of ``eval_reid --val``.
 Reproducible from ``seed`` on one thread (numpy and torch generators seeded, fixed step count).
 """
 import json
@@ -46,6 +52,10 @@ class TrainConfig:
     low_res_prob: float = 0.5      # a crop is shrunk to low_res_scale x its size and enlarged back (far people)
     low_res_scale: Tuple[float, float] = (0.3, 1.0)
     erase_prob: float = 0.5        # random erasing (Zhong et al. 2020): a rectangle of noise (occlusion)
+    hue_shift: int = 4             # colour jitter: hue shifted by up to +-hue_shift (OpenCV units, 180 = 360 deg)
+    saturation_jitter: float = 0.2  # colour jitter: saturation scaled by 1 +- this
+    bnneck: bool = False           # BNNeck (Luo et al. 2019): triplet on the pre-batch-norm embedding, softmax
+                                   # on the post-batch-norm one (the one CnnEmbedder returns)
     seed: int = 0
     threads: int = 1
 
@@ -82,12 +92,14 @@ class CosineSoftmax:
 
 # -- data -------------------------------------------------------------------------------------------------
 def augment(crop: np.ndarray, rng: np.random.Generator, context: float, low_res_prob: float = 0.0,
-            low_res_scale: Tuple[float, float] = (0.3, 1.0), erase_prob: float = 0.0) -> np.ndarray:
+            low_res_scale: Tuple[float, float] = (0.3, 1.0), erase_prob: float = 0.0, hue_shift: int = 4,
+            saturation_jitter: float = 0.2) -> np.ndarray:
     """One jittered RGB uint8 crop of CNN size (H=128, W=64) from a context-padded crop.
 
     low_res_prob: the crop is shrunk by a factor in low_res_scale and enlarged back, as a far person's few
     pixels look once resized to the network input. erase_prob: a random rectangle (2-30 % of the area,
-    aspect 0.3-3.3) is filled with noise, as an occluder would hide part of the body."""
+    aspect 0.3-3.3) is filled with noise, as an occluder would hide part of the body. hue_shift (OpenCV
+    hue units) and saturation_jitter bound the colour jitter (0: none)."""
     h, w = crop.shape[:2]
     inner_h, inner_w = h / (1 + 2 * context), w / (1 + 2 * context)
     s = rng.uniform(0.9, 1.1)
@@ -103,11 +115,13 @@ def augment(crop: np.ndarray, rng: np.random.Generator, context: float, low_res_
     f = img.astype(np.float32)
     f = f * rng.uniform(0.8, 1.2) + rng.uniform(-20, 20)                 # contrast, brightness
     grey = f.mean(axis=2, keepdims=True)
-    f = grey + (f - grey) * rng.uniform(0.8, 1.2)                        # saturation
-    f = np.clip(f, 0, 255).astype(np.uint8)
-    hsv = cv2.cvtColor(f, cv2.COLOR_RGB2HSV)
-    hsv[..., 0] = ((hsv[..., 0].astype(np.int16) + int(rng.integers(-4, 5))) % 180).astype(np.uint8)
-    img = cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
+    f = grey + (f - grey) * rng.uniform(1 - saturation_jitter, 1 + saturation_jitter)   # saturation
+    img = np.clip(f, 0, 255).astype(np.uint8)
+    if hue_shift > 0:
+        hsv = cv2.cvtColor(img, cv2.COLOR_RGB2HSV)
+        hsv[..., 0] = ((hsv[..., 0].astype(np.int16) + int(rng.integers(-hue_shift, hue_shift + 1))) % 180
+                       ).astype(np.uint8)
+        img = cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB)
     if low_res_prob > 0 and rng.random() < low_res_prob:
         f = rng.uniform(*low_res_scale)
         small = cv2.resize(img, (max(4, int(round(out_w * f))), max(8, int(round(out_h * f)))),
@@ -201,10 +215,25 @@ def make_model_and_head(num_ids: int, cfg: TrainConfig):
     return model, head
 
 
+def embed_pre_post_bn(model, x):
+    """(unit pre-batch-norm embedding, unit post-batch-norm embedding = model(x)) of either architecture."""
+    import torch
+    from torch import nn
+    if hasattr(model, 'features'):
+        f = nn.functional.adaptive_avg_pool2d(model.features(x), (2, 1))
+    else:
+        f = model.blocks(model.stem(x))
+    z = model.fc(torch.flatten(f, 1))
+    return nn.functional.normalize(z, dim=1), nn.functional.normalize(model.bn(z), dim=1)
+
+
 def loss_on_batch(model, head, x, y, cfg: TrainConfig):
     """(total, triplet, softmax) losses of one batch (tensors)."""
-    emb = model(x)
-    tri = batch_hard_triplet(emb, y, cfg.margin)
+    if cfg.bnneck:
+        pre, emb = embed_pre_post_bn(model, x)
+    else:
+        pre = emb = model(x)
+    tri = batch_hard_triplet(pre, y, cfg.margin)
     ce = head.loss(emb, y) if head is not None else emb.sum() * 0.0
     return cfg.triplet_weight * tri + cfg.softmax_weight * ce, tri, ce
 
@@ -239,7 +268,7 @@ def train(crops: np.ndarray, labels: np.ndarray, cfg: TrainConfig,
     for step in range(cfg.steps):
         idx = sampler.batch()
         x = to_tensor(np.stack([augment(crops[i], rng, cfg.context, cfg.low_res_prob, cfg.low_res_scale,
-                                        cfg.erase_prob) for i in idx]))
+                                        cfg.erase_prob, cfg.hue_shift, cfg.saturation_jitter) for i in idx]))
         y = torch.from_numpy(labels[idx])
         for g in opt.param_groups:
             g['lr'] = lr_at(step, cfg) * g['lr_mult']
@@ -305,7 +334,7 @@ def main(argv=None) -> int:
 
     from map_tracking.detection.embedding import CNN_ARCHS
     from map_tracking.reid.data import (TRAIN_SEQUENCES, CropConfig, concat_crop_sets, default_data_root,
-                                        default_weights_path, load_crops, sim_identity_crops)
+                                        default_weights_path, holdback_split, load_crops, sim_identity_crops)
     d = TrainConfig()
     p = argparse.ArgumentParser(prog='train_reid', description=(
         'Train the DeepSORT-style re-ID CNN (CnnEmbedder) on identity crops of the train MOT sequences and of '
@@ -328,13 +357,30 @@ def main(argv=None) -> int:
     p.add_argument('--softmax-weight', type=float, default=d.softmax_weight, help='0: triplet loss only')
     p.add_argument('--triplet-weight', type=float, default=d.triplet_weight, help='0: cosine-softmax only')
     p.add_argument('--max-per-identity', type=int, default=0, help='crops per identity (0: all)')
+    p.add_argument('--min-visibility', type=float, default=CropConfig().min_visibility,
+                   help='MOT16 visibility a kept crop needs (default %(default)s)')
+    p.add_argument('--backbone-lr-mult', type=float, default=d.backbone_lr_mult,
+                   help='mobilenetv2: backbone learning rate / head learning rate (default %(default)s)')
+    p.add_argument('--hue-shift', type=int, default=d.hue_shift,
+                   help='colour jitter: max hue shift, OpenCV units (180 = 360 deg; default %(default)s)')
+    p.add_argument('--saturation-jitter', type=float, default=d.saturation_jitter,
+                   help='colour jitter: saturation scaled by 1 +- this (default %(default)s)')
+    p.add_argument('--bnneck', action='store_true', help='BNNeck: triplet loss before the final batch-norm')
+    p.add_argument('--flip-average', action='store_true',
+                   help="record meta['flip_average'] in the weights: CnnEmbedder then averages each crop's "
+                        "embedding with its mirror image's (eval_reid --flip measures it; twice the cost)")
+    p.add_argument('--holdback', type=int, default=0,
+                   help='hold back every n-th identity of each train sequence (reid.data.holdback_split) as a '
+                        'validation set for `eval_reid --val` (0: train on all; default %(default)s)')
     p.add_argument('--seed', type=int, default=d.seed)
     p.add_argument('--threads', type=int, default=d.threads, help='torch CPU threads (default %(default)s)')
     p.add_argument('--fp32', action='store_true', help='store fp32 weights (default fp16)')
     a = p.parse_args(argv)
     cfg = TrainConfig(arch=a.arch, imagenet=a.imagenet, steps=a.steps, ids_per_batch=a.ids_per_batch,
-                      crops_per_id=a.crops_per_id, lr=a.lr, margin=a.margin, softmax_weight=a.softmax_weight, triplet_weight=a.triplet_weight,
-                      seed=a.seed, threads=a.threads)
+                      crops_per_id=a.crops_per_id, lr=a.lr, margin=a.margin, softmax_weight=a.softmax_weight,
+                      triplet_weight=a.triplet_weight, seed=a.seed, threads=a.threads,
+                      backbone_lr_mult=a.backbone_lr_mult, hue_shift=a.hue_shift,
+                      saturation_jitter=a.saturation_jitter, bnneck=a.bnneck)
     mot = os.path.join(a.data, 'mot')
     from map_tracking.reid.data import HELDOUT_SEQUENCES
     bad = sorted(set(a.sequences) & set(HELDOUT_SEQUENCES))
@@ -343,10 +389,14 @@ def main(argv=None) -> int:
     h, w = CNN_INPUT_SIZE[1], CNN_INPUT_SIZE[0]
     s = 1 + 2 * cfg.context
     crop_cfg = CropConfig(size=(int(round(h * s)), int(round(w * s))), context=cfg.context,
-                          max_per_identity=a.max_per_identity)
+                          max_per_identity=a.max_per_identity, min_visibility=a.min_visibility)
     t0 = time.monotonic()
     try:
         data = load_crops(mot, a.sequences, crop_cfg) if a.sequences else None
+        if data is not None and a.holdback > 0:
+            data, held = holdback_split(data, a.holdback)
+            print(f'train_reid: {held.num_ids} identities held back for validation (--holdback {a.holdback})',
+                  file=sys.stderr)
         sim = sim_identity_crops(a.sim_worlds, a.sim_seed, crop_cfg) if a.sim_worlds > 0 else None
         data = concat_crop_sets(*[x for x in (data, sim) if x is not None])
         if data.num_ids < 2:
@@ -372,7 +422,8 @@ def main(argv=None) -> int:
     stem = a.out[:-3] if a.out.endswith('.pt') else a.out
     meta = {'config': config_dict(cfg), 'arch': cfg.arch, 'sequences': list(a.sequences), 'crops': len(data),
             'identities': data.num_ids, 'sim_identities': n_sim, 'sim_worlds': a.sim_worlds,
-            'sim_seed': a.sim_seed, 'max_per_identity': a.max_per_identity,
+            'sim_seed': a.sim_seed, 'max_per_identity': a.max_per_identity, 'min_visibility': a.min_visibility,
+            'holdback': a.holdback, 'flip_average': bool(a.flip_average),
             'command': 'train_reid ' + ' '.join(argv if argv is not None else sys.argv[1:]),
             'train_seconds': round(hist[-1]['elapsed_s'], 1) if hist else 0.0}
     save_weights(model, a.out, fp16=not a.fp32, meta=meta, arch=cfg.arch)
