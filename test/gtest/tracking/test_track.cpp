@@ -63,26 +63,21 @@ TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsNotTheirCount)
   TrackParams params;
   params.n_init = 100;       // not used when n_init_time > 0
   params.n_init_time = 0.3;  // s
+  // Hits of a person walking at 0.7 m/s, seen at `rate` Hz, until the track is confirmed: how many it took.
+  auto hits_to_confirm = [&](uint64_t id, double rate) {
+    Track track(id, at(0.0, 0.0), R, {}, 0.0, kf, params);
+    for (int k = 1; track.isTentative() && k < 1000; ++k)
+    {
+      track.predict(kf, k / rate);
+      track.update(at(k / rate, 0.7 * k / rate), R, {}, 0.0);
+    }
+    EXPECT_TRUE(track.isConfirmed());
+    return track.hits();
+  };
   // 7 Hz (PETS 2009): the hits at 0, 1/7, 2/7 span 0.286 s < 0.3; the 4th (3/7 = 0.429 s) confirms.
-  Track slow(1, at(0.0, 0.0), R, {}, 0.0, kf, params);
-  for (int k = 1; k <= 3; ++k)
-  {
-    EXPECT_TRUE(slow.isTentative()) << "hit " << k;
-    slow.predict(kf, k / 7.0);
-    slow.update(at(k / 7.0, 0.1 * k), R, {}, 0.0);
-  }
-  EXPECT_TRUE(slow.isConfirmed());
-  EXPECT_EQ(slow.hits(), 4u);
-  // 30 Hz: 0.3 s are 9 frame intervals; the 9th update (t = 0.3 s, 10 hits) confirms, not the 3rd.
-  Track fast(2, at(0.0, 0.0), R, {}, 0.0, kf, params);
-  for (int k = 1; k <= 9; ++k)
-  {
-    EXPECT_TRUE(fast.isTentative()) << "hit " << k;
-    fast.predict(kf, k / 30.0);
-    fast.update(at(k / 30.0, 0.03 * k), R, {}, 0.0);
-  }
-  EXPECT_TRUE(fast.isConfirmed());
-  EXPECT_EQ(fast.hits(), 10u);
+  EXPECT_EQ(hits_to_confirm(1, 7.0), 4u);
+  // 30 Hz: 0.3 s are 9 frame intervals; the 10th hit (t = 0.3 s) confirms, not the 3rd.
+  EXPECT_EQ(hits_to_confirm(2, 30.0), 10u);
   // Exactly on the span (stamps frame / fps round): confirmed.
   params.n_init_time = 0.2;
   Track exact(3, at(0.0, 0.0), R, {}, 0.0, kf, params);
