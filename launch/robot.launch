@@ -25,6 +25,10 @@
   <arg name="labels" default=""/>
   <!-- cpu, cuda or cuda:N. -->
   <arg name="device" default="cpu"/>
+  <!-- 3D lift: depth | ground_plane | auto (auto: the floor for cameras the gate forwards without depth, i.e.
+       depth: "" in the gate overlay); "" keeps the yaml's (depth). The floor is z = 0 of ground_frame. -->
+  <arg name="lift_mode" default=""/>
+  <arg name="ground_frame" default=""/>
   <!-- Tracking frame: map (identities survive robot motion) or odom. -->
   <arg name="target_frame" default="map"/>
 
@@ -40,6 +44,8 @@
     <param if="$(eval task != '')" name="task" value="$(arg task)"/>
     <rosparam if="$(eval labels != '')" param="labels" subst_value="true">$(arg labels)</rosparam>
     <param name="device" value="$(arg device)"/>
+    <param if="$(eval lift_mode != '')" name="lift_mode" value="$(arg lift_mode)"/>
+    <param if="$(eval ground_frame != '')" name="ground_frame" value="$(arg ground_frame)"/>
   </node>
 
   <include file="$(find map_tracking)/launch/map_transformer.launch">
