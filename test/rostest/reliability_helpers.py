@@ -4,7 +4,8 @@
 - DiagnosticsWatch: the latest KeyValues of each /diagnostics status, by status name suffix;
 - node_pid / node_alive / rss_kb: the process behind a node name (its XML-RPC getPid), whether it still answers,
   and its resident memory (/proc/<pid>/status);
-- wait_for: poll a condition with a generous timeout (the CI machine has 2 slow cores: no timed assertions).
+- wait_for: poll a condition with a generous timeout (the CI machine has 2 slow cores: no timed assertions);
+- publish_rgbd: one registered RGB-D frame of a fake camera.
 """
 import os
 import threading
@@ -16,6 +17,7 @@ import rosnode
 import rospy
 from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Log
+from sensor_msgs.msg import CameraInfo, Image
 
 LOAD = os.environ.get('MAP_TRACKING_LOAD_TESTS') == '1'
 LOAD_REASON = ('load test: set MAP_TRACKING_LOAD_TESTS=1 to run it (e.g. MAP_TRACKING_LOAD_TESTS=1 rostest '
@@ -29,6 +31,16 @@ def wait_for(predicate, timeout=10.0, period=0.05):
             return True
         time.sleep(period)
     return bool(predicate())
+
+
+def publish_rgbd(pubs, header, width, height, rgb, depth_mm, K=(120.0, 0, 80, 0, 125.0, 60, 0, 0, 1)):
+    """rgb8 colour, 16UC1 depth (mm, registered) and the colour camera info, all stamped `header`, on
+    pubs['color'], pubs['depth'], pubs['color_info']; rgb and depth_mm are the images' bytes."""
+    pubs['color'].publish(Image(header=header, height=height, width=width, encoding='rgb8', step=width * 3,
+                                data=rgb))
+    pubs['depth'].publish(Image(header=header, height=height, width=width, encoding='16UC1', step=width * 2,
+                                data=depth_mm))
+    pubs['color_info'].publish(CameraInfo(header=header, width=width, height=height, K=list(K)))
 
 
 class RosoutWatch:

@@ -26,7 +26,7 @@ import tf2_ros
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
-from reliability_helpers import DiagnosticsWatch, node_alive, node_pid, wait_for
+from reliability_helpers import DiagnosticsWatch, node_alive, node_pid, publish_rgbd, wait_for
 from rostest_helpers import Recorder, static_tf
 
 from map_tracking.msg import Detections, Track, Tracks
@@ -54,12 +54,7 @@ class FakeCamera:
     def publish(self):
         stamp = rospy.Time.now()
         header = Header(stamp=stamp, frame_id=f'{self.name}_color_optical_frame')
-        self.pubs['color'].publish(Image(header=header, height=H, width=W, encoding='rgb8', step=W * 3,
-                                         data=self.rgb))
-        self.pubs['depth'].publish(Image(header=header, height=H, width=W, encoding='16UC1', step=W * 2,
-                                         data=self.depth))
-        self.pubs['color_info'].publish(CameraInfo(header=header, width=W, height=H,
-                                                   K=[120.0, 0, 80, 0, 125.0, 60, 0, 0, 1]))
+        publish_rgbd(self.pubs, header, W, H, self.rgb, self.depth)
         self.last_stamp = stamp
 
 

@@ -21,7 +21,7 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
-from reliability_helpers import DiagnosticsWatch, node_alive, wait_for
+from reliability_helpers import DiagnosticsWatch, node_alive, publish_rgbd, wait_for
 from rostest_helpers import Recorder
 
 from map_tracking.msg import Detections, Track, Tracks
@@ -88,12 +88,7 @@ class Feeder:
             stamp = self.clock.now()
             header = Header(stamp=stamp, frame_id='cam_a_color_optical_frame')
             try:
-                self.pubs['color'].publish(Image(header=header, height=H, width=W, encoding='rgb8', step=W * 3,
-                                                 data=self.rgb))
-                self.pubs['depth'].publish(Image(header=header, height=H, width=W, encoding='16UC1', step=W * 2,
-                                                 data=self.depth))
-                self.pubs['color_info'].publish(CameraInfo(header=header, width=W, height=H,
-                                                           K=[120.0, 0, 80, 0, 125.0, 60, 0, 0, 1]))
+                publish_rgbd(self.pubs, header, W, H, self.rgb, self.depth)
                 track = Track(id=1, label='person', state=Track.CONFIRMED, hits=10)
                 track.position.x, track.position.y, track.position.z = 1.0, 1.0, 1.0
                 track.orientation.w = 1.0

@@ -116,18 +116,25 @@ def lifts_on_ground(frame: FrameInput, lift_mode: str) -> bool:
     return lift_mode == 'ground_plane' or (lift_mode == 'auto' and frame.depth is None)
 
 
+def _intrinsics_problem(name: str, K) -> Optional[str]:
+    try:
+        Intrinsics.from_K(K)
+    except LiftError as e:
+        return f'{name} {e}'
+    except (TypeError, ValueError) as e:
+        return f'{name} intrinsics unusable: {e}'
+    return None
+
+
 def frame_problem(frame: FrameInput, lift_mode: str = 'depth') -> Optional[str]:
     """Why the frame cannot be processed, or None."""
     c, d = frame.color, frame.depth
     if not isinstance(c, np.ndarray) or c.ndim != 3 or c.shape[2] != 3 or c.dtype != np.uint8 or c.size == 0:
         return f'colour image must be RGB uint8 H x W x 3, got {getattr(c, "shape", None)}'
     if lifts_on_ground(frame, lift_mode):
-        try:
-            Intrinsics.from_K(frame.color_K)
-        except LiftError as e:
-            return f'colour {e}'
-        except (TypeError, ValueError) as e:
-            return f'colour intrinsics unusable: {e}'
+        problem = _intrinsics_problem('colour', frame.color_K)
+        if problem:
+            return problem
         if frame.ground_plane is None:
             return 'no ground plane for the ground-plane lift (is tf of ~ground_frame to the camera published?)'
         return None
@@ -141,12 +148,9 @@ def frame_problem(frame: FrameInput, lift_mode: str = 'depth') -> Optional[str]:
     if frame.registered and d.shape != c.shape[:2]:
         return (f'registered depth {d.shape[1]}x{d.shape[0]} and colour {c.shape[1]}x{c.shape[0]} differ in size')
     for name, K in (('colour', frame.color_K), ('depth', frame.depth_K)):
-        try:
-            Intrinsics.from_K(K)
-        except LiftError as e:
-            return f'{name} {e}'
-        except (TypeError, ValueError) as e:
-            return f'{name} intrinsics unusable: {e}'
+        problem = _intrinsics_problem(name, K)
+        if problem:
+            return problem
     if not frame.registered and frame.color_to_depth is None:
         return (f"depth frame '{frame.depth_frame_id}' differs from colour frame '{frame.color_frame_id}' "
                 f"and no colour->depth extrinsic is known")
@@ -202,53 +206,48 @@ class DetectionPipeline:
             results[i].timings['embed'] = share
         return results
 
+    def _keep(self, valid: bool, result: FrameResult) -> bool:
+        """Whether a detection with (valid) or without a position goes on; counts the ones without."""
+        if valid:
+            return True
+        if self.config.drop_without_depth:
+            result.dropped_without_depth += 1
+            return False
+        result.flagged_without_depth += 1
+        return True
+
     def _lift_on_ground(self, frame: FrameInput, dets, result: FrameResult) -> None:
         """The foot point of each box on the floor: a position for every box that stands on it in range.
         Keypoints are not lifted (no depth), so there is no torso direction."""
-        cfg = self.config
         normal, offset = frame.ground_plane
         try:
             positions, covariances, valid = lift_boxes([d.box for d in dets], frame.color_K, normal, offset,
-                                                       cfg.ground)
+                                                       self.config.ground)
         except GroundPlaneError as e:
             result.problem = str(e)
             return
         for det, position, covariance, ok in zip(dets, positions, covariances, valid):
-            if not ok:
-                if cfg.drop_without_depth:
-                    result.dropped_without_depth += 1
-                    continue
-                result.flagged_without_depth += 1
+            if not self._keep(ok, result):
+                continue
             obj = ObjectResult(det, position if ok else None, covariance if ok else None)
             if det.keypoints is not None:
                 n = len(det.keypoints)
                 obj.keypoints_3d, obj.keypoints_valid = np.zeros((n, 3)), np.zeros(n, dtype=bool)
             result.objects.append(obj)
 
-    def _frame(self, frame: FrameInput, depth_m: Optional[np.ndarray], dets, result: FrameResult) -> list:
-        """Lift, torso and crops of one frame into `result`; returns (result, object index, crop) to embed.
-        depth_m None: the frame is lifted onto the ground plane."""
+    def _lift_with_depth(self, frame: FrameInput, depth_m: np.ndarray, dets, result: FrameResult) -> None:
+        """The median depth around each box centre; keypoints the same way, and the torso direction from them."""
         cfg = self.config
-        t0 = time.perf_counter()
-        if depth_m is None:
-            self._lift_on_ground(frame, dets, result)
-            if result.problem:
-                return []
-            dets = []
-        else:
-            try:
-                lifter = DepthLifter(cfg.lift, depth_m, frame.color_K, frame.depth_K,
-                                     None if frame.registered else frame.color_to_depth)
-            except LiftError as e:
-                result.problem = str(e)
-                return []
+        try:
+            lifter = DepthLifter(cfg.lift, depth_m, frame.color_K, frame.depth_K,
+                                 None if frame.registered else frame.color_to_depth)
+        except LiftError as e:
+            result.problem = str(e)
+            return
         for det in dets:
             p = lifter.lift_box(det.box)
-            if not p.valid:
-                if cfg.drop_without_depth:
-                    result.dropped_without_depth += 1
-                    continue
-                result.flagged_without_depth += 1
+            if not self._keep(p.valid, result):
+                continue
             obj = ObjectResult(det, p.position, p.covariance)
             if det.keypoints is not None:
                 kps = np.asarray(det.keypoints, dtype=np.float64)
@@ -258,6 +257,18 @@ class DetectionPipeline:
                 if torso is not None:
                     obj.orientation, obj.orientation_source = torso.quaternion, torso.source
             result.objects.append(obj)
+
+    def _frame(self, frame: FrameInput, depth_m: Optional[np.ndarray], dets, result: FrameResult) -> list:
+        """Lift, torso and crops of one frame into `result`; returns (result, object index, crop) to embed.
+        depth_m None: the frame is lifted onto the ground plane."""
+        cfg = self.config
+        t0 = time.perf_counter()
+        if depth_m is None:
+            self._lift_on_ground(frame, dets, result)
+        else:
+            self._lift_with_depth(frame, depth_m, dets, result)
+        if result.problem:
+            return []
         t1 = time.perf_counter()
 
         want_crops = cfg.crop_size[0] > 0 and cfg.crop_size[1] > 0

@@ -71,7 +71,7 @@ class _DetectorOutput:
             self.publisher = rospy.Publisher(detector + '/rgbd', RGBDFrame, queue_size=None)
         self._on_sent, self._on_superseded = on_sent, on_superseded
         self._cond = threading.Condition()
-        self._waiting = {}           # camera -> (frame, stamp); insertion order = arrival order
+        self._waiting = {}           # camera -> RGBDFrame; insertion order = arrival order
         self._thread = threading.Thread(target=self._run, name=f'camera_gate -> {detector}', daemon=True)
         self._thread.start()
 
