@@ -4,7 +4,8 @@
 Four fake cameras (cam0..cam3) and two detectors (det_a, det_b) recorded by the test node. Cases: bad frames the
 gate checks that camera_gate.test does not (depth encoding, data too short, step too small, empty depth, depth
 larger than colour); a camera that stops publishing while the others flow; a detector that goes away and comes
-back (fed again without a service call); add/remove requests interleaved with frames on all four cameras
+back (fed again without a service call); a detector that stops reading (only its connection is affected,
+its frames counted as dropped after 1 s); add/remove requests interleaved with frames on all four cameras
 (100 always, 1000 with MAP_TRACKING_LOAD_TESTS=1), the gate's table checked against a model after each; and the
 load case, 4 cameras at 30 Hz for 5 s (60 s and larger images with MAP_TRACKING_LOAD_TESTS=1), with the gate's
 RSS before and after and the latency from stamp to detector printed.
@@ -276,6 +277,40 @@ class TestReliabilityGate(unittest.TestCase):
             self.cams['cam1'].publish()
             time.sleep(0.07)
         self.assertTrue(det.stamps('cam1'), 'the restarted detector is not fed')
+
+    def test_3b_a_detector_that_stops_reading_is_dropped_alone_and_counted(self):
+        """A hung detector (its receive thread blocked): its own sender blocks, its frames are superseded and,
+        after a second without a finished send, counted as dropped with the reason; the other detector is fed."""
+        self.open('cam3', 'det_b')
+        self.open('cam0', 'det_a')
+        self.prime('cam3', 'det_b')
+        self.prime('cam0', 'det_a')
+        release = threading.Event()
+        # One process, one connection per topic: this callback blocks the thread reading /det_b/rgbd.
+        hang = rospy.Subscriber('/det_b/rgbd', RGBDFrame, lambda _frame: release.wait(30.0), queue_size=1)
+        big = FakeCamera('cam3', size=(1280, 720))   # 4.6 MB frames fill the socket buffers within a few frames
+        try:
+            deadline = time.monotonic() + 20
+            sent_a = []
+            while time.monotonic() < deadline:
+                big.publish()
+                sent_a.append(self.cams['cam0'].publish())
+                time.sleep(1.0 / 15)
+                state = self.connection('cam3', 'det_b')
+                if state.frames_dropped > 0 and len(sent_a) > 45:
+                    break
+            state = self.connection('cam3', 'det_b')
+            self.assertGreater(state.frames_dropped, 0, 'a detector that stopped reading was never counted')
+            self.assertIn("detector 'det_b' is not reading", state.last_drop_reason)
+            self.assertEqual(self.connection('cam0', 'det_a').frames_dropped, 0)
+            # det_a got every frame of cam0 while det_b hung.
+            self.assertTrue(wait_for(lambda: self.dets['det_a'].stamps('cam0') == sent_a, 10),
+                            f"det_a: {len(self.dets['det_a'].stamps('cam0'))} of {len(sent_a)} frames")
+        finally:
+            release.set()
+            hang.unregister()
+        # Reading again: det_b is fed again (prime asserts that a frame of cam3 reaches it).
+        self.prime('cam3', 'det_b')
 
     # --- load ------------------------------------------------------------------------------------------------
 

@@ -21,6 +21,10 @@ from map_tracking.srv import (AddConnection, AddConnectionResponse, ListConnecti
 
 _PARAM_KEYS = ('cameras', 'detectors', 'connections', 'sync', 'slop', 'queue_size')
 _WARN_PERIOD = 5.0  # s between repeated warnings about the same bad stream
+# s without a finished send after which a detector counts as not reading: its superseded frames are then
+# dropped frames (counted on the connection, warned about). Below it, a newer frame replacing one that waits
+# is ordinary back-pressure (the detector keeps only the newest frame per camera too).
+_STALL_S = 1.0
 
 
 class _CameraInput:
@@ -72,16 +76,22 @@ class _DetectorOutput:
         self._on_sent, self._on_superseded = on_sent, on_superseded
         self._cond = threading.Condition()
         self._waiting = {}           # camera -> RGBDFrame; insertion order = arrival order
+        # End of the last finished send, and when frames began to wait: a detector is stalled when the older of
+        # the two lies more than _STALL_S back (after an idle spell the first frames do not count as a stall).
+        self._last_sent = self._waiting_since = time.monotonic()
         self._thread = threading.Thread(target=self._run, name=f'camera_gate -> {detector}', daemon=True)
         self._thread.start()
 
     def put(self, camera, frame):
+        now = time.monotonic()
         with self._cond:
+            if not self._waiting:
+                self._waiting_since = now
             superseded = self._waiting.pop(camera, None) is not None
             self._waiting[camera] = frame
             self._cond.notify()
         if superseded:
-            self._on_superseded(camera, self.detector)
+            self._on_superseded(camera, self.detector, now - max(self._last_sent, self._waiting_since))
 
     def _run(self):
         while not rospy.is_shutdown():
@@ -99,6 +109,7 @@ class _DetectorOutput:
                     return
                 rospy.logwarn_throttle(_WARN_PERIOD, f'camera_gate: sending to {self.detector} failed: {error}')
                 continue
+            self._last_sent = time.monotonic()
             self._on_sent(camera, self.detector, frame.header.stamp, time.perf_counter() - start,
                           time.thread_time() - start_cpu)
 
@@ -109,7 +120,7 @@ class CameraGateNode:
         self.config = gate_config_from_params(params)  # ConfigError propagates to main()
         self._lock = threading.Lock()
         self._timing = {'frames': 0, 'callback_s': 0.0, 'callback_cpu_s': 0.0,
-                        'sent': 0, 'send_s': 0.0, 'send_cpu_s': 0.0, 'stamp_to_forward_s': 0.0}
+                        'sent': 0, 'send_s': 0.0, 'send_cpu_s': 0.0, 'stamp_to_forward_s': 0.0, 'superseded': 0}
         self._core = GateCore(self.config.cameras, self.config.detectors)
         self._inputs = {}
         # One publisher (and sender thread) per detector, created up front: a detector that starts (or
@@ -202,11 +213,16 @@ class CameraGateNode:
             self._timing['send_cpu_s'] += cpu
             self._timing['stamp_to_forward_s'] += latency
 
-    def _on_superseded(self, camera, detector):
-        reason = f"superseded by a newer frame before it was sent: detector '{detector}' is not reading"
+    def _on_superseded(self, camera, detector, since_last_send):
+        with self._lock:
+            self._timing['superseded'] += 1
+        if since_last_send < _STALL_S:
+            return
+        reason = (f"detector '{detector}' is not reading: no frame sent for {since_last_send:.1f} s, "
+                  f"waiting frames are superseded")
         with self._lock:
             self._core.count_dropped(camera, reason, detector)
-        rospy.logwarn_throttle_identical(_WARN_PERIOD, f"camera_gate: {camera} -> {detector}: {reason}")
+        rospy.logwarn_throttle(_WARN_PERIOD, f"camera_gate: {camera} -> {detector}: {reason}")
 
     # --- diagnostics ----------------------------------------------------------------------------
     def _publish_diagnostics(self, _event):
@@ -221,6 +237,7 @@ class CameraGateNode:
         status.values.append(KeyValue('total_callback_ms', f"{1000.0 * timing['callback_s']:.3f}"))
         status.values.append(KeyValue('total_callback_cpu_ms', f"{1000.0 * timing['callback_cpu_s']:.3f}"))
         status.values.append(KeyValue('frames_sent', str(timing['sent'])))
+        status.values.append(KeyValue('frames_superseded', str(timing['superseded'])))
         status.values.append(KeyValue('total_send_ms', f"{1000.0 * timing['send_s']:.3f}"))
         status.values.append(KeyValue('total_send_cpu_ms', f"{1000.0 * timing['send_cpu_s']:.3f}"))
         status.values.append(KeyValue('total_stamp_to_forward_ms', f"{1000.0 * timing['stamp_to_forward_s']:.3f}"))
