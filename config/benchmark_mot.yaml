@@ -8,9 +8,16 @@
 # R-CNN detections, MOT16-09-half with its public DPM detections at score >= 0.3), which have no camera model:
 # each gets a level-camera ground homography from its own gt boxes (horizon row and camera height from box
 # height vs foot row, a 1.7 m person, focal = image height, 721.5 px for KITTI), the detections go through it
-# exactly as here, and the tracks are scored with the 2D IoU metrics; objective = mean (MOTA + IDF1) / 2 over
-# the sequences; coordinate descent over the candidate values in src/map_tracking/benchmark/tune.py (2 passes,
-# a move needs a gain > 0.003, else the default stays).
+# exactly as here, and the tracks are scored in world coordinates at 1 m -- the benchmark's own metric --
+# against the gt boxes' foot points mapped through the same model (`tune --objective world`, the default since
+# Dec 13 03:20 UTC; before, the 2D IoU metrics: `--objective iou`); objective = mean (MOTA + IDF1) / 2 over the
+# sequences; coordinate descent over the candidate values in src/map_tracking/benchmark/tune.py (2 passes, a
+# move needs a gain > 0.003, else the default stays).
+# Why the objective changed (disclosed: the motivation came from a held-out result): with the 2D objective the
+# 2 s interpolation made TUD-Stadtmitte worse in the world metrics while better in 2D -- a low camera turns a
+# few pixels at the feet into metres, which a 2D objective cannot see. The world objective, the offline RTS
+# smoother and the longer interpolation / stitching candidates were all fixed before the re-tune, and its
+# result was taken as it came, before any held-out run.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -36,19 +43,21 @@ world_gt: all
 
 # ---- Detections ---------------------------------------------------------------------------------------------
 # min_score per detection source: detections below it are dropped before the tracker.
-#   public: the sequences' det/det.txt (MOT15 ACF scores, about 0..150). Tuned on TUD-Campus + KITTI-17:
-#     0 / 10 / 20 / 30 / 50 -> 20 best (objective 0.470 / 0.483 / 0.504 / 0.470 / 0.250).
-#   sort_frcnn: SORT's Faster R-CNN detections (0..1). Tuned on TUD-Campus + KITTI-17 (tune of 01:00 UTC Dec 13,
-#     re-ID CNN of that time): 0 / 0.3 / 0.5 / 0.7 / 0.9 -> 0.7 (objective 0.638 / 0.638 / 0.638 / 0.645 / 0.611;
-#     the files hold no detection below 0.5). (An earlier tune, with an older re-ID CNN, had 0.7 a little worse.)
-#   ours: our CenterNet detector (0..1), `benchmark_mot tune --detector` on TUD-Campus + KITTI-17 with the
-#     tracker parameters below and the weights of 23:40 UTC (md5 of models/centernet_mobilenetv2_person.pth in
-#     the report): 0.1 / 0.2 / 0.3 / 0.4 / 0.5 / 0.6 -> 0.2 (objective 0.43 / 0.69 / 0.68 / 0.66 / 0.63 / 0.43).
-#     Rerun it when the weights change. (The detector was trained on these sequences: optimistic there.)
+#   public: the sequences' det/det.txt (MOT15 ACF scores, about 0..150). Tuned on TUD-Campus + KITTI-17, world
+#     objective: 0 / 10 / 20 / 30 / 50 -> 10 (objective 0.594 / 0.599 / 0.564 / 0.502 / 0.263; the 2D
+#     objective had chosen 20: 0.470 / 0.483 / 0.504 / 0.470 / 0.250).
+#   sort_frcnn: SORT's Faster R-CNN detections (0..1). Tuned on TUD-Campus + KITTI-17, world objective:
+#     0 / 0.3 / 0.5 / 0.7 / 0.9 -> 0.7 (objective 0.657 / 0.657 / 0.657 / 0.668 / 0.655; the files hold no
+#     detection below 0.5). The 2D objective had chosen 0.7 too.
+#   ours: our CenterNet detector (0..1), `benchmark_mot tune --detector` (world objective) on TUD-Campus +
+#     KITTI-17 with the tracker parameters below and the weights md5 a393b2bc: 0.1 / 0.2 / 0.3 / 0.4 / 0.5 / 0.6
+#     -> 0.3 (objective 0.325 / 0.721 / 0.761 / 0.757 / 0.714 / 0.509; the 2D objective with the earlier
+#     tracker values had chosen 0.2). Rerun it when the weights change. (The detector was trained on these
+#     sequences: optimistic there.)
 min_score:
-  public: 20.0
+  public: 10.0
   sort_frcnn: 0.7
-  ours: 0.2
+  ours: 0.3
 
 # ---- Appearance ---------------------------------------------------------------------------------------------
 # embedder: cnn (models/reid_mot.pt, the re-ID CNN trained on the train sequences) or histogram.
@@ -66,7 +75,7 @@ detector:
 run:
   # Foot-point pixel noise: pixel_sigma + pixel_sigma_rel * box height (px), propagated through the camera
   # model's Jacobian. Reasoned: a box's bottom edge is off by a few pixels, more for big (near) boxes.
-  # Checked on train (same objective, with the tracker values below; an ad-hoc sweep, Dec 13): pixel_sigma
+  # Checked on train (2D objective, with the tracker values of that time; an ad-hoc sweep, Dec 13): pixel_sigma
   # 1 / 2 / 4 with pixel_sigma_rel 0.02 -> 0.619 / 0.674 / 0.666; pixel_sigma_rel 0 / 0.02 / 0.05 / 0.1 with
   # 2 px -> 0.509 / 0.674 / 0.637 / 0.607: the reasoned values are the best of these.
   pixel_sigma: 2.0
@@ -75,11 +84,16 @@ run:
   sigma_z: 0.1
   # Write a track's frames from before its confirmation once it is confirmed (offline). Tuned: true.
   backfill_tentative: true
-  # Linear interpolation of gaps up to this many seconds (offline; 0 = off). Tuned: 0 / 0.5 / 1 / 2 -> 2
-  # (train objective along the descent 0.595 -> 0.649 -> 0.668 -> 0.671). The earlier tune chose 0 because of a bug: the
-  # interpolation also wrote the frame numbers a sequence skips (MOT16-09-half keeps every 2nd frame), each a
-  # false positive; it now writes only the sequence's frames.
-  interpolate_max_gap: 2.0
+  # Linear interpolation of gaps up to this many seconds (offline; 0 = off). Tuned (world objective):
+  # 0 / 0.5 / 1 / 2 / 3 / 4 -> 3 (last move of the descent from the previous values, 0.735 -> 0.740; from the
+  # defaults the descent ended at 2). The 2D tune had 2 as its largest candidate, and chose it.
+  interpolate_max_gap: 3.0
+  # RTS smoothing (offline): each track's positions re-estimated from all its detections, past and future, by a
+  # constant-velocity Rauch-Tung-Striebel smoother with the tracker's accel_noise_xy and the detections'
+  # covariances (benchmark.mot_benchmark.rts_smooth); interpolation then runs between smoothed positions.
+  # Tuned (world objective): false / true -> true (+0.012 from either start). No effect on the 2D objective
+  # (the boxes are the detections').
+  smooth: true
   # Output a confirmed track that was missed for at most this many seconds at its predicted position (an
   # online gap filling; 0 = off). Tuned: 0 / 0.25 / 0.5 / 1 -> 0 (every track end then gives false positives
   # while the track waits for max_age).
@@ -87,35 +101,36 @@ run:
   # Offline track stitching (benchmark.mot_benchmark.stitch): a track that ends is joined to one that starts
   # at most stitch_max_gap s later when their constant-velocity extrapolations to the middle of the gap are
   # within stitch_max_distance m and their mean embeddings within stitch_max_cosine (cosine distance).
-  # Tuned (`benchmark_mot tune --from-config`, descent from the values of this file): gap 0 / 1 / 2 / 4 / 8 s,
-  # distance 1 / 1.5 / 2 / 3 m, cosine 0.2 / 0.3 / 0.4 / 0.6 / 2 -> off (best +0.003 at 4 s, not more than
-  # the margin: the train sequences have few broken tracks that max_age does not already bridge).
-  stitch_max_gap: 0.0
+  # Tuned (world objective; gap 0 / 1 / 2 / 4 / 8 s, distance 1 / 1.5 / 2 / 3 m, cosine 0.2 / 0.3 / 0.4 / 0.6 / 2)
+  # -> 4 s, 1.5 m, 0.3 (IDF1 0.761 -> 0.768 in the descent from the previous values; the descent from the
+  # defaults left it off). The 2D tune had left it off (+0.003 at 4 s, not more than the margin).
+  stitch_max_gap: 4.0
   stitch_max_distance: 1.5
   stitch_max_cosine: 0.3
 
 # ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
-# Tuned on train: `benchmark_mot tune --from-config --config <the previous version of this file>` (Dec 13,
-# ~01:15 UTC). Coordinate descent is path dependent, so it runs twice, with the run keys above in the same
-# descent (2 passes each): from config/tracker.yaml's defaults it ends at max_euclidean_distance 2,
-# interpolate_max_gap 1 (train objective 0.656); from the previous tune's values (n_init 5, max_age 2,
-# accel_noise_xy 0.5, no interpolation) it ends at the values below (0.674, the better one, kept).
-# The others keep config/tracker.yaml's defaults. The default of each tuned key, its candidates, the choice:
-#   n_init                  3    [1, 2, 3, 4, 5, 6]          -> 5    (previous tune; no move > margin now)
-#   n_init_time (s)         0    [0, 0.1, 0.2, 0.3, 0.5]     -> 0    (no gain > margin in either descent:
-#                                                                    the train sets, 10-30 fps, keep hits)
+# Tuned on train: `benchmark_mot tune --from-config --objective world` (Dec 13, ~03:20 UTC; 107 s). Coordinate
+# descent is path dependent, so it runs twice, with the run keys above in the same descent (2 passes each):
+# from config/tracker.yaml's defaults it ends at n_init 5, accel_noise_xy 0.5, max_cosine_distance 0.3,
+# interpolation 2 s, smoothing (train objective 0.736); from the previous values (the 2D tune's: n_init 5,
+# max_age 2, accel_noise_xy 0.5, max_cosine_distance 0.4, max_euclidean_distance 2.5, interpolation 2 s) at
+# the values below (0.740, the better one, kept). The others keep config/tracker.yaml's defaults.
+# The default of each tuned key, its candidates, the choice:
+#   n_init                  3    [1, 2, 3, 4, 5, 6]          -> 5    (from either start)
+#   n_init_time (s)         0    [0, 0.1, 0.2, 0.3, 0.5]     -> 0    (no gain > margin: the train sets, 10-30
+#                                                                    fps, keep hits)
 #   max_age (s)             2.5  [0.5, 1, 2, 3, 5]           -> 2    (previous tune; no move > margin now)
-#   accel_noise_xy (m/s^2)  1.5  [0.5, 1, 1.5, 3]            -> 0.5  (previous tune; no move > margin now)
-#   max_cosine_distance     0.25 [0.1, 0.2, ..., 0.6]        -> 0.4
-#   max_euclidean_distance  1.5  [0.75, 1, 1.5, 2, 2.5, 3]   -> 2.5
-#   Train objective: (MOTA + IDF1) / 2 = 0.674 (MOTA 0.642, IDF1 0.706); motion only 0.612.
-#   (The previous tune, before the interpolation fix and with an older re-ID CNN: 0.601.)
+#   accel_noise_xy (m/s^2)  1.5  [0.5, 1, 1.5, 3]            -> 0.5  (from either start)
+#   max_cosine_distance     0.25 [0.1, 0.2, ..., 0.6]        -> 0.3  (from either start)
+#   max_euclidean_distance  1.5  [0.75, 1, 1.5, 2, 2.5, 3]   -> 1.5  (the 2D tune: 2.5)
+#   Train objective, world: (MOTA + IDF1) / 2 = 0.740 (MOTA 0.708, IDF1 0.772); motion only 0.725. The same
+#   values under the 2D objective: 0.666 (the 2D tune's values: 0.674 there, 0.700 under the world objective).
 tracker:
   n_init: 5
   max_age: 2.0
   accel_noise_xy: 0.5
-  max_cosine_distance: 0.4
-  max_euclidean_distance: 2.5
+  max_cosine_distance: 0.3
+  max_euclidean_distance: 1.5
 
 # ---- Wildtrack (benchmark.wildtrack.WildtrackConfig) --------------------------------------------------------
 # Not tuned (no train split of Wildtrack exists): config/tracker.yaml's defaults, reasoned pixel noise.

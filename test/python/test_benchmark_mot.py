@@ -396,3 +396,34 @@ def test_benchmark_command_end_to_end_on_a_synthetic_data_folder(tmp_path, capsy
     assert rows['SORT']['world']['MOTA'] == pytest.approx(1.0) and rows['SORT']['iou']['MOTA'] == pytest.approx(1.0)
     assert '| ours + public det | 100.0 | 100.0 |' in (out / 'results.md').read_text()
     assert (out / 'SYN-01' / 'ours_with_public_det.txt').is_file()
+
+
+def test_runner_smoothing_brings_noisy_foot_points_closer_to_the_people(tmp_path):
+    """`smooth`: the offline RTS smoother re-estimates every output row from the track's detections; with
+    noisy foot points the rows get closer to the true positions (negative control: smooth off)."""
+    _bindings()
+    from map_tracking.benchmark import mot_benchmark as mb
+    seq_dir, g = _synthetic_sequence(tmp_path)
+    rng = np.random.default_rng(2)
+    lines = (seq_dir / 'det' / 'det.txt').read_text().split()
+    noisy = []
+    for ln in lines:
+        f, i, x, y, w, h, *rest = ln.split(',')
+        dy = rng.normal(0.0, 4.0)                                  # 4 px on the foot row = 0.2 m
+        noisy.append(','.join([f, i, x, str(float(y) + dy), w, h, *rest]))
+    (seq_dir / 'det' / 'det.txt').write_text('\n'.join(noisy) + '\n')
+    seq = mb.Sequence.load(seq_dir)
+    gt = mb.read_mot(seq.gt_path)
+    errors = {}
+    for smooth in (False, True):
+        cfg = mb.RunConfig(appearance=False, smooth=smooth, pixel_sigma=4.0, pixel_sigma_rel=0.0,
+                           tracker={'n_init': 2, 'max_age': 1.0})
+        frames = mb.prepare_detections(seq, mb.read_mot(seq.det_path), mb.ground_lift(g, cfg), 0.5, None)
+        out = mb.run_tracker(frames, seq.fps, cfg)
+        assert len(np.unique(out.table.ids)) == 3 and len(out.table) == 90
+        d = []
+        for k in range(len(out.table)):
+            m = gt.frame == out.table.frame[k]
+            d.append(np.min(np.linalg.norm(gt.world[m] - out.table.world[k], axis=1)))
+        errors[smooth] = float(np.mean(d))
+    assert errors[True] < 0.8 * errors[False]                      # 0.092 -> 0.060 m

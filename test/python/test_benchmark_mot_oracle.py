@@ -153,3 +153,103 @@ def test_tracker_n_init_time_through_the_bindings():
     assert confirmed_after(30.0, n_init=5, n_init_time=0.3) == 10
     with pytest.raises(ValueError, match='n_init_time'):
         Tracker(TrackerConfig(n_init_time=-1.0))
+
+
+# --- offline RTS smoothing ----------------------------------------------------------------------------------
+def _noisy_walk(n=60, fps=7.0, sigma=0.3, seed=3):
+    """A person walking at 1.2 m/s along a straight line, seen at `fps` with foot-point noise `sigma` m."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(n) / fps
+    truth = np.stack([1.2 * t, 0.5 * t], axis=1)
+    z = truth + rng.normal(0.0, sigma, truth.shape)
+    r = np.tile(np.eye(2) * sigma ** 2, (n, 1, 1))
+    return t, truth, z, r
+
+
+def test_rts_smoother_is_exact_on_a_noiseless_constant_velocity_track():
+    from map_tracking.benchmark.mot_benchmark import rts_smooth
+    t = np.array([0.0, 0.1, 0.2, 0.5, 0.9, 1.0])                    # uneven steps (a gap)
+    z = np.stack([2.0 + 1.5 * t, -1.0 + 0.3 * t], axis=1)
+    out = rts_smooth(t, z, np.tile(np.eye(2) * 1e-6, (len(t), 1, 1)), accel_noise=0.5)
+    np.testing.assert_allclose(out, z, atol=1e-3)
+
+
+def test_rts_smoother_reduces_foot_point_noise_and_follows_the_measurements_with_large_process_noise():
+    from map_tracking.benchmark.mot_benchmark import rts_smooth
+    t, truth, z, r = _noisy_walk()
+    raw = np.sqrt(np.mean(np.sum((z - truth) ** 2, axis=1)))
+    smooth = np.sqrt(np.mean(np.sum((rts_smooth(t, z, r, 0.5) - truth) ** 2, axis=1)))
+    assert smooth < 0.5 * raw                                        # 0.42 m -> well under 0.21 m
+    # negative control: with a huge process noise the model trusts each measurement, and nothing is smoothed
+    loose = rts_smooth(t, z, r, 1e4)
+    assert np.abs(loose - z).max() < 0.1 * 0.3
+
+
+def test_rts_smoother_follows_a_turn_better_than_the_measurements():
+    from map_tracking.benchmark.mot_benchmark import rts_smooth
+    rng = np.random.default_rng(8)
+    t = np.arange(80) / 7.0
+    ang = np.where(t < 5.0, 0.0, (t - 5.0) * 0.4)                    # walks straight, then turns at 0.4 rad/s
+    vel = np.stack([np.cos(ang), np.sin(ang)], axis=1) * 1.2
+    truth = np.cumsum(vel / 7.0, axis=0)
+    z = truth + rng.normal(0.0, 0.3, truth.shape)
+    out = rts_smooth(t, z, np.tile(np.eye(2) * 0.09, (80, 1, 1)), 0.5)
+    err = np.linalg.norm(out - truth, axis=1)
+    assert err.max() < 0.6 and err.mean() < np.linalg.norm(z - truth, axis=1).mean()
+
+
+def test_smooth_tracks_replaces_matched_rows_only():
+    from map_tracking.benchmark.mot_benchmark import smooth_tracks
+    t, truth, z, r = _noisy_walk(n=20, fps=10.0)
+    frames = [FrameDetections(k + 1, np.zeros((1, 4)), np.ones(1), np.array([[*z[k], 0.0]]),
+                              np.array([np.pad(r[k], (0, 1))])) for k in range(20)]
+    rows = [(k + 1, 7, np.zeros(4), z[k].copy()) for k in range(20)]
+    coasted = (21, 7, np.zeros(4), np.array([99.0, 99.0]))         # no detection of its own
+    fates = [(k + 1, 0, 7) for k in range(20)]
+    out = smooth_tracks(rows + [coasted], fates, frames, 10.0, 0.5)
+    assert len(out) == 21
+    assert np.array_equal(out[-1][3], coasted[3])
+    got = np.array([o[3] for o in out[:20]])
+    assert np.linalg.norm(got - truth, axis=1).mean() < np.linalg.norm(z - truth, axis=1).mean()
+    # a track id without fates is left as it is
+    assert np.array_equal(smooth_tracks(rows, [], frames, 10.0, 0.5)[3][3], rows[3][3])
+
+
+# --- the tune's world objective on train sequences ------------------------------------------------------------
+def test_train_world_ground_truth_and_distractor_rule():
+    from map_tracking.benchmark.ground_plane import HomographyGround
+    from map_tracking.benchmark.tune import score_world_train, with_ground_truth_world
+    # level camera: y = 500 / (v - 200), x = (u - 320) / (v - 200)
+    model = HomographyGround(np.array([[1.0, 0.0, -320.0], [0.0, 0.0, 500.0], [0.0, 1.0, -200.0]]))
+    boxes = np.array([[300.0, 200.0, 40.0, 100.0],      # feet at (320, 300): (0, 5) m
+                      [100.0, 220.0, 40.0, 80.0],       # feet at (120, 300): (-2, 5) m, a distractor (class 7)
+                      [500.0, 100.0, 40.0, 90.0]])      # feet at (520, 190): above the horizon -> NaN
+    gt = MotTable(np.ones(3), np.array([1, 2, 3]), boxes, np.full((3, 2), np.nan), np.ones(3),
+                  np.array([1, 7, 1]), 'mot16')
+    gw = with_ground_truth_world(gt, model)
+    np.testing.assert_allclose(gw.world[:2], [[0.0, 5.0], [-2.0, 5.0]])
+    assert np.isnan(gw.world[2]).all()
+    # hypotheses: one on the person (0.3 m off), one on the distractor's box (dropped, not a FP), one 3 m off
+    hyp = MotTable(np.ones(3), np.array([10, 11, 12]), np.array([boxes[0], boxes[1], [0.0, 0.0, 5.0, 5.0]]),
+                   np.array([[0.3, 5.0], [-2.0, 5.0], [3.0, 5.0]]), np.ones(3), None, 'mot15')
+    res = score_world_train(gw, hyp)
+    assert res.clear.tp == 1 and res.clear.fp == 1 and res.clear.fn == 0
+    # without the distractor rule (no classes), the distractor row is a ground-truth row like any other
+    plain = with_ground_truth_world(MotTable(gt.frame, gt.ids, gt.boxes, gt.world, gt.conf, None, 'mot15'), model)
+    res2 = score_world_train(plain, hyp)
+    assert res2.clear.tp == 2 and res2.clear.fp == 1
+
+
+def test_tune_objective_rejects_an_unknown_metric():
+    from map_tracking.benchmark.tune import objective
+    with pytest.raises(ValueError, match='allowed: world, iou, both'):
+        objective([], None, 'mota')
+
+
+def test_online_rows_drop_every_offline_step():
+    from map_tracking.benchmark.mot_benchmark import RunConfig, online_config
+    offline = RunConfig(backfill_tentative=True, stitch_max_gap=4.0, smooth=True, interpolate_max_gap=3.0,
+                        coast_output=0.5, tracker={'n_init': 5})
+    on = online_config(offline)
+    assert (on.backfill_tentative, on.stitch_max_gap, on.smooth, on.interpolate_max_gap) == (False, 0.0, False, 0.0)
+    assert on.coast_output == 0.5 and on.tracker == {'n_init': 5}        # online parts are kept

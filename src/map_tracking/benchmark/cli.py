@@ -3,12 +3,13 @@
     benchmark_mot [run] [--data DIR] [--out DIR] [--config config/benchmark_mot.yaml]
                   [--sequences PETS09-S2L1 TUD-Stadtmitte] [--no-detector] [--no-wildtrack]
     benchmark_mot fit-homography --gt SEQ/gt/gt.txt --out H.yaml [--ransac 0.5]
-    benchmark_mot tune [--data DIR] [--out tune.json] [--from-config]   # choose parameters on the TRAIN sequences
+    benchmark_mot tune [--data DIR] [--out tune.json] [--from-config] [--objective world|iou|both]
+                  # choose the parameters on the TRAIN sequences
     benchmark_mot wildtrack [--data DIR] [--out DIR]
 
 ``run`` prints one table per sequence (world metrics at 1 m, plus the 2D IoU MOTA / IDF1 / IDs) with the rows
 ours + public det, ours + SORT's Faster R-CNN det, ours + our detector, ours motion-only, ours online (no
-backfill of tentative frames, no interpolation: what a live node publishes), the detection ceiling of each
+backfill, stitching, smoothing or interpolation: what a live node publishes), the detection ceiling of each
 detection source (oracle.py: a perfect tracker on the same detections, without and with ideal gap filling),
 SORT and DeepSORT (where its output exists); then a loss breakdown of each row (misses without a detection,
 inside a track gap, from unconfirmed tracks, other; false positives away from / near a person; IDs); the
@@ -139,10 +140,9 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         variants = [('ours + ' + label, run_base)]
         if label in ('public det', 'SORT FRCNN det'):
             variants.append((f'ours motion-only + {label}', replace(run_base, appearance=False)))
-        if run_base.interpolate_max_gap > 0 or run_base.backfill_tentative:
-            # what a live node would publish: no backfill of tentative frames, no interpolation
-            variants.append((f'ours online + {label}', replace(run_base, interpolate_max_gap=0.0,
-                                                              backfill_tentative=False)))
+        online = mb.online_config(run_base)
+        if online != run_base:
+            variants.append((f'ours online + {label}', online))
         for row_name, rc in variants:
             res = mb.run_tracker(frames, seq.fps, rc, record=True)
             f = out / name / (row_name.replace(' ', '_').replace('+', 'with') + '.txt')
@@ -322,7 +322,7 @@ def cmd_tune(args) -> int:
         base = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
         sweep = detector_sweep(data, str(_resolve(cfg['detector']['weights'], repo_root())),
                                [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], base, embedder, args.cache,
-                               int(cfg['detector'].get('input_size', 384)))
+                               int(cfg['detector'].get('input_size', 384)), metric=args.objective)
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
     else:
@@ -330,7 +330,7 @@ def cmd_tune(args) -> int:
         if args.from_config:
             cfg = load_config(args.config)
             start = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
-        report = tune(data, embedder, start=start)
+        report = tune(data, embedder, start=start, metric=args.objective)
     text = json.dumps(report, indent=1)
     print(text)
     if args.out:
@@ -374,6 +374,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--from-config', action='store_true',
                    help="also start the coordinate descent at --config's run/tracker values; keep the better")
     t.add_argument('--cache', default='/tmp', help='folder for our detector\'s train detections')
+    t.add_argument('--objective', choices=('world', 'iou', 'both'), default='world',
+                   help='world: ground-plane MOTA/IDF1 at 1 m against the pseudo world ground truth (default); '
+                        'iou: the 2D IoU metrics; both: their mean')
     w = sub.add_parser('wildtrack', help='the Wildtrack table only')
     w.add_argument('--data')
     w.add_argument('--config', default=default_cfg)

@@ -54,6 +54,7 @@ class RunConfig:
     stitch_max_gap: float = 0.0      # s; offline: join a track that ends to one that starts within it (0: off)
     stitch_max_distance: float = 1.5  # m, between their constant-velocity extrapolations to the gap's middle
     stitch_max_cosine: float = 0.3   # appearance: cosine distance of their mean embeddings (with appearance)
+    smooth: bool = False             # offline: each track's positions from a constant-velocity RTS smoother
     tracker: Dict[str, float] = field(default_factory=dict)
 
 
@@ -148,6 +149,13 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
     return out
 
 
+def online_config(config: RunConfig) -> RunConfig:
+    """What a live node would publish: the same tracker without the offline steps (no backfill of tentative
+    frames, no stitching, no smoothing, no interpolation); coasting output is online and stays."""
+    from dataclasses import replace
+    return replace(config, backfill_tentative=False, stitch_max_gap=0.0, smooth=False, interpolate_max_gap=0.0)
+
+
 def ground_lift(model: GroundModel, config: RunConfig) -> Callable:
     return lambda boxes: ground_positions(model, boxes, config.pixel_sigma, config.pixel_sigma_rel,
                                           0.0, config.sigma_z)
@@ -189,7 +197,7 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
         states = tracker.tracks()
         spent += time.perf_counter() - t0
         box_of = {o.track_id: o.index for o in result.detections if o.outcome in matched_outcomes}
-        if record or config.stitch_max_gap > 0:
+        if record or config.stitch_max_gap > 0 or config.smooth:
             fates.extend((fd.frame, int(i), int(t)) for t, i in box_of.items())
         for s in states:
             if s.id not in box_of or s.time_since_update > 1e-9:
@@ -215,10 +223,82 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
                             config.stitch_max_cosine if config.appearance else None,
                             _track_embeddings(frames, fates) if config.appearance else {})
         fates = [(f, j, root.get(t, t)) for f, j, t in fates]
+    if config.smooth:
+        rows = smooth_tracks(rows, fates, frames, fps, _accel_noise_xy(config))
     if config.interpolate_max_gap > 0:
         rows = interpolate(rows, int(round(config.interpolate_max_gap * fps)), [fd.frame for fd in frames])
     return TrackOutput(rows_to_table(rows), spent, len(frames), fates if record else None)
 
+
+
+def _accel_noise_xy(config: RunConfig) -> float:
+    if 'accel_noise_xy' in config.tracker:
+        return float(config.tracker['accel_noise_xy'])
+    from ..tracking import TrackerConfig
+    return float(TrackerConfig().accel_noise_xy)
+
+
+def rts_smooth(times: np.ndarray, z: np.ndarray, r: np.ndarray, accel_noise: float,
+               initial_speed_sigma: float = 2.0) -> np.ndarray:
+    """Rauch-Tung-Striebel smoothing of 2D positions ``z`` (N, 2) with covariances ``r`` (N, 2, 2) at
+    ``times`` (N,, increasing, s) under the constant-velocity model with white acceleration noise
+    ``accel_noise`` (m/s^2 per axis, the tracker's ``accel_noise_xy``). Returns the smoothed positions (N, 2).
+    Why: the filtered position at a frame uses only the past, so it lags at turns and carries each
+    detection's foot-point noise; offline, the future detections are known too."""
+    n = len(times)
+    x = np.zeros((n, 4))
+    p = np.zeros((n, 4, 4))
+    xp = np.zeros((n, 4))
+    pp = np.zeros((n, 4, 4))
+    fs = np.zeros((n, 4, 4))
+    h = np.hstack([np.eye(2), np.zeros((2, 2))])
+    q2 = accel_noise ** 2
+    for k in range(n):
+        if k == 0:
+            xp[0] = np.r_[z[0], 0.0, 0.0]
+            pp[0] = np.diag([1e6, 1e6, initial_speed_sigma ** 2, initial_speed_sigma ** 2])
+            f = np.eye(4)
+        else:
+            dt = float(times[k] - times[k - 1])
+            f = np.eye(4)
+            f[0, 2] = f[1, 3] = dt
+            qa = np.array([[dt ** 4 / 4, dt ** 3 / 2], [dt ** 3 / 2, dt ** 2]]) * q2
+            qm = np.zeros((4, 4))
+            qm[np.ix_([0, 2], [0, 2])] = qa
+            qm[np.ix_([1, 3], [1, 3])] = qa
+            xp[k] = f @ x[k - 1]
+            pp[k] = f @ p[k - 1] @ f.T + qm
+        fs[k] = f
+        s = h @ pp[k] @ h.T + r[k]
+        gain = pp[k] @ h.T @ np.linalg.inv(s)
+        x[k] = xp[k] + gain @ (z[k] - h @ xp[k])
+        p[k] = (np.eye(4) - gain @ h) @ pp[k]
+    xs = x.copy()
+    ps = p.copy()
+    for k in range(n - 2, -1, -1):
+        c = p[k] @ fs[k + 1].T @ np.linalg.inv(pp[k + 1])
+        xs[k] = x[k] + c @ (xs[k + 1] - xp[k + 1])
+        ps[k] = p[k] + c @ (ps[k + 1] - pp[k + 1]) @ c.T
+    return xs[:, :2]
+
+
+def smooth_tracks(rows, fates, frames: List[FrameDetections], fps: float, accel_noise: float):
+    """Offline: replace the position of each output row by the RTS-smoothed position of its track
+    (``rts_smooth`` over the ground positions and covariances of the detections the track was matched to,
+    ``fates``). Rows without a detection of their own (coasted) keep theirs."""
+    by_frame = {fd.frame: fd for fd in frames}
+    meas: Dict[int, list] = {}
+    for f, j, tid in fates:
+        meas.setdefault(tid, []).append((f, j))
+    smoothed: Dict[Tuple[int, int], np.ndarray] = {}
+    for tid, ms in meas.items():
+        ms = sorted(set(ms))
+        t = np.array([f / fps for f, _ in ms])
+        z = np.array([by_frame[f].positions[j][:2] for f, j in ms], float)
+        r = np.array([by_frame[f].covariances[j][:2, :2] for f, j in ms], float)
+        for (f, _), pos in zip(ms, rts_smooth(t, z, r, accel_noise)):
+            smoothed[(tid, f)] = pos
+    return [(r[0], r[1], r[2], smoothed.get((r[1], r[0]), r[3])) for r in rows]
 
 
 def _track_embeddings(frames: List[FrameDetections], fates) -> Dict[int, np.ndarray]:
@@ -400,6 +480,6 @@ def reference_world(hyp: MotTable, model: GroundModel) -> MotTable:
 
 
 __all__ = ['RunConfig', 'Sequence', 'FrameDetections', 'prepare_detections', 'ground_lift',
-           'run_tracker', 'interpolate', 'stitch', 'write_mot', 'write_det', 'detect_sequence', 'score_world',
+           'run_tracker', 'online_config', 'interpolate', 'stitch', 'rts_smooth', 'smooth_tracks', 'write_mot', 'write_det', 'detect_sequence', 'score_world',
            'score_iou',
            'reference_world', 'read_mot', 'TrackOutput', 'table_from_detections']

@@ -5,8 +5,11 @@ The held-out sequences (PETS09-S2L1, TUD-Stadtmitte) are never looked at here. T
 homography fitted from its own ground-truth boxes (``level_camera_homography``: horizon row and camera height
 from box height vs foot row, a 1.7 m person, focal = ``focal`` px or the image height), the detections are
 lifted through it exactly as in the benchmark (foot point, pixel-noise covariance) and the tracks are scored
-with the 2D IoU metrics (their boxes are the matched detections' boxes). The objective is
-the mean over sequences of (MOTA + IDF1) / 2. The tracker parameters are chosen on TUD-Campus and KITTI-17 with
+with the metrics of ``objective``: ``world`` (default) -- CLEAR MOT / IDF1 on the ground plane at 1 m, as the
+benchmark scores the held-out sequences, against the ground truth's foot points mapped through the same
+level-camera model (a pseudo ground truth: the model's own errors cancel, its amplification of pixel noise
+far from the camera does not); ``iou`` -- the 2D IoU metrics (their boxes are the matched detections' boxes);
+``both`` -- their mean. The objective is the mean over sequences of (MOTA + IDF1) / 2. The tracker parameters are chosen on TUD-Campus and KITTI-17 with
 SORT's Faster R-CNN detections (at the min_score chosen for them) plus MOT16-09-half with its public DPM
 detections at score >= 0.3 (DeepSORT's MOTChallenge default, not tuned). Coordinate descent: each parameter in turn over its candidate
 values, the others fixed at the best so far, ``passes`` times. Appearance: the CNN embeddings of the crops.
@@ -39,7 +42,8 @@ TRACKER_GRID = {
     'max_euclidean_distance': [0.75, 1.0, 1.5, 2.0, 2.5, 3.0],
 }
 RUN_GRID = {
-    'interpolate_max_gap': [0.0, 0.5, 1.0, 2.0],
+    'interpolate_max_gap': [0.0, 0.5, 1.0, 2.0, 3.0, 4.0],
+    'smooth': [False, True],
     'coast_output': [0.0, 0.25, 0.5, 1.0],
     'stitch_max_gap': [0.0, 1.0, 2.0, 4.0, 8.0],
     'stitch_max_distance': [1.0, 1.5, 2.0, 3.0],
@@ -78,42 +82,87 @@ def level_camera_homography(gt, focal: float, cx: float, width: int, height: int
     return HomographyGround(np.array([[hc, 0.0, -cx * hc], [0.0, 0.0, focal * hc], [0.0, 1.0, -v_h]])), v_h, hc
 
 
+def with_ground_truth_world(gt, model):
+    """The ground truth with its world columns set to its boxes' foot points through ``model`` (NaN where the
+    foot point is not on the ground in front of the camera): the train sequences' pseudo world ground truth."""
+    from ..evaluation.mot_io import MotTable
+    from .ground_plane import foot_points
+    world = model.image_to_ground(foot_points(gt.boxes))
+    world[~(world[:, 1] > 0)] = np.nan          # level camera: y is the distance ahead
+    return MotTable(gt.frame, gt.ids, gt.boxes, world, gt.conf, gt.classes, gt.layout)
+
+
 def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: RunConfig = RunConfig()):
     from .mot_benchmark import ground_lift
     sets = []
     for seq_name, det_rel, focal, min_score in [(*s, min_score) for s in TRAIN_SETS[source]] + list(extra):
         seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
-        model, _, _ = level_camera_homography(read_mot(seq.gt_path), focal or seq.height, seq.width / 2.0,
-                                              seq.width, seq.height)
+        gt = read_mot(seq.gt_path)
+        model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
         lift = ground_lift(model, run)
         dets = read_mot(f'{data_root}/{det_rel}')
         frames = prepare_detections(seq, dets, lift, min_score, embedder)
-        sets.append((seq, read_mot(seq.gt_path), frames))
+        sets.append((seq, with_ground_truth_world(gt, model), frames))
     return sets
 
 
-def objective(sets, config: RunConfig) -> Dict[str, float]:
+OBJECTIVES = ('world', 'iou', 'both')
+
+
+def score_world_train(gt, hyp, max_distance: float = 1.0):
+    """World metrics on a train sequence: devkit ground-truth rows (conf != 0, pedestrians), and -- as the 2D
+    devkit does -- hypotheses on a distractor (MOT16 static person, reflection, ...) are dropped first, by IoU
+    of the boxes, so that the world and the IoU objective see the same tracks."""
+    from ..evaluation.evaluator import Evaluator, EvaluatorConfig
+    from ..evaluation.mot_io import PEDESTRIAN, _frames, distractor_matches
+    ev = Evaluator(EvaluatorConfig(matching='distance', max_distance=max_distance))
+    gf, hf = _frames(gt), _frames(hyp)
+    empty = slice(0, 0)
+    for frame in sorted(set(gf) | set(hf)):
+        g = gt.select(np.arange(len(gt))[gf.get(frame, empty)])
+        h = hyp.select(np.arange(len(hyp))[hf.get(frame, empty)])
+        if g.classes is not None:
+            h = h.select(~distractor_matches(g.boxes, g.classes, h.boxes))
+            g = g.select((g.conf != 0) & (g.classes == PEDESTRIAN))
+        else:
+            g = g.select(g.conf != 0)
+        g = g.select(np.isfinite(g.world).all(axis=1))
+        h = h.select(np.isfinite(h.world).all(axis=1))
+        ev.update(frame, g.ids.tolist(), g.world, h.ids.tolist(), h.world)
+    return ev.result()
+
+
+def objective(sets, config: RunConfig, metric: str = 'world') -> Dict[str, float]:
+    """Mean over the sets of MOTA and IDF1 and score = (MOTA + IDF1) / 2 under ``metric`` (OBJECTIVES)."""
+    if metric not in OBJECTIVES:
+        raise ValueError(f'objective: got {metric!r}, allowed: {", ".join(OBJECTIVES)}')
     motas, idf1s = [], []
     for seq, gt, frames in sets:
-        s = score_iou(gt, run_tracker(frames, seq.fps, config).table).summary()
-        motas.append(s['MOTA'])
-        idf1s.append(s['IDF1'])
+        hyp = run_tracker(frames, seq.fps, config).table
+        parts = []
+        if metric in ('iou', 'both'):
+            parts.append(score_iou(gt, hyp).summary())
+        if metric in ('world', 'both'):
+            parts.append(score_world_train(gt, hyp).summary())
+        motas.append(np.mean([p['MOTA'] for p in parts]))
+        idf1s.append(np.mean([p['IDF1'] for p in parts]))
     return {'MOTA': float(np.mean(motas)), 'IDF1': float(np.mean(idf1s)),
             'score': float(np.mean(motas) + np.mean(idf1s)) / 2}
 
 
-def min_score_sweep(data_root, source: str, values: Sequence[float], base: RunConfig, embedder) -> List[dict]:
+def min_score_sweep(data_root, source: str, values: Sequence[float], base: RunConfig, embedder,
+                    metric: str = 'world') -> List[dict]:
     """The objective for each detection score threshold (detections prepared once at the lowest)."""
     out = []
     low = prepare(data_root, source, embedder, min(values))
     for v in values:
         sets = [(seq, gt, [_above(f, v) for f in frames]) for seq, gt, frames in low]
-        out.append({'min_score': v, **objective(sets, base)})
+        out.append({'min_score': v, **objective(sets, base, metric)})
     return out
 
 
 def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunConfig, embedder, cache_dir,
-                   input_size: int = 384, log=print) -> List[dict]:
+                   input_size: int = 384, log=print, metric: str = 'world') -> List[dict]:
     """min_score of OUR detector on the train sequences (the detector runs once per sequence, cached in
     cache_dir as MOT det files)."""
     from pathlib import Path
@@ -126,13 +175,14 @@ def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunCo
         write_det(table, path)
         log(f'our detector on {seq_name}: {spent:.1f} s -> {path}')
         from .mot_benchmark import ground_lift
-        model, _, _ = level_camera_homography(read_mot(seq.gt_path), focal or seq.height, seq.width / 2.0,
-                                              seq.width, seq.height)
+        gt = read_mot(seq.gt_path)
+        model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
         frames = prepare_detections(seq, table, ground_lift(model, base), min(values), embedder)
-        sets.append((seq, read_mot(seq.gt_path), frames))
+        sets.append((seq, with_ground_truth_world(gt, model), frames))
     out = []
     for v in values:
-        out.append({'min_score': v, **objective([(a, b, [_above(f, v) for f in c]) for a, b, c in sets], base)})
+        out.append({'min_score': v, **objective([(a, b, [_above(f, v) for f in c]) for a, b, c in sets], base,
+                                                metric)})
         log(f'ours min_score {v:g}: MOTA {out[-1]["MOTA"]:.3f} IDF1 {out[-1]["IDF1"]:.3f}')
     return out
 
@@ -148,11 +198,12 @@ def _above(fd, v):
                            None if fd.embeddings is None else fd.embeddings[k])
 
 
-def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0.003, log=print) -> RunConfig:
+def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0.003, log=print,
+                       metric: str = 'world') -> RunConfig:
     """A candidate replaces the best so far only when it raises the objective by more than ``margin``: on a few
     short train sequences, smaller gains are noise, and the defaults are kept unless the data says otherwise."""
     best = base
-    best_score = objective(sets, best)['score']
+    best_score = objective(sets, best, metric)['score']
     for _ in range(passes):
         for key, values in itertools.chain(TRACKER_GRID.items(), RUN_GRID.items()):
             for v in values:
@@ -160,14 +211,15 @@ def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0
                     cand = replace(best, tracker={**best.tracker, key: v})
                 else:
                     cand = replace(best, **{key: v})
-                r = objective(sets, cand)
+                r = objective(sets, cand, metric)
                 if r['score'] > best_score + margin:
                     best, best_score = cand, r['score']
                     log(f'  {key} = {v}: MOTA {r["MOTA"]:.3f} IDF1 {r["IDF1"]:.3f} -> best')
     return best
 
 
-def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None) -> Dict[str, object]:
+def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metric: str = 'world'
+         ) -> Dict[str, object]:
     """``start``: a second starting point of the coordinate descent (e.g. a config file's values); the descent
     runs from the defaults and from it, and the better end point on the train objective is kept (coordinate
     descent is path dependent)."""
@@ -175,27 +227,30 @@ def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None) -> D
     report: Dict[str, object] = {}
     base = RunConfig(appearance=True, backfill_tentative=True)
     for source, values in (('sort_frcnn', [0.0, 0.3, 0.5, 0.7, 0.9]), ('public', [0.0, 10.0, 20.0, 30.0, 50.0])):
-        sweep = min_score_sweep(data_root, source, values, base, embedder)
+        sweep = min_score_sweep(data_root, source, values, base, embedder, metric)
         for r in sweep:
             log(f'{source} min_score {r["min_score"]:g}: MOTA {r["MOTA"]:.3f} IDF1 {r["IDF1"]:.3f}')
         report[f'min_score_{source}'] = max(sweep, key=lambda r: r['score'])['min_score']
         report[f'sweep_{source}'] = sweep
     sets = prepare(data_root, 'sort_frcnn', embedder, float(report['min_score_sort_frcnn']), EXTRA_TRACKER_SETS)
     log(f'coordinate descent on sort_frcnn detections (min_score {report["min_score_sort_frcnn"]}):')
-    best = coordinate_descent(sets, base, log=log)
-    report['descent_from_defaults'] = {'tracker': dict(best.tracker), **_run_keys(best), **objective(sets, best)}
+    report['objective'] = metric
+    best = coordinate_descent(sets, base, log=log, metric=metric)
+    report['descent_from_defaults'] = {'tracker': dict(best.tracker), **_run_keys(best),
+                                       **objective(sets, best, metric)}
     if start is not None:
         start = replace(start, appearance=True)
         log(f'coordinate descent from the given start {start.tracker} {_run_keys(start)}:')
-        other = coordinate_descent(sets, start, log=log)
+        other = coordinate_descent(sets, start, log=log, metric=metric)
         report['descent_from_start'] = {'start': {'tracker': dict(start.tracker), **_run_keys(start)},
                                         'tracker': dict(other.tracker), **_run_keys(other),
-                                        **objective(sets, other)}
-        if objective(sets, other)['score'] > objective(sets, best)['score']:
+                                        **objective(sets, other, metric)}
+        if objective(sets, other, metric)['score'] > objective(sets, best, metric)['score']:
             best = other
     report['tracker'] = dict(best.tracker)
     report.update(_run_keys(best))
-    report['train_objective'] = objective(sets, best)
-    report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False))
+    report['train_objective'] = objective(sets, best, metric)
+    report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False), metric)
+    report['train_objective_other_metrics'] = {m: objective(sets, best, m) for m in OBJECTIVES if m != metric}
     report['seconds'] = time.perf_counter() - t0
     return report
