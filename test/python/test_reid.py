@@ -393,3 +393,61 @@ def test_eval_val_scores_only_identities_the_weights_never_saw(tmp_path, capsys)
     assert main(['--val', '--weights', holdback, '--sequences', 'TUD-Campus', '--sim-worlds', '0', '--json',
                  out]) == 0
     assert {r['identities'] for r in json.load(open(out))} == {2}
+
+
+# -- precomputed reference features (the data's deepsort_features) ----------------------------------------
+def _reference_file(path, feature_of):
+    """Detections on fake_mot's people with given features: id 1 in frames 1-3 (box 2 px to the right), id 2
+    in frames 1-2, a box on id 2 too small to match in frame 3, and one far from anybody in every frame."""
+    rows = []
+    for f in (1, 2, 3):
+        rows.append([f, -1, 13, 21, 20, 40, 1.0, -1, -1, -1, *feature_of(1, f)])
+        rows.append([f, -1, 51, 11, 16, 48, 1.0, -1, -1, -1, *feature_of(2, f)] if f < 3 else
+                    [f, -1, 51, 11, 6, 10, 1.0, -1, -1, -1, 0.5, 0.5])
+        rows.append([f, -1, 85, 90, 8, 20, 1.0, -1, -1, -1, 0.6, 0.8])
+    np.save(path, np.array(rows))
+    return path
+
+
+def test_reference_features_match_gt_by_iou_and_score_on_the_detection_crops(tmp_path):
+    from map_tracking.reid.evaluate import evaluate_features, reference_feature_set
+    seq = fake_mot(tmp_path / 'mot')
+    onehot = lambda pid, f: [1.0, 0.0] if pid == 1 else [0.0, 3.0]   # not unit: normalised when scored
+    path = _reference_file(str(tmp_path / 'FAKE.npy'), onehot)
+    cs, feats = reference_feature_set(str(seq), path, CropConfig(size=(32, 16), min_height=30))
+    assert cs.names == ['FAKE:1', 'FAKE:2']
+    assert sorted(zip(cs.labels.tolist(), cs.frames.tolist())) == [(0, 1), (0, 2), (0, 3), (1, 1), (1, 2)]
+    assert np.array_equal(feats, np.array([onehot(1 + lab, 0) for lab in cs.labels]))
+    # cut from the detection's box (2 px right of the gt box): its right edge holds background
+    red = cs.crops[cs.labels == 0].astype(float)
+    assert red[:, :, :12, 0].mean() > 200 and red[:, :, -2:, 0].mean() < 200
+    m = evaluate_features(feats, cs, SplitConfig())
+    assert m['rank1'] == 1.0 and m['identities'] == 2
+    # negative control: the gallery frames' features swapped between the people -> every query misses
+    crossed = lambda pid, f: ([1.0, 0.0] if (pid == 1) == (f == 1) else [0.0, 1.0])
+    cs, feats = reference_feature_set(str(seq), _reference_file(str(tmp_path / 'X.npy'), crossed),
+                                      CropConfig(size=(32, 16), min_height=30))
+    assert evaluate_features(feats, cs, SplitConfig())['rank1'] == 0.0
+    with pytest.raises(FileNotFoundError, match='feature file not found'):
+        reference_feature_set(str(seq), str(tmp_path / 'none.npy'), CropConfig())
+    np.save(str(tmp_path / 'bad.npy'), np.zeros((3, 10)))
+    with pytest.raises(ValueError, match='10 MOT columns'):
+        reference_feature_set(str(seq), str(tmp_path / 'bad.npy'), CropConfig())
+
+
+def test_eval_reid_reference_rows_next_to_the_embedders(tmp_path, capsys):
+    import json
+
+    from map_tracking.reid.evaluate import main
+    fake_mot(tmp_path / 'mot')
+    (tmp_path / 'feats').mkdir()
+    _reference_file(str(tmp_path / 'feats' / 'FAKE.npy'), lambda pid, f: [1.0, 0.0] if pid == 1 else [0.0, 1.0])
+    out = str(tmp_path / 'm.json')
+    assert main(['--data', str(tmp_path), '--sequences', 'FAKE', '--weights', '', '--reference-features',
+                 str(tmp_path / 'feats'), '--json', out]) == 0
+    rows = {(r['sequence'], r['embedder']): r for r in json.load(open(out))}
+    assert set(rows) == {('FAKE', 'histogram'), ('FAKE ∩ det', 'reference'), ('FAKE ∩ det', 'histogram')}
+    assert rows[('FAKE ∩ det', 'reference')]['rank1'] == 1.0 and rows[('FAKE ∩ det', 'histogram')]['queries'] == 2
+    assert 'FAKE ∩ det' in capsys.readouterr().out
+    with pytest.raises(SystemExit):   # a validation set is built from unseen identities only
+        main(['--val', '--data', str(tmp_path), '--weights', '', '--reference-features', str(tmp_path / 'feats')])

@@ -99,8 +99,9 @@ def _evenly(n: int, k: int) -> np.ndarray:
     return np.arange(n) if k <= 0 or n <= k else np.round(np.linspace(0, n - 1, k)).astype(int)
 
 
-def load_sequence(seq_dir: str, cfg: CropConfig) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(crops, gt ids, frames) of one sequence, identities with >= 2 crops only."""
+def identity_rows(seq_dir: str, cfg: CropConfig) -> np.ndarray:
+    """The filtered gt rows (frame, id, x, y, w, h) of one sequence that ``load_sequence`` cuts: identities
+    with >= 2 rows, at most ``max_per_identity`` each, sorted by frame then id."""
     gt = read_gt(os.path.join(seq_dir, 'gt', 'gt.txt'), cfg)
     if cfg.frame_step > 1:
         frames_all = np.unique(gt[:, 0])
@@ -112,11 +113,15 @@ def load_sequence(seq_dir: str, cfg: CropConfig) -> Tuple[np.ndarray, np.ndarray
             continue
         r = r[np.argsort(r[:, 0])]
         rows.append(r[_evenly(len(r), cfg.max_per_identity)])
-    h, w = cfg.size
     if not rows:
-        return np.zeros((0, h, w, 3), np.uint8), np.zeros(0, np.int64), np.zeros(0, np.int64)
+        return np.zeros((0, 6))
     rows = np.concatenate(rows)
-    rows = rows[np.lexsort((rows[:, 1], rows[:, 0]))]
+    return rows[np.lexsort((rows[:, 1], rows[:, 0]))]
+
+
+def cut_rows(seq_dir: str, rows: np.ndarray, cfg: CropConfig) -> np.ndarray:
+    """The crops (N, H, W, 3) uint8 RGB of gt rows (frame, id, x, y, w, h; x, y 1-based) from img1/."""
+    h, w = cfg.size
     crops = np.zeros((len(rows), h, w, 3), np.uint8)
     img_dir = os.path.join(seq_dir, 'img1')
     for frame in np.unique(rows[:, 0]):
@@ -128,7 +133,13 @@ def load_sequence(seq_dir: str, cfg: CropConfig) -> Tuple[np.ndarray, np.ndarray
         for i in np.nonzero(rows[:, 0] == frame)[0]:
             x, y, bw, bh = rows[i, 2:6]
             crops[i] = cut_crop(rgb, (x - 1, y - 1, bw, bh), cfg.size, cfg.context)
-    return crops, rows[:, 1].astype(np.int64), rows[:, 0].astype(np.int64)
+    return crops
+
+
+def load_sequence(seq_dir: str, cfg: CropConfig) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(crops, gt ids, frames) of one sequence, identities with >= 2 crops only."""
+    rows = identity_rows(seq_dir, cfg)
+    return cut_rows(seq_dir, rows, cfg), rows[:, 1].astype(np.int64), rows[:, 0].astype(np.int64)
 
 
 def load_crops(mot_root: str, sequences: Sequence[str], cfg: Optional[CropConfig] = None) -> CropSet:

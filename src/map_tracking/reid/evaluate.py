@@ -85,14 +85,80 @@ def evaluate_embedder(embedder, crops: CropSet, cfg: SplitConfig) -> Dict[str, f
     t0 = time.perf_counter()
     emb = embedder.embed([crops.crops[i] for i in np.concatenate([qi, gi])])
     dt = time.perf_counter() - t0
-    eq, eg = emb[:len(qi)], emb[len(qi):]
+    out = _score(emb[:len(qi)], emb[len(qi):], crops, qi, gi)
+    out['ms_per_crop'] = 1000.0 * dt / max(1, len(qi) + len(gi))
+    return out
+
+
+def evaluate_features(features: np.ndarray, crops: CropSet, cfg: SplitConfig) -> Dict[str, float]:
+    """Metrics of precomputed embeddings, one row per crop of ``crops`` (unit-normalised here)."""
+    features = np.asarray(features, np.float64)
+    features = features / np.maximum(np.linalg.norm(features, axis=1, keepdims=True), 1e-12)
+    qi, gi = query_gallery_split(crops.labels, crops.frames, cfg)
+    out = _score(features[qi], features[gi], crops, qi, gi)
+    out['ms_per_crop'] = float('nan')
+    return out
+
+
+def _score(eq: np.ndarray, eg: np.ndarray, crops: CropSet, qi: np.ndarray, gi: np.ndarray) -> Dict[str, float]:
     dist = 1.0 - eq @ eg.T
     same_frame = ((crops.frames[qi][:, None] == crops.frames[gi][None, :])
                   & (crops.sequences[qi][:, None] == crops.sequences[gi][None, :]))
     out = rank1_map(dist, crops.labels[qi], crops.labels[gi], same_frame)
-    out.update({'identities': int(len(np.unique(crops.labels[qi]))), 'gallery': int(len(gi)),
-                'ms_per_crop': 1000.0 * dt / max(1, len(qi) + len(gi))})
+    out.update({'identities': int(len(np.unique(crops.labels[qi]))), 'gallery': int(len(gi))})
     return out
+
+
+def reference_feature_set(seq_dir: str, features_path: str, cfg, min_iou: float = 0.5
+                          ) -> Tuple[CropSet, np.ndarray]:
+    """The identity crops of a sequence that a detection with a precomputed feature covers, and those features.
+
+    ``features_path``: a .npy of rows = the 10 MOT detection columns (frame, -1, x, y, w, h, score, ...) followed
+    by a feature (``deepsort_features/`` of the data: DeepSORT's mars-small128, trained on the 1261 identities
+    of MARS). Each frame's gt identity rows (as ``load_crops`` keeps them) are matched one-to-one to its
+    detections by IoU (Hungarian, IoU >= ``min_iou``); identities left with < 2 matched rows are dropped. The
+    crops are cut from the matched detections' boxes, so every embedder can be scored on exactly the crops the
+    precomputed features describe."""
+    import os
+
+    from scipy.optimize import linear_sum_assignment
+
+    from map_tracking.reid.data import cut_rows, identity_rows
+    if not os.path.isfile(features_path):
+        raise FileNotFoundError(f'feature file not found: {features_path}')
+    det = np.load(features_path)
+    if det.ndim != 2 or det.shape[1] < 11:
+        raise ValueError(f'{features_path}: expected rows of 10 MOT columns + a feature, got shape {det.shape}')
+    rows = identity_rows(seq_dir, cfg)
+    feat_of_row = np.full(len(rows), -1)
+    for frame in np.unique(rows[:, 0]):
+        ri = np.nonzero(rows[:, 0] == frame)[0]
+        di = np.nonzero(det[:, 0] == frame)[0]
+        if not len(di):
+            continue
+        iou = _iou_xywh(rows[ri, 2:6], det[di, 2:6])
+        r, c = linear_sum_assignment(-iou)
+        ok = iou[r, c] >= min_iou
+        feat_of_row[ri[r[ok]]] = di[c[ok]]
+    keep = feat_of_row >= 0
+    ids, counts = np.unique(rows[keep, 1], return_counts=True)
+    keep &= np.isin(rows[:, 1], ids[counts >= 2])
+    rows, feat_of_row = rows[keep], feat_of_row[keep]
+    uniq, labels = np.unique(rows[:, 1], return_inverse=True)
+    name = os.path.basename(os.path.normpath(seq_dir))
+    rows = rows.copy()
+    rows[:, 2:6] = det[feat_of_row, 2:6]   # the detection's box: the crop the reference feature was cut from
+    crops = CropSet(cut_rows(seq_dir, rows, cfg), labels.astype(np.int64), rows[:, 0].astype(np.int64),
+                    np.full(len(rows), name), [f'{name}:{int(u)}' for u in uniq])
+    return crops, det[feat_of_row, 10:]
+
+
+def _iou_xywh(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    ax1, ay1, bx1, by1 = a[:, 0:1], a[:, 1:2], b[None, :, 0], b[None, :, 1]
+    ix = np.clip(np.minimum(ax1 + a[:, 2:3], bx1 + b[None, :, 2]) - np.maximum(ax1, bx1), 0, None)
+    iy = np.clip(np.minimum(ay1 + a[:, 3:4], by1 + b[None, :, 3]) - np.maximum(ay1, by1), 0, None)
+    inter = ix * iy
+    return inter / (a[:, 2:3] * a[:, 3:4] + b[None, :, 2] * b[None, :, 3] - inter)
 
 
 def pooled_rows(rows: List[Tuple[str, str, Dict[str, float]]], label: str = 'all held-out'
@@ -114,10 +180,10 @@ def pooled_rows(rows: List[Tuple[str, str, Dict[str, float]]], label: str = 'all
 
 
 def format_table(rows: List[Tuple[str, str, Dict[str, float]]]) -> str:
-    lines = [f"{'sequence':<16} {'embedder':<10} {'ids':>4} {'queries':>7} {'gallery':>7} {'rank-1':>7} "
+    lines = [f"{'sequence':<22} {'embedder':<10} {'ids':>4} {'queries':>7} {'gallery':>7} {'rank-1':>7} "
              f"{'mAP':>7} {'ms/crop':>8}"]
     for seq, name, m in rows:
-        lines.append(f"{seq:<16} {name:<10} {m['identities']:>4} {m['queries']:>7} {m['gallery']:>7} "
+        lines.append(f"{seq:<22} {name:<10} {m['identities']:>4} {m['queries']:>7} {m['gallery']:>7} "
                      f"{m['rank1']:>7.3f} {m['mAP']:>7.3f} {m['ms_per_crop']:>8.2f}")
     return '\n'.join(lines)
 
@@ -158,8 +224,14 @@ def main(argv=None) -> int:
     p.add_argument('--flip', action='store_true',
                    help='score the CNN both with and without flip averaging (rows cnn, cnn+flip; CnnEmbedder '
                         'flip_average); default: only as the weights file says')
+    p.add_argument('--reference-features', default='',
+                   help='folder of <sequence>.npy precomputed detection features (the data\'s deepsort_features: '
+                        'DeepSORT\'s MARS-trained mars-small128): for each scored sequence that has one, also score '
+                        'them and every embedder on the identity crops a detection covers (rows "<seq> ∩ det")')
     p.add_argument('--json', help='also write the metrics to this file')
     a = p.parse_args(argv)
+    if a.val and a.reference_features:
+        p.error('--reference-features scores every identity of a sequence: not a --val set')
     import torch
     torch.set_num_threads(a.threads)
     split = SplitConfig(a.query_fraction, a.gallery_fraction, a.max_per_side)
@@ -211,6 +283,20 @@ def main(argv=None) -> int:
             rows.append((seq, name, evaluate_embedder(emb, crops, split)))
     if len(a.sequences) > 1:
         rows += pooled_rows(rows, 'all validation' if a.val else 'all held-out')
+    for seq in a.sequences if a.reference_features else []:
+        path = os.path.join(a.reference_features, f'{seq}.npy')
+        if not os.path.isfile(path):
+            print(f'eval_reid: no reference features for {seq} ({path})', file=sys.stderr)
+            continue
+        try:
+            ref_crops, feats = reference_feature_set(os.path.join(a.data, 'mot', seq), path,
+                                                     CropConfig(min_visibility=a.min_visibility))
+        except (FileNotFoundError, ValueError) as e:
+            print(f'eval_reid: {e}', file=sys.stderr)
+            return 2
+        rows.append((f'{seq} ∩ det', 'reference', evaluate_features(feats, ref_crops, split)))
+        for name, emb in embedders:
+            rows.append((f'{seq} ∩ det', name, evaluate_embedder(emb, ref_crops, split)))
     rows += sim_rows
     print(format_table(rows))
     if a.weights:
