@@ -18,6 +18,11 @@
 # few pixels at the feet into metres, which a 2D objective cannot see. The world objective, the offline RTS
 # smoother and the longer interpolation / stitching candidates were all fixed before the re-tune, and its
 # result was taken as it came, before any held-out run.
+# The embedder is a tuned choice too (Dec 17): the same two-start tune with each embedder, the better train
+# objective kept -- histogram 0.783 against the CNN's 0.740 (see Appearance). Disclosed: the histogram tune was
+# run because the robot's default embedder is the histogram (config/detector.yaml), a choice made from the
+# held-out re-ID scores of issue 6; the choice between the two was made by the train objective, before any
+# held-out tracking run with the histogram.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -44,24 +49,27 @@ world_gt: all
 # ---- Detections ---------------------------------------------------------------------------------------------
 # min_score per detection source: detections below it are dropped before the tracker.
 #   public: the sequences' det/det.txt (MOT15 ACF scores, about 0..150). Tuned on TUD-Campus + KITTI-17, world
-#     objective: 0 / 10 / 20 / 30 / 50 -> 10 (objective 0.594 / 0.599 / 0.564 / 0.502 / 0.263; the 2D
-#     objective had chosen 20: 0.470 / 0.483 / 0.504 / 0.470 / 0.250).
-#   sort_frcnn: SORT's Faster R-CNN detections (0..1). Tuned on TUD-Campus + KITTI-17, world objective:
-#     0 / 0.3 / 0.5 / 0.7 / 0.9 -> 0.7 (objective 0.657 / 0.657 / 0.657 / 0.668 / 0.655; the files hold no
-#     detection below 0.5). The 2D objective had chosen 0.7 too.
-#   ours: our CenterNet detector (0..1), `benchmark_mot tune --detector` (world objective) on TUD-Campus +
-#     KITTI-17 with the tracker parameters below and the weights md5 a393b2bc: 0.1 / 0.2 / 0.3 / 0.4 / 0.5 / 0.6
-#     -> 0.3 (objective 0.325 / 0.721 / 0.761 / 0.757 / 0.714 / 0.509; the 2D objective with the earlier
-#     tracker values had chosen 0.2). Rerun it when the weights change. (The detector was trained on these
+#     objective, histogram embedder: 0 / 10 / 20 / 30 / 50 -> 0 (objective 0.603 / 0.572 / 0.552 / 0.495 /
+#     0.245; with the CNN embedder 10 had won: 0.594 / 0.599 / 0.564 / 0.502 / 0.263; the 2D objective had
+#     chosen 20).
+#   sort_frcnn: SORT's Faster R-CNN detections (0..1). Tuned on TUD-Campus + KITTI-17, world objective,
+#     histogram: 0 / 0.3 / 0.5 / 0.7 / 0.9 -> 0.7 (objective 0.641 / 0.641 / 0.641 / 0.643 / 0.610; the files
+#     hold no detection below 0.5). The CNN and the 2D objective had chosen 0.7 too.
+#   ours: our CenterNet detector (0..1), `benchmark_mot tune --detector` (world objective, histogram) on
+#     TUD-Campus + KITTI-17 with the tracker parameters below and the weights md5 a393b2bc: 0.1 / 0.2 / 0.3 /
+#     0.4 / 0.5 / 0.6 -> 0.3 (objective 0.177 / 0.644 / 0.675 / 0.671 / 0.628 / 0.548; with the CNN and its
+#     values 0.3 too; the 2D objective with the earlier tracker values had chosen 0.2). Rerun it when the weights change. (The detector was trained on these
 #     sequences: optimistic there.)
 min_score:
-  public: 10.0
+  public: 0.0
   sort_frcnn: 0.7
   ours: 0.3
 
 # ---- Appearance ---------------------------------------------------------------------------------------------
-# embedder: cnn (models/reid_mot.pt, the re-ID CNN trained on the train sequences) or histogram.
-embedder: cnn
+# embedder: cnn (models/reid_mot.pt, the re-ID CNN trained on the train sequences) or histogram (the colour
+#   histogram, the robot's default). Tuned on train (world objective, each embedder with its own two-start
+#   tune): histogram 0.783 (MOTA 0.742, IDF1 0.823) against cnn 0.740 (0.708, 0.772) -> histogram.
+embedder: histogram
 reid_weights: models/reid_mot.pt
 
 # ---- Our detector (the "ours + our detector" row; --no-detector skips it) ------------------------------------
@@ -86,12 +94,14 @@ run:
   backfill_tentative: true
   # Linear interpolation of gaps up to this many seconds (offline; 0 = off). Tuned (world objective):
   # 0 / 0.5 / 1 / 2 / 3 / 4 -> 3 (last move of the descent from the previous values, 0.735 -> 0.740; from the
-  # defaults the descent ended at 2). The 2D tune had 2 as its largest candidate, and chose it.
+  # defaults the descent ended at 2; figures of the CNN tune, the histogram tune kept 3). The 2D tune had 2 as
+  # its largest candidate, and chose it.
   interpolate_max_gap: 3.0
   # RTS smoothing (offline): each track's positions re-estimated from all its detections, past and future, by a
   # constant-velocity Rauch-Tung-Striebel smoother with the tracker's accel_noise_xy and the detections'
   # covariances (benchmark.mot_benchmark.rts_smooth); interpolation then runs between smoothed positions.
-  # Tuned (world objective): false / true -> true (+0.012 from either start). No effect on the 2D objective
+  # Tuned (world objective): false / true -> true (CNN tune: +0.012 from either start; the histogram tune kept
+  # it from either start). No effect on the 2D objective
   # (the boxes are the detections').
   smooth: true
   # Output a confirmed track that was missed for at most this many seconds at its predicted position (an
@@ -102,35 +112,34 @@ run:
   # at most stitch_max_gap s later when their constant-velocity extrapolations to the middle of the gap are
   # within stitch_max_distance m and their mean embeddings within stitch_max_cosine (cosine distance).
   # Tuned (world objective; gap 0 / 1 / 2 / 4 / 8 s, distance 1 / 1.5 / 2 / 3 m, cosine 0.2 / 0.3 / 0.4 / 0.6 / 2)
-  # -> 4 s, 1.5 m, 0.3 (IDF1 0.761 -> 0.768 in the descent from the previous values; the descent from the
-  # defaults left it off). The 2D tune had left it off (+0.003 at 4 s, not more than the margin).
+  # -> 4 s, 2 m, 0.3 (histogram; the CNN tune: 4 s, 1.5 m, 0.3; the descents from the defaults: 4 s, 1.5 m,
+  # 0.3 with the histogram, off with the CNN). The 2D tune had left it off (+0.003 at 4 s, not more than the
+  # margin).
   stitch_max_gap: 4.0
-  stitch_max_distance: 1.5
+  stitch_max_distance: 2.0
   stitch_max_cosine: 0.3
 
 # ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
-# Tuned on train: `benchmark_mot tune --from-config --objective world` (Dec 13, ~03:20 UTC; 107 s). Coordinate
-# descent is path dependent, so it runs twice, with the run keys above in the same descent (2 passes each):
-# from config/tracker.yaml's defaults it ends at n_init 5, accel_noise_xy 0.5, max_cosine_distance 0.3,
-# interpolation 2 s, smoothing (train objective 0.736); from the previous values (the 2D tune's: n_init 5,
-# max_age 2, accel_noise_xy 0.5, max_cosine_distance 0.4, max_euclidean_distance 2.5, interpolation 2 s) at
-# the values below (0.740, the better one, kept). The others keep config/tracker.yaml's defaults.
-# The default of each tuned key, its candidates, the choice:
-#   n_init                  3    [1, 2, 3, 4, 5, 6]          -> 5    (from either start)
-#   n_init_time (s)         0    [0, 0.1, 0.2, 0.3, 0.5]     -> 0    (no gain > margin: the train sets, 10-30
-#                                                                    fps, keep hits)
-#   max_age (s)             2.5  [0.5, 1, 2, 3, 5]           -> 2    (previous tune; no move > margin now)
-#   accel_noise_xy (m/s^2)  1.5  [0.5, 1, 1.5, 3]            -> 0.5  (from either start)
-#   max_cosine_distance     0.25 [0.1, 0.2, ..., 0.6]        -> 0.3  (from either start)
-#   max_euclidean_distance  1.5  [0.75, 1, 1.5, 2, 2.5, 3]   -> 1.5  (the 2D tune: 2.5)
-#   Train objective, world: (MOTA + IDF1) / 2 = 0.740 (MOTA 0.708, IDF1 0.772); motion only 0.725. The same
-#   values under the 2D objective: 0.666 (the 2D tune's values: 0.674 there, 0.700 under the world objective).
+# Tuned on train: `benchmark_mot tune --from-config --embedder histogram` (world objective; Dec 17, 149 s).
+# Coordinate descent is path dependent, so it runs twice, with the run keys above in the same descent (2 passes
+# each): from config/tracker.yaml's defaults it ends at max_age 1, max_euclidean_distance 2 (train objective
+# 0.745); from the values of the CNN tune (below, in brackets) at the values below (0.783, kept). The others
+# keep config/tracker.yaml's defaults. The default of each tuned key, its candidates, the choice [CNN tune]:
+#   n_init                  3    [1, 2, 3, 4, 5, 6]          -> 4    [5]
+#   n_init_time (s)         0    [0, 0.1, 0.2, 0.3, 0.5]     -> 0    [0] (no gain > margin: the train sets,
+#                                                                    10-30 fps, keep hits)
+#   max_age (s)             2.5  [0.5, 1, 2, 3, 5]           -> 1    [2]
+#   accel_noise_xy (m/s^2)  1.5  [0.5, 1, 1.5, 3]            -> 1    [0.5]
+#   max_cosine_distance     0.25 [0.1, 0.2, ..., 0.6]        -> 0.1  [0.3] (histogram distances are smaller)
+#   max_euclidean_distance  1.5  [0.75, 1, 1.5, 2, 2.5, 3]   -> 2    [1.5]
+#   Train objective, world: (MOTA + IDF1) / 2 = 0.783 (MOTA 0.742, IDF1 0.823); motion only 0.653; under the
+#   2D objective 0.671. The CNN tune (Dec 13; `tune --from-config --embedder cnn`): 0.740 (0.708, 0.772).
 tracker:
-  n_init: 5
-  max_age: 2.0
-  accel_noise_xy: 0.5
-  max_cosine_distance: 0.3
-  max_euclidean_distance: 1.5
+  n_init: 4
+  max_age: 1.0
+  accel_noise_xy: 1.0
+  max_cosine_distance: 0.1
+  max_euclidean_distance: 2.0
 
 # ---- Wildtrack (benchmark.wildtrack.WildtrackConfig) --------------------------------------------------------
 # Not tuned (no train split of Wildtrack exists): config/tracker.yaml's defaults, reasoned pixel noise.

@@ -314,11 +314,12 @@ def cmd_tune(args) -> int:
     from ..detection.embedding import make_embedder
     from .tune import tune
     data = Path(args.data) if args.data else default_data_root()
-    embedder = make_embedder('cnn', str(repo_root() / 'models' / 'reid_mot.pt'))
+    cfg = load_config(args.config)
+    emb_name = args.embedder or cfg.get('embedder', 'cnn')   # the embedder the tuned values will run with
+    embedder = make_embedder(emb_name, str(_resolve(cfg.get('reid_weights', 'models/reid_mot.pt'), repo_root())))
     from .mot_benchmark import RunConfig
     if args.detector:
         from .tune import detector_sweep
-        cfg = load_config(args.config)
         base = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
         sweep = detector_sweep(data, str(_resolve(cfg['detector']['weights'], repo_root())),
                                [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], base, embedder, args.cache,
@@ -328,9 +329,9 @@ def cmd_tune(args) -> int:
     else:
         start = None
         if args.from_config:
-            cfg = load_config(args.config)
             start = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
         report = tune(data, embedder, start=start, metric=args.objective)
+    report['embedder'] = emb_name
     text = json.dumps(report, indent=1)
     print(text)
     if args.out:
@@ -373,6 +374,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--config', default=default_cfg)
     t.add_argument('--from-config', action='store_true',
                    help="also start the coordinate descent at --config's run/tracker values; keep the better")
+    t.add_argument('--embedder', choices=('cnn', 'histogram'),
+                   help="appearance the parameters are tuned with (default: the config's embedder)")
     t.add_argument('--cache', default='/tmp', help='folder for our detector\'s train detections')
     t.add_argument('--objective', choices=('world', 'iou', 'both'), default='world',
                    help='world: ground-plane MOTA/IDF1 at 1 m against the pseudo world ground truth (default); '
