@@ -253,3 +253,26 @@ def test_online_rows_drop_every_offline_step():
     on = online_config(offline)
     assert (on.backfill_tentative, on.stitch_max_gap, on.smooth, on.interpolate_max_gap) == (False, 0.0, False, 0.0)
     assert on.coast_output == 0.5 and on.tracker == {'n_init': 5}        # online parts are kept
+
+
+def test_decimated_train_sets_keep_every_kth_frame_and_its_ground_truth_only():
+    from types import SimpleNamespace
+
+    from map_tracking.benchmark.mot_benchmark import RunConfig
+    from map_tracking.benchmark.tune import _rate, decimated, objective
+    seq = SimpleNamespace(fps=4.0)
+    (s, gt, kept), = decimated([(seq, GT, _frames())], 2)
+    assert s is seq and [fd.frame for fd in kept] == [1, 3]
+    assert sorted(set(gt.frame.tolist())) == [1, 3] and len(gt) == 4
+    assert _rate(4.0, kept) == 2.0 and _rate(4.0, _frames()) == 4.0
+    (_, gt1, kept1), = decimated([(seq, GT, _frames())], 1)
+    assert len(gt1) == len(GT) and len(kept1) == 4
+    # frames 1 and 3: both people confirmed (n_init 2, backfilled), person 1 1.5 m off in frame 3 (FN + FP),
+    # the far false detection never confirmed: TP 3, FN 1, FP 1 of 4 rows -> MOTA 0.5. Scored against the
+    # whole ground truth instead, frames 2 and 4 would add 4 misses (0.25).
+    run = RunConfig(appearance=False, backfill_tentative=True, tracker={'n_init': 2, 'max_euclidean_distance': 3.0})
+    assert objective(decimated([(seq, GT, _frames())], 2), run)['MOTA'] == pytest.approx(0.5)
+    assert objective([(seq, GT, kept)], run)['MOTA'] == pytest.approx(0.25)
+    for bad in (0, 1.5, -2):
+        with pytest.raises(ValueError, match='integer >= 1'):
+            decimated([(seq, GT, _frames())], bad)

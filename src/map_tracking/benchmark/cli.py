@@ -326,6 +326,11 @@ def cmd_tune(args) -> int:
                                int(cfg['detector'].get('input_size', 384)), metric=args.objective)
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
+    elif args.score_only:
+        from .tune import score_config
+        run = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']), appearance=True)
+        report = {'config': str(args.config), 'rows': score_config(
+            data, embedder, run, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective)}
     else:
         start = None
         if args.from_config:
@@ -374,6 +379,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--config', default=default_cfg)
     t.add_argument('--from-config', action='store_true',
                    help="also start the coordinate descent at --config's run/tracker values; keep the better")
+    t.add_argument('--score-only', action='store_true',
+                   help="no search: the train objective of --config's values (with --decimate)")
+    t.add_argument('--decimate', type=int, nargs='+', default=[1],
+                   help='--score-only: also at 1/K of the frame rate, for each K (default 1)')
     t.add_argument('--embedder', choices=('cnn', 'histogram'),
                    help="appearance the parameters are tuned with (default: the config's embedder)")
     t.add_argument('--cache', default='/tmp', help='folder for our detector\'s train detections')

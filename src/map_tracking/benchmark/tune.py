@@ -187,6 +187,41 @@ def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunCo
     return out
 
 
+def decimated(sets, step: int):
+    """The prepared train sets at 1/``step`` of their frame rate: every ``step``-th frame and the ground truth
+    of the kept frames only (stamps stay frame / fps) -- a detector that runs slower than the camera, as the
+    robot's CNN does (a few Hz per camera), or a low-frame-rate sequence such as PETS09-S2L1 (7 fps)."""
+    if int(step) != step or step < 1:
+        raise ValueError(f'decimated: step must be an integer >= 1, got {step!r}')
+    out = []
+    for seq, gt, frames in sets:
+        kept = frames[::int(step)]
+        out.append((seq, gt.select(np.isin(gt.frame, [fd.frame for fd in kept])), kept))
+    return out
+
+
+def score_config(data_root, embedder, config: RunConfig, min_score: float, steps: Sequence[int] = (1,),
+                 metric: str = 'world', log=print) -> List[Dict[str, object]]:
+    """The train objective of one configuration (no search) on the tune's sets at each frame-rate step."""
+    sets = prepare(data_root, 'sort_frcnn', embedder, min_score, EXTRA_TRACKER_SETS)
+    rows = []
+    for step in steps:
+        d = decimated(sets, step)
+        r = {'step': int(step), 'fps': [round(_rate(seq.fps, kept), 2) for seq, _, kept in d],
+             **objective(d, config, metric),
+             'motion_only': objective(d, replace(config, appearance=False), metric)['score']}
+        log(f'every {step}. frame ({", ".join(f"{f:g}" for f in r["fps"])} fps): MOTA {r["MOTA"]:.3f} '
+            f'IDF1 {r["IDF1"]:.3f} score {r["score"]:.3f} (motion only {r["motion_only"]:.3f})')
+        rows.append(r)
+    return rows
+
+
+def _rate(fps: float, frames) -> float:
+    """Frames per second of a prepared frame list (a sequence may keep only every n-th frame number)."""
+    steps = np.diff([fd.frame for fd in frames])
+    return fps / float(np.median(steps)) if len(steps) else fps
+
+
 def _run_keys(c: RunConfig) -> Dict[str, object]:
     return {k: getattr(c, k) for k in RUN_GRID}
 
