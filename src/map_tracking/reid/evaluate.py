@@ -123,6 +123,7 @@ def reference_feature_set(seq_dir: str, features_path: str, cfg, min_iou: float 
 
     from scipy.optimize import linear_sum_assignment
 
+    from map_tracking.evaluation.similarity import box_iou
     from map_tracking.reid.data import cut_rows, identity_rows
     if not os.path.isfile(features_path):
         raise FileNotFoundError(f'feature file not found: {features_path}')
@@ -136,7 +137,7 @@ def reference_feature_set(seq_dir: str, features_path: str, cfg, min_iou: float 
         di = np.nonzero(det[:, 0] == frame)[0]
         if not len(di):
             continue
-        iou = _iou_xywh(rows[ri, 2:6], det[di, 2:6])
+        iou = box_iou(rows[ri, 2:6], det[di, 2:6])
         r, c = linear_sum_assignment(-iou)
         ok = iou[r, c] >= min_iou
         feat_of_row[ri[r[ok]]] = di[c[ok]]
@@ -151,14 +152,6 @@ def reference_feature_set(seq_dir: str, features_path: str, cfg, min_iou: float 
     crops = CropSet(cut_rows(seq_dir, rows, cfg), labels.astype(np.int64), rows[:, 0].astype(np.int64),
                     np.full(len(rows), name), [f'{name}:{int(u)}' for u in uniq])
     return crops, det[feat_of_row, 10:]
-
-
-def _iou_xywh(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax1, ay1, bx1, by1 = a[:, 0:1], a[:, 1:2], b[None, :, 0], b[None, :, 1]
-    ix = np.clip(np.minimum(ax1 + a[:, 2:3], bx1 + b[None, :, 2]) - np.maximum(ax1, bx1), 0, None)
-    iy = np.clip(np.minimum(ay1 + a[:, 3:4], by1 + b[None, :, 3]) - np.maximum(ay1, by1), 0, None)
-    inter = ix * iy
-    return inter / (a[:, 2:3] * a[:, 3:4] + b[None, :, 2] * b[None, :, 3] - inter)
 
 
 def pooled_rows(rows: List[Tuple[str, str, Dict[str, float]]], label: str = 'all held-out'
