@@ -58,8 +58,8 @@ world_gt: all
 #   ours: our CenterNet detector (0..1), `benchmark_mot tune --detector` (world objective, histogram) on
 #     TUD-Campus + KITTI-17 with the tracker parameters below and the weights md5 a393b2bc: 0.1 / 0.2 / 0.3 /
 #     0.4 / 0.5 / 0.6 -> 0.3 (objective 0.177 / 0.644 / 0.675 / 0.671 / 0.628 / 0.548; with the CNN and its
-#     values 0.3 too; the 2D objective with the earlier tracker values had chosen 0.2). Rerun it when the weights change. (The detector was trained on these
-#     sequences: optimistic there.)
+#     values 0.3 too; the 2D objective with the earlier tracker values had chosen 0.2). Rerun it when the
+#     weights change. (The detector was trained on these sequences: optimistic there.)
 min_score:
   public: 0.0
   sort_frcnn: 0.7

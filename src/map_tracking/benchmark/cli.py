@@ -318,24 +318,20 @@ def cmd_tune(args) -> int:
     emb_name = args.embedder or cfg.get('embedder', 'cnn')   # the embedder the tuned values will run with
     embedder = make_embedder(emb_name, str(_resolve(cfg.get('reid_weights', 'models/reid_mot.pt'), repo_root())))
     from .mot_benchmark import RunConfig
+    configured = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))   # the config file's run/tracker values
     if args.detector:
         from .tune import detector_sweep
-        base = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
         sweep = detector_sweep(data, str(_resolve(cfg['detector']['weights'], repo_root())),
-                               [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], base, embedder, args.cache,
+                               [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], configured, embedder, args.cache,
                                int(cfg['detector'].get('input_size', 384)), metric=args.objective)
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
     elif args.score_only:
         from .tune import score_config
-        run = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']), appearance=True)
         report = {'config': str(args.config), 'rows': score_config(
-            data, embedder, run, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective)}
+            data, embedder, configured, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective)}
     else:
-        start = None
-        if args.from_config:
-            start = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
-        report = tune(data, embedder, start=start, metric=args.objective)
+        report = tune(data, embedder, start=configured if args.from_config else None, metric=args.objective)
     report['embedder'] = emb_name
     text = json.dumps(report, indent=1)
     print(text)
