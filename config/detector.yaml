@@ -151,11 +151,12 @@ tf_timeout: 0.05
 # crop_size: [width, height] in pixels of the rgb8 crop in each Detection; [0, 0] = no crops. Default: [64, 128].
 crop_size: [64, 128]
 # embedder: appearance embedding per detection. histogram (weight-free: HSV histograms of the upper and lower
-#   crop halves, 256-d), cnn (the DeepSORT-style re-ID CNN, 128-d, needs ~embedder_weights) or none (empty
+#   crop halves, 256-d), cnn (the DeepSORT-style re-ID CNN, 128-d, needs ~embedder_weights), fused (both side
+#   by side, 384-d, the cosine distance is the mean of the two; needs ~embedder_weights) or none (empty
 #   embedding: the tracker associates on motion only). Default: histogram -- on the real held-out identities the
 #   shipped re-ID network does not beat it yet (README, model card); the demo (simulated people) uses cnn.
 embedder: histogram
-# embedder_weights: weights file of the cnn embedder (relative: to the package), e.g. models/reid_mot.pt; a
+# embedder_weights: weights file of the cnn / fused embedder (relative: to the package), e.g. models/reid_mot.pt; a
 #   missing file stops the node. Default: "".
 embedder_weights: ""
 

@@ -3,8 +3,8 @@ import numpy as np
 import pytest
 
 from map_tracking.detection.crops import clip_box, crop
-from map_tracking.detection.embedding import (CNN_DIM, CnnEmbedder, HistogramEmbedder, build_cnn_model,
-                                              make_embedder)
+from map_tracking.detection.embedding import (CNN_DIM, CnnEmbedder, FusedEmbedder, HistogramEmbedder,
+                                              build_cnn_model, make_embedder)
 
 
 def two_tone(top, bottom, h=128, w=64, noise=0, seed=0):
@@ -106,5 +106,30 @@ def test_cnn_wrong_weights_name_the_keys(tmp_path):
 def test_make_embedder_choices():
     assert isinstance(make_embedder('histogram'), HistogramEmbedder)
     assert make_embedder('none') is None
-    with pytest.raises(ValueError, match='allowed: histogram, cnn, none'):
+    with pytest.raises(ValueError, match='allowed: histogram, cnn, fused, none'):
         make_embedder('resnet')
+
+
+def test_fused_dot_is_the_weighted_mean_of_the_two_dots(tmp_path):
+    torch = pytest.importorskip('torch')
+    torch.manual_seed(1)
+    path = tmp_path / 'emb.pth'
+    torch.save(build_cnn_model().eval().state_dict(), path)
+    hist, cnn = HistogramEmbedder(), CnnEmbedder(str(path))
+    crops = [two_tone((200, 20, 20), (20, 20, 200)), two_tone((20, 200, 20), (90, 90, 90), 200, 80),
+             two_tone((200, 20, 20), (20, 200, 20))]
+    h, c = hist.embed(crops), cnn.embed(crops)
+    for w in (0.0, 0.3, 1.0):
+        f = FusedEmbedder(hist, cnn, w).embed(crops)
+        assert f.shape == (3, hist.dim + CNN_DIM) and f.dtype == np.float32
+        np.testing.assert_allclose(np.linalg.norm(f, axis=1), 1.0, atol=1e-5)
+        np.testing.assert_allclose(f @ f.T, w * (h @ h.T) + (1 - w) * (c @ c.T), atol=1e-5)
+    # The two parts really differ: the fused distance between crops 0 and 2 lies strictly between them.
+    d_h, d_c = 1 - h[0] @ h[2], 1 - c[0] @ c[2]
+    f = FusedEmbedder(hist, cnn, 0.5).embed(crops)
+    assert abs(d_h - d_c) > 1e-3 and min(d_h, d_c) < 1 - f[0] @ f[2] < max(d_h, d_c)
+    assert isinstance(make_embedder('fused', str(path)), FusedEmbedder)
+    with pytest.raises(ValueError, match='histogram_weight'):
+        FusedEmbedder(hist, cnn, 1.5)
+    with pytest.raises(FileNotFoundError):
+        make_embedder('fused', None)

@@ -358,7 +358,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--out', default='benchmark_results', help='output folder (default ./benchmark_results)')
     r.add_argument('--config', default=default_cfg)
     r.add_argument('--sequences', nargs='+')
-    r.add_argument('--embedder', choices=('cnn', 'histogram'), help='override the config')
+    r.add_argument('--embedder', choices=('cnn', 'histogram', 'fused'), help='override the config')
     r.add_argument('--no-detector', action='store_true', help='skip the "ours + our detector" rows')
     r.add_argument('--no-wildtrack', action='store_true')
     r.add_argument('--threads', type=int, default=1, help='torch CPU threads (default 1)')
@@ -379,7 +379,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="no search: the train objective of --config's values (with --decimate)")
     t.add_argument('--decimate', type=int, nargs='+', default=[1],
                    help='--score-only: also at 1/K of the frame rate, for each K (default 1)')
-    t.add_argument('--embedder', choices=('cnn', 'histogram'),
+    t.add_argument('--embedder', choices=('cnn', 'histogram', 'fused'),
                    help="appearance the parameters are tuned with (default: the config's embedder)")
     t.add_argument('--cache', default='/tmp', help='folder for our detector\'s train detections')
     t.add_argument('--objective', choices=('world', 'iou', 'both'), default='world',

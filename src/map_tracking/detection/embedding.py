@@ -14,7 +14,12 @@ tracker's cosine distance is ``1 - dot``. Crops are RGB uint8 H x W x 3 arrays (
   of nwojke/deep_sort's mars-small128 network (two 3x3 convolutions, max-pool, six residual blocks
   32-32-64-64-128-128, a 128-d fully connected layer and batch-norm). Both end L2-normalised.
 
-``make_embedder(name, weights)`` builds one from the node parameters ('histogram' | 'cnn' | 'none').
+- ``FusedEmbedder``: both, each part scaled so that the dot product of two fused embeddings is the weighted mean
+  of the two dot products (``histogram_weight`` on the histogram's): the cosine distance is the weighted mean
+  of the two distances. Colour and the learnt features fail in different scenes (similar clothes; a network
+  trained on other people), so the mean is less often fooled than either.
+
+``make_embedder(name, weights)`` builds one from the node parameters ('histogram' | 'cnn' | 'fused' | 'none').
 """
 import os
 from typing import List, Optional, Protocol, Sequence, Tuple
@@ -218,7 +223,24 @@ class CnnEmbedder:
         return out
 
 
-EMBEDDERS = ('histogram', 'cnn', 'none')
+class FusedEmbedder:
+    """Histogram and CNN embeddings side by side: [sqrt(w) h, sqrt(1 - w) c] with w = histogram_weight, so that
+    fused(a) . fused(b) = w h_a.h_b + (1 - w) c_a.c_b (unit rows, since h and c are unit rows)."""
+
+    def __init__(self, histogram: HistogramEmbedder, cnn: 'CnnEmbedder', histogram_weight: float = 0.5):
+        if not 0.0 <= histogram_weight <= 1.0:
+            raise ValueError(f'histogram_weight must be in [0, 1], got {histogram_weight!r}')
+        self.histogram, self.cnn = histogram, cnn
+        self.histogram_weight = float(histogram_weight)
+        self.dim = histogram.dim + cnn.dim
+
+    def embed(self, crops: List[np.ndarray]) -> np.ndarray:
+        w = self.histogram_weight
+        return np.concatenate([np.sqrt(w) * self.histogram.embed(crops),
+                               np.sqrt(1.0 - w) * self.cnn.embed(crops)], axis=1).astype(np.float32)
+
+
+EMBEDDERS = ('histogram', 'cnn', 'fused', 'none')
 
 
 def make_embedder(name: str, weights: Optional[str] = None, device: str = 'cpu') -> Optional[Embedder]:
@@ -226,6 +248,8 @@ def make_embedder(name: str, weights: Optional[str] = None, device: str = 'cpu')
         return HistogramEmbedder()
     if name == 'cnn':
         return CnnEmbedder(weights or '', device=device)
+    if name == 'fused':
+        return FusedEmbedder(HistogramEmbedder(), CnnEmbedder(weights or '', device=device))
     if name == 'none':
         return None
     raise ValueError(f"~embedder: got {name!r}, allowed: {', '.join(EMBEDDERS)}")

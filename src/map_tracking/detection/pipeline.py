@@ -452,12 +452,12 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
         raise ConfigError(f'~{e}') from e
     torso = TorsoConfig(keypoint_score_threshold=_number(params, 'keypoint_score_threshold', 0.3, 0.0, 1.0))
     embedder = params.get('embedder', 'histogram')
-    if embedder not in ('histogram', 'cnn', 'none'):
-        raise ConfigError(f'~embedder: got {embedder!r}, allowed: histogram, cnn, none')
+    if embedder not in ('histogram', 'cnn', 'fused', 'none'):
+        raise ConfigError(f'~embedder: got {embedder!r}, allowed: histogram, cnn, fused, none')
     embedder_weights = params.get('embedder_weights', '')
-    if embedder == 'cnn' and (not isinstance(embedder_weights, str) or not embedder_weights):
-        raise ConfigError("~embedder_weights: required with ~embedder: cnn (a weights file of the appearance "
-                          "CNN, e.g. models/reid_mot.pt); use ~embedder: histogram without weights")
+    if embedder in ('cnn', 'fused') and (not isinstance(embedder_weights, str) or not embedder_weights):
+        raise ConfigError(f"~embedder_weights: required with ~embedder: {embedder} (a weights file of the "
+                          f"appearance CNN, e.g. models/reid_mot.pt); use ~embedder: histogram without weights")
     lift_mode = params.get('lift_mode', 'depth')
     if lift_mode not in LIFT_MODES:
         raise ConfigError(f"~lift_mode: got {lift_mode!r}, allowed: {', '.join(LIFT_MODES)}")
