@@ -329,9 +329,11 @@ def cmd_tune(args) -> int:
     elif args.score_only:
         from .tune import score_config
         report = {'config': str(args.config), 'rows': score_config(
-            data, embedder, configured, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective)}
+            data, embedder, configured, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective,
+            synthetic=not args.no_synthetic)}
     else:
-        report = tune(data, embedder, start=configured if args.from_config else None, metric=args.objective)
+        report = tune(data, embedder, start=configured if args.from_config else None, metric=args.objective,
+                      synthetic=not args.no_synthetic)
     report['embedder'] = emb_name
     text = json.dumps(report, indent=1)
     print(text)
@@ -382,6 +384,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--embedder', choices=('cnn', 'histogram', 'fused'),
                    help="appearance the parameters are tuned with (default: the config's embedder)")
     t.add_argument('--cache', default='/tmp', help='folder for our detector\'s train detections')
+    t.add_argument('--no-synthetic', action='store_true',
+                   help='leave out the synthetic elevated-camera train sequences (benchmark.synthetic): the '
+                        'objective of the tunes before they existed')
     t.add_argument('--objective', choices=('world', 'iou', 'both'), default='world',
                    help='world: ground-plane MOTA/IDF1 at 1 m against the pseudo world ground truth (default); '
                         'iou: the 2D IoU metrics; both: their mean')

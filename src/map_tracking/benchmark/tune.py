@@ -92,18 +92,34 @@ def with_ground_truth_world(gt, model):
     return MotTable(gt.frame, gt.ids, gt.boxes, world, gt.conf, gt.classes, gt.layout)
 
 
-def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: RunConfig = RunConfig()):
+def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: RunConfig = RunConfig(),
+            synthetic: bool = False):
+    """The train sets of ``source`` (+ ``extra``) as (sequence, ground truth with world columns, prepared
+    frames); ``synthetic``: also the synthetic elevated-camera sequences (benchmark.synthetic), with a detection
+    noise measured on ``source``'s train detections at ``min_score``."""
     from .mot_benchmark import ground_lift
     sets = []
+    pairs = []
     for seq_name, det_rel, focal, min_score in [(*s, min_score) for s in TRAIN_SETS[source]] + list(extra):
         seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
         gt = read_mot(seq.gt_path)
         model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
         lift = ground_lift(model, run)
         dets = read_mot(f'{data_root}/{det_rel}')
+        if (seq_name, det_rel) in [s[:2] for s in TRAIN_SETS[source]]:
+            pairs.append((gt, dets.select(dets.conf >= min_score)))
         frames = prepare_detections(seq, dets, lift, min_score, embedder)
         sets.append((seq, with_ground_truth_world(gt, model), frames))
+    if synthetic:
+        from .synthetic import DetectionNoise, measure_detection_noise, synthetic_train_sets
+        noise = DetectionNoise(**measure_detection_noise(pairs))
+        for seq, gt, dets, model in synthetic_train_sets(data_root, noise):
+            sets.append((seq, gt, prepare_detections(seq, dets, ground_lift(model, run), 0.0, None)))
     return sets
+
+
+def is_synthetic(seq) -> bool:
+    return bool(getattr(seq, 'synthetic', False))
 
 
 OBJECTIVES = ('world', 'iou', 'both')
@@ -133,7 +149,9 @@ def score_world_train(gt, hyp, max_distance: float = 1.0):
 
 
 def objective(sets, config: RunConfig, metric: str = 'world') -> Dict[str, float]:
-    """Mean over the sets of MOTA and IDF1 and score = (MOTA + IDF1) / 2 under ``metric`` (OBJECTIVES)."""
+    """Mean over the sets of MOTA and IDF1 and score = (MOTA + IDF1) / 2 under ``metric`` (OBJECTIVES). The
+    synthetic sets, if any, count together as one set (their mean; benchmark.synthetic says why); then
+    score_real and score_synthetic are reported too."""
     if metric not in OBJECTIVES:
         raise ValueError(f'objective: got {metric!r}, allowed: {", ".join(OBJECTIVES)}')
     motas, idf1s = [], []
@@ -146,8 +164,15 @@ def objective(sets, config: RunConfig, metric: str = 'world') -> Dict[str, float
             parts.append(score_world_train(gt, hyp).summary())
         motas.append(np.mean([p['MOTA'] for p in parts]))
         idf1s.append(np.mean([p['IDF1'] for p in parts]))
-    return {'MOTA': float(np.mean(motas)), 'IDF1': float(np.mean(idf1s)),
-            'score': float(np.mean(motas) + np.mean(idf1s)) / 2}
+    synthetic = np.array([is_synthetic(seq) for seq, _, _ in sets], bool)
+    weights = np.where(synthetic, 1.0 / max(int(synthetic.sum()), 1), 1.0)
+    mota, idf1 = np.average(motas, weights=weights), np.average(idf1s, weights=weights)
+    out = {'MOTA': float(mota), 'IDF1': float(idf1), 'score': float(mota + idf1) / 2}
+    if synthetic.any():
+        motas, idf1s = np.asarray(motas), np.asarray(idf1s)
+        for name, k in (('real', ~synthetic), ('synthetic', synthetic)):
+            out[f'score_{name}'] = float(motas[k].mean() + idf1s[k].mean()) / 2 if k.any() else float('nan')
+    return out
 
 
 def min_score_sweep(data_root, source: str, values: Sequence[float], base: RunConfig, embedder,
@@ -201,17 +226,18 @@ def decimated(sets, step: int):
 
 
 def score_config(data_root, embedder, config: RunConfig, min_score: float, steps: Sequence[int] = (1,),
-                 metric: str = 'world', log=print) -> List[Dict[str, object]]:
+                 metric: str = 'world', log=print, synthetic: bool = True) -> List[Dict[str, object]]:
     """The train objective of one configuration (no search) on the tune's sets at each frame-rate step."""
-    sets = prepare(data_root, 'sort_frcnn', embedder, min_score, EXTRA_TRACKER_SETS)
+    sets = prepare(data_root, 'sort_frcnn', embedder, min_score, EXTRA_TRACKER_SETS, synthetic=synthetic)
     rows = []
     for step in steps:
         d = decimated(sets, step)
         r = {'step': int(step), 'fps': [round(_rate(seq.fps, kept), 2) for seq, _, kept in d],
              **objective(d, config, metric),
              'motion_only': objective(d, replace(config, appearance=False), metric)['score']}
+        split = f', real {r["score_real"]:.3f}, synthetic {r["score_synthetic"]:.3f}' if 'score_real' in r else ''
         log(f'every {step}. frame ({", ".join(f"{f:g}" for f in r["fps"])} fps): MOTA {r["MOTA"]:.3f} '
-            f'IDF1 {r["IDF1"]:.3f} score {r["score"]:.3f} (motion only {r["motion_only"]:.3f})')
+            f'IDF1 {r["IDF1"]:.3f} score {r["score"]:.3f}{split} (motion only {r["motion_only"]:.3f})')
         rows.append(r)
     return rows
 
@@ -253,11 +279,12 @@ def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0
     return best
 
 
-def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metric: str = 'world'
-         ) -> Dict[str, object]:
+def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metric: str = 'world',
+         synthetic: bool = True) -> Dict[str, object]:
     """``start``: a second starting point of the coordinate descent (e.g. a config file's values); the descent
     runs from the defaults and from it, and the better end point on the train objective is kept (coordinate
-    descent is path dependent)."""
+    descent is path dependent). ``synthetic``: the descent also scores the synthetic elevated-camera sequences
+    (counted as one set; the score thresholds are swept on the real sets only: synthetic scores mean nothing)."""
     t0 = time.perf_counter()
     report: Dict[str, object] = {}
     base = RunConfig(appearance=True, backfill_tentative=True)
@@ -267,7 +294,9 @@ def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metr
             log(f'{source} min_score {r["min_score"]:g}: MOTA {r["MOTA"]:.3f} IDF1 {r["IDF1"]:.3f}')
         report[f'min_score_{source}'] = max(sweep, key=lambda r: r['score'])['min_score']
         report[f'sweep_{source}'] = sweep
-    sets = prepare(data_root, 'sort_frcnn', embedder, float(report['min_score_sort_frcnn']), EXTRA_TRACKER_SETS)
+    sets = prepare(data_root, 'sort_frcnn', embedder, float(report['min_score_sort_frcnn']), EXTRA_TRACKER_SETS,
+                   synthetic=synthetic)
+    report['sets'] = [seq.name for seq, _, _ in sets]
     log(f'coordinate descent on sort_frcnn detections (min_score {report["min_score_sort_frcnn"]}):')
     report['objective'] = metric
     best = coordinate_descent(sets, base, log=log, metric=metric)

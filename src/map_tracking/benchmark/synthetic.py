@@ -1,0 +1,299 @@
+"""Synthetic train sequences for the benchmark's tune: real train trajectories seen by an elevated static camera.
+
+The train sequences of the tune (TUD-Campus, KITTI-17, MOT16-09-half) are short (71-263 frames), at 10-30 fps,
+from low or moving cameras. None is like a surveillance camera above a square: static, elevated, pitched down,
+a long crowd crossing it at a few frames per second -- the setting of PETS09-S2L1, which is held out and may not
+be tuned on. This module builds such sequences from data that may be tuned on:
+
+- **motion**: the real pedestrian trajectories of the *train* trajectory sets (ETH seq_eth, UCY zara01 and
+  zara02; metres, 2.5 Hz), linearly interpolated to ``fps``; per scene the ``window`` seconds with the most
+  people;
+- **camera**: a pinhole ``height`` metres up, pitched down at the scene centre, facing the scene's wide side,
+  its distance chosen so that the scene's width fills the image (``ElevatedCamera``, ``place_camera``): a
+  reasoned camera, not any held-out calibration;
+- **detections**: a noise model *measured* on the train detections (SORT's Faster R-CNN on TUD-Campus and
+  KITTI-17 at the tune's score threshold; ``measure_detection_noise``): the recall of people not occluded by
+  a nearer person, box jitter relative to the box height, false positives per frame and how many frames a
+  false positive persists. A person more than half hidden behind nearer people (box overlap in the image) is
+  not detected.
+
+No images: the sequences carry no appearance, so they inform the motion and life-cycle parameters (n_init,
+max_age, acceleration noise, gates, gap filling, stitching), not the appearance threshold. The tune counts
+them together as ONE train sequence (their mean), next to the three real ones: they lack real appearance and
+real detector failures, so they should not outvote real data.
+"""
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Dict, List, Optional, Sequence as Seq, Tuple
+
+import numpy as np
+
+from ..evaluation.mot_io import MotTable
+from .ground_plane import HomographyGround
+
+BOX_ASPECT = 0.41            # width / height of a pedestrian box (MOTChallenge boxes)
+TRAIN_TRAJECTORY_SETS = ('eth/seq_eth', 'ucy/zara01', 'ucy/zara02')   # data README: train
+
+
+@dataclass
+class DetectionNoise:
+    """How a real detector errs, relative to the ground-truth boxes (measure_detection_noise)."""
+    recall_visible: float = 0.9      # P(detected) for a person at most half hidden by nearer people
+    fp_per_frame: float = 0.3        # false positives per frame
+    fp_mean_length: float = 1.5      # frames a false positive persists (mean of a geometric law, >= 1)
+    sigma_x_rel: float = 0.04        # std of the box centre's x error / box height
+    sigma_foot_rel: float = 0.04     # std of the box bottom's y error / box height
+    sigma_log_height: float = 0.06   # std of log(detected height / true height)
+
+
+@dataclass
+class ElevatedCamera:
+    """A pinhole camera at ``position`` (m, z up), looking along ``yaw`` (rad) and pitched down by ``pitch``."""
+    position: np.ndarray
+    yaw: float
+    pitch: float
+    focal: float = 700.0
+    width: int = 960
+    height: int = 540
+
+    def __post_init__(self):
+        self.position = np.asarray(self.position, float).reshape(3)
+        cy, sy, cp, sp = math.cos(self.yaw), math.sin(self.yaw), math.cos(self.pitch), math.sin(self.pitch)
+        forward = np.array([cy * cp, sy * cp, -sp])
+        right = np.array([sy, -cy, 0.0])
+        down = np.cross(forward, right)
+        self.R = np.stack([right, down, forward])           # world -> camera
+        self.K = np.array([[self.focal, 0.0, self.width / 2.0], [0.0, self.focal, self.height / 2.0],
+                           [0.0, 0.0, 1.0]])
+
+    def project(self, points) -> Tuple[np.ndarray, np.ndarray]:
+        """(N, 3) world points -> (N, 2) pixels and (N,) depth along the optical axis (m)."""
+        pc = (np.asarray(points, float).reshape(-1, 3) - self.position) @ self.R.T
+        z = pc[:, 2]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            uv = (pc[:, :2] / z[:, None]) * self.focal + self.K[:2, 2]
+        return uv, z
+
+    def ground_model(self) -> HomographyGround:
+        """image pixels -> ground (z = 0): the inverse of K [r1 r2 t]."""
+        t = -self.R @ self.position
+        g = self.K @ np.column_stack([self.R[:, 0], self.R[:, 1], t])
+        return HomographyGround(np.linalg.inv(g))
+
+
+def place_camera(xy: np.ndarray, height: float = 6.0, focal: float = 700.0, width: int = 960,
+                 image_height: int = 540, min_distance: float = 6.0) -> ElevatedCamera:
+    """A camera facing the wide side of the positions ``xy`` (N, 2): it looks along their narrow principal axis
+    at their centre, from far enough for the 5-95 % range along the wide axis to fill the image width."""
+    centre = np.median(xy, axis=0)
+    _, vecs = np.linalg.eigh(np.cov((xy - centre).T))
+    wide, narrow = vecs[:, 1], vecs[:, 0]
+    spread = np.subtract(*np.percentile((xy - centre) @ wide, [95, 5]))
+    distance = max(min_distance, (spread / 2.0) / (width / 2.0 / focal))
+    yaw = math.atan2(narrow[1], narrow[0])
+    back = centre - distance * narrow
+    return ElevatedCamera(np.array([back[0], back[1], height]), yaw, math.atan2(height, distance), focal,
+                          width, image_height)
+
+
+def busiest_window(tracks: Dict[int, np.ndarray], window: float, step: float = 5.0) -> float:
+    """Start time (s) of the ``window`` seconds with the most person-samples."""
+    t = np.concatenate([tr[:, 0] for tr in tracks.values()])
+    starts = np.arange(t.min(), max(t.min(), t.max() - window) + 1e-9, step)
+    counts = [np.count_nonzero((t >= s) & (t < s + window)) for s in starts]
+    return float(starts[int(np.argmax(counts))])
+
+
+def _positions_at(tracks: Dict[int, np.ndarray], t: float) -> Tuple[List[int], np.ndarray]:
+    ids, xy = [], []
+    for tid, tr in tracks.items():
+        if tr[0, 0] <= t <= tr[-1, 0]:
+            ids.append(tid)
+            xy.append([np.interp(t, tr[:, 0], tr[:, 1]), np.interp(t, tr[:, 0], tr[:, 2])])
+    return ids, np.asarray(xy, float).reshape(-1, 2)
+
+
+def person_boxes(camera: ElevatedCamera, xy: np.ndarray, heights: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """Boxes (N, 4: x, y, w, h) of people standing at ``xy`` with ``heights`` (m), and their camera depth."""
+    n = len(xy)
+    foot, z = camera.project(np.column_stack([xy, np.zeros(n)]))
+    head, _ = camera.project(np.column_stack([xy, heights]))
+    h = foot[:, 1] - head[:, 1]
+    w = BOX_ASPECT * h
+    return np.column_stack([foot[:, 0] - w / 2, foot[:, 1] - h, w, h]), z
+
+
+def hidden_fraction(boxes: np.ndarray, samples: int = 8) -> np.ndarray:
+    """For each box, the fraction of it covered by boxes whose bottom edge is lower in the image (people nearer
+    the camera, on a ground plane), on a samples x 2*samples grid of points."""
+    n = len(boxes)
+    out = np.zeros(n)
+    if n < 2:
+        return out
+    gx = (np.arange(samples) + 0.5) / samples
+    gy = (np.arange(2 * samples) + 0.5) / (2 * samples)
+    bottom = boxes[:, 1] + boxes[:, 3]
+    for i in range(n):
+        nearer = np.flatnonzero(bottom > bottom[i])
+        if not len(nearer):
+            continue
+        px = (boxes[i, 0] + gx * boxes[i, 2])[None, :, None]
+        py = (boxes[i, 1] + gy * boxes[i, 3])[:, None, None]
+        b = boxes[nearer]
+        inside = ((px >= b[:, 0]) & (px <= b[:, 0] + b[:, 2]) & (py >= b[:, 1]) & (py <= b[:, 1] + b[:, 3]))
+        out[i] = inside.any(axis=2).mean()
+    return out
+
+
+@dataclass
+class SyntheticSequence:
+    """A sequence-like object for the tune (benchmark.mot_benchmark.Sequence's fields; no images)."""
+    name: str
+    fps: float
+    length: int
+    width: int
+    height: int
+    path: Optional[Path] = None
+    synthetic: bool = True
+
+    def frames(self) -> List[int]:
+        return list(range(1, self.length + 1))
+
+    def image_path(self, frame: int) -> Path:
+        return Path('/nonexistent') / f'{frame:06d}.jpg'
+
+
+def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera, noise: DetectionNoise,
+               fps: float = 7.5, window: float = 60.0, start: Optional[float] = None, seed: int = 0
+               ) -> Tuple[SyntheticSequence, MotTable, MotTable]:
+    """The ground truth (MOT15 rows with world x, y: every person whose feet are in the image) and the
+    detections of ``window`` seconds of ``tracks`` ({id: (k, 3) t, x, y}) seen by ``camera`` at ``fps``."""
+    rng = np.random.default_rng(seed)
+    start = busiest_window(tracks, window) if start is None else start
+    length = int(round(window * fps))
+    heights = {tid: float(np.clip(rng.normal(1.72, 0.07), 1.5, 1.95)) for tid in tracks}
+    xy_all = np.concatenate([tr[:, 1:3] for tr in tracks.values()])
+    lo, hi = np.percentile(xy_all, [5, 95], axis=0)
+    gt_rows, det_rows = [], []
+    clutter: List[Tuple[np.ndarray, int]] = []     # (box, frames left) of persistent false positives
+    birth_rate = noise.fp_per_frame / max(noise.fp_mean_length, 1.0)
+    for f in range(1, length + 1):
+        ids, xy = _positions_at(tracks, start + (f - 1) / fps)
+        boxes, depth = person_boxes(camera, xy, np.array([heights[i] for i in ids]))
+        foot_u, foot_v = boxes[:, 0] + boxes[:, 2] / 2, boxes[:, 1] + boxes[:, 3]
+        seen = (depth > 0.5) & (foot_u >= 0) & (foot_u < camera.width) & (foot_v >= 0) & (foot_v < camera.height)
+        ids = [i for i, s in zip(ids, seen) if s]
+        xy, boxes = xy[seen], boxes[seen]
+        for tid, b, p in zip(ids, boxes, xy):
+            gt_rows.append([f, tid, *b, 1.0, p[0], p[1]])
+        hidden = hidden_fraction(boxes)
+        for b, hid in zip(boxes, hidden):
+            if hid <= 0.5 and rng.uniform() < noise.recall_visible:
+                det_rows.append([f, -1, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])
+        for _ in range(rng.poisson(birth_rate)):
+            # a false positive where a person could stand: a person-sized box at a random point of the scene
+            p = rng.uniform(lo, hi)[None]
+            b, z = person_boxes(camera, p, np.array([1.7]))
+            if z[0] > 0.5 and 0 <= b[0, 0] + b[0, 2] / 2 < camera.width and 0 <= b[0, 1] + b[0, 3] < camera.height:
+                clutter.append((b[0], int(rng.geometric(1.0 / max(noise.fp_mean_length, 1.0)))))
+        clutter = [(b, left) for b, left in clutter if left > 0]
+        for k, (b, left) in enumerate(clutter):
+            det_rows.append([f, -1, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])
+            clutter[k] = (b, left - 1)
+    seq = SyntheticSequence(name, fps, length, camera.width, camera.height)
+    return seq, _table(gt_rows, world=True), _table(det_rows, world=False)
+
+
+def _jitter(box: np.ndarray, noise: DetectionNoise, rng) -> np.ndarray:
+    x, y, w, h = box
+    cx, bottom = x + w / 2 + rng.normal(0, noise.sigma_x_rel) * h, y + h + rng.normal(0, noise.sigma_foot_rel) * h
+    h2 = h * math.exp(rng.normal(0, noise.sigma_log_height))
+    w2 = BOX_ASPECT * h2
+    return np.array([cx - w2 / 2, bottom - h2, w2, h2])
+
+
+def _table(rows: list, world: bool) -> MotTable:
+    a = np.asarray(rows, float).reshape(-1, 9)
+    order = np.argsort(a[:, 0], kind='stable')
+    a = a[order]
+    w = a[:, 7:9] if world else np.full((len(a), 2), np.nan)
+    return MotTable(a[:, 0], a[:, 1].astype(int), a[:, 2:6], w, a[:, 6], None, 'mot15')
+
+
+def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold: float = 0.5
+                            ) -> Dict[str, float]:
+    """DetectionNoise's fields from (ground truth, detections at the tune's threshold) of real train sequences:
+    per frame the detections are matched one-to-one to the ground-truth boxes (optimal on IoU, >= 0.5)."""
+    from scipy.optimize import linear_sum_assignment
+    from ..evaluation.similarity import box_iou
+    visible_hits = visible_total = 0
+    fp_count = frames = 0
+    dx, dfoot, dlogh = [], [], []
+    fp_runs: List[int] = []
+    for gt, det in pairs:
+        gt = gt.select(gt.conf != 0)
+        previous_fp = np.zeros((0, 4))
+        previous_run = np.zeros(0, int)
+        every = np.concatenate([gt.frame, det.frame])
+        for f in np.arange(every.min(), every.max() + 1) if len(every) else []:   # a gap ends a run
+            g = gt.boxes[gt.frame == f]
+            d = det.boxes[det.frame == f]
+            frames += 1
+            matched_d = np.zeros(len(d), bool)
+            matched_g = np.zeros(len(g), bool)
+            if len(g) and len(d):
+                iou = box_iou(g, d)
+                rows, cols = linear_sum_assignment(-iou)
+                for r, c in zip(rows, cols):
+                    if iou[r, c] >= iou_threshold:
+                        matched_g[r] = matched_d[c] = True
+                        gh = g[r, 3]
+                        dx.append((d[c, 0] + d[c, 2] / 2 - g[r, 0] - g[r, 2] / 2) / gh)
+                        dfoot.append((d[c, 1] + d[c, 3] - g[r, 1] - g[r, 3]) / gh)
+                        dlogh.append(math.log(d[c, 3] / gh))
+            visible = hidden_fraction(g) <= 0.5
+            visible_total += int(visible.sum())
+            visible_hits += int((visible & matched_g).sum())
+            fps_ = d[~matched_d]
+            fp_count += len(fps_)
+            # persistence: a false positive continues one of the previous frame's when their IoU >= 0.5
+            run = np.ones(len(fps_), int)
+            if len(fps_) and len(previous_fp):
+                iou = box_iou(fps_, previous_fp)
+                best = iou.argmax(axis=1)
+                cont = iou[np.arange(len(fps_)), best] >= iou_threshold
+                run[cont] = previous_run[best[cont]] + 1
+            ended = np.setdiff1d(np.arange(len(previous_fp)),
+                                 best[cont] if len(fps_) and len(previous_fp) else [])
+            fp_runs.extend(previous_run[ended].tolist())
+            previous_fp, previous_run = fps_, run
+        fp_runs.extend(previous_run.tolist())
+
+    def robust_std(v):
+        v = np.asarray(v, float)
+        return float(1.4826 * np.median(np.abs(v - np.median(v)))) if len(v) else 0.0
+    return {'recall_visible': visible_hits / max(visible_total, 1),
+            'fp_per_frame': fp_count / max(frames, 1),
+            'fp_mean_length': float(np.mean(fp_runs)) if fp_runs else 1.0,
+            'sigma_x_rel': robust_std(dx), 'sigma_foot_rel': robust_std(dfoot),
+            'sigma_log_height': robust_std(dlogh)}
+
+
+def synthetic_train_sets(data_root, noise: DetectionNoise, fps: float = 7.5, window: float = 60.0,
+                         seed: int = 0) -> List[Tuple[SyntheticSequence, MotTable, MotTable, HomographyGround]]:
+    """One synthetic sequence per train trajectory set that exists under data_root/trajectories (none when the
+    folder is missing): (sequence, ground truth with world x, y, detections, camera ground model)."""
+    from ..sim.world import load_obsmat
+    out = []
+    for k, rel in enumerate(TRAIN_TRAJECTORY_SETS):
+        path = Path(data_root) / 'trajectories' / rel / 'obsmat.txt'
+        if not path.is_file():
+            continue
+        tracks = load_obsmat(str(path))
+        start = busiest_window(tracks, window)
+        xy = np.concatenate([tr[(tr[:, 0] >= start) & (tr[:, 0] < start + window), 1:3] for tr in tracks.values()])
+        camera = place_camera(xy)
+        seq, gt, det = synthesize(f'synthetic:{rel}', tracks, camera, noise, fps, window, start, seed + k)
+        out.append((seq, gt, det, camera.ground_model()))
+    return out

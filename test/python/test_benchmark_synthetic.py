@@ -1,0 +1,144 @@
+"""The synthetic elevated-camera train sequences of the benchmark's tune (benchmark.synthetic)."""
+import math
+import os
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from map_tracking.benchmark import synthetic as S
+from map_tracking.benchmark.ground_plane import foot_points
+from map_tracking.evaluation.mot_io import MotTable
+
+NO_NOISE = S.DetectionNoise(recall_visible=1.0, fp_per_frame=0.0, fp_mean_length=1.0, sigma_x_rel=0.0,
+                            sigma_foot_rel=0.0, sigma_log_height=0.0)
+
+
+def camera(distance=10.0, height=6.0, yaw=0.0):
+    return S.ElevatedCamera(np.array([-distance * math.cos(yaw), -distance * math.sin(yaw), height]), yaw,
+                            math.atan2(height, distance))
+
+
+def test_camera_looks_at_the_origin_and_its_ground_model_inverts_the_projection():
+    for yaw in (0.0, 1.0, -2.5):
+        cam = camera(yaw=yaw)
+        uv, z = cam.project([[0.0, 0.0, 0.0]])
+        np.testing.assert_allclose(uv[0], [cam.width / 2, cam.height / 2], atol=1e-9)
+        assert z[0] == pytest.approx(math.hypot(10.0, 6.0))
+        xy = np.array([[1.0, 2.0], [-3.0, 0.5], [4.0, -1.0]])
+        uv, _ = cam.project(np.column_stack([xy, np.zeros(3)]))
+        np.testing.assert_allclose(cam.ground_model().image_to_ground(uv), xy, atol=1e-9)
+    # Right of the viewing direction is right in the image; farther along it is higher in the image.
+    cam = camera()
+    uv, _ = cam.project([[0.0, -1.0, 0.0], [3.0, 0.0, 0.0]])
+    assert uv[0, 0] > cam.width / 2 and uv[1, 1] < cam.height / 2
+
+
+def test_person_boxes_stand_on_their_feet_and_shrink_with_distance():
+    cam = camera()
+    boxes, depth = S.person_boxes(cam, np.array([[0.0, 0.0], [5.0, 0.0]]), np.array([1.7, 1.7]))
+    np.testing.assert_allclose(cam.ground_model().image_to_ground(foot_points(boxes)), [[0, 0], [5, 0]], atol=1e-9)
+    assert boxes[1, 3] < boxes[0, 3] and depth[1] > depth[0]
+    np.testing.assert_allclose(boxes[:, 2], S.BOX_ASPECT * boxes[:, 3])
+
+
+def test_hidden_fraction_by_hand():
+    boxes = np.array([[0, 0, 10, 20],      # far (bottom 20), half covered by the next one
+                      [5, 5, 10, 20],      # bottom 25: covers the right half of box 0 below y 5 ...
+                      [100, 0, 10, 20],    # alone
+                      [200, 0, 10, 20],    # far, inside the big near box below
+                      [190, -10, 40, 60]], float)
+    h = S.hidden_fraction(boxes, samples=20)
+    assert h[0] == pytest.approx(0.5 * 0.75, abs=0.03)   # x in [5, 10] and y in [5, 20]
+    assert h[1] == 0.0 and h[2] == 0.0 and h[4] == 0.0
+    assert h[3] == 1.0
+
+
+def two_walkers():
+    """Person 1 walks across the camera's view through its target point (the origin); person 2 stands 0.8 m
+    behind that point (farther from the camera), so person 1 hides it around t = 2 s."""
+    t = np.array([0.0, 4.0])
+    return {1: np.column_stack([t, [0.0, 0.0], [-2.0, 2.0]]),
+            2: np.column_stack([t, [0.8, 0.8], [0.0, 0.0]])}
+
+
+def test_synthesize_without_noise_detects_exactly_the_unhidden_people():
+    cam = camera()
+    seq, gt, det = S.synthesize('t', two_walkers(), cam, NO_NOISE, fps=5.0, window=4.0, start=0.0)
+    assert seq.length == 20 and seq.frames() == list(range(1, 21)) and seq.synthetic
+    assert sorted(set(gt.ids)) == [1, 2] and len(gt) == 40
+    np.testing.assert_allclose(cam.ground_model().image_to_ground(foot_points(gt.boxes)), gt.world, atol=1e-9)
+    # every detection is a ground-truth box; person 2 (behind) is missed around t = 2 s (frame 11)
+    for f in range(1, 21):
+        g, d = gt.boxes[gt.frame == f], det.boxes[det.frame == f]
+        for b in d:
+            assert np.abs(g - b).max(axis=1).min() < 1e-9
+        hidden = S.hidden_fraction(g)
+        assert len(d) == int((hidden <= 0.5).sum())
+    assert len(det.boxes[det.frame == 11]) == 1 and len(det) < len(gt)
+    # seeded: the same call gives the same sequence
+    _, gt2, det2 = S.synthesize('t', two_walkers(), cam, NO_NOISE, fps=5.0, window=4.0, start=0.0)
+    np.testing.assert_array_equal(det.boxes, det2.boxes)
+
+
+def test_synthesize_false_positives_persist_for_their_mean_length():
+    noise = replace(NO_NOISE, recall_visible=0.0, fp_per_frame=2.0, fp_mean_length=4.0)
+    _, gt, det = S.synthesize('t', two_walkers(), camera(), noise, fps=5.0, window=4.0, start=0.0, seed=3)
+    assert len(det) > 0 and len(gt) == 40
+    measured = S.measure_detection_noise([(MotTable(gt.frame[:0], gt.ids[:0], gt.boxes[:0], gt.world[:0],
+                                                    gt.conf[:0], None, 'mot15'), det)])
+    assert measured['recall_visible'] == 0.0
+    assert 1.0 < measured['fp_mean_length']          # clutter boxes repeat (a negative control: length 1 gives 1)
+    one = replace(noise, fp_mean_length=1.0)
+    _, _, det1 = S.synthesize('t', two_walkers(), camera(), one, fps=5.0, window=4.0, start=0.0, seed=3)
+    empty = MotTable(gt.frame[:0], gt.ids[:0], gt.boxes[:0], gt.world[:0], gt.conf[:0], None, 'mot15')
+    assert S.measure_detection_noise([(empty, det1)])['fp_mean_length'] < measured['fp_mean_length']
+
+
+def table(rows):
+    a = np.asarray(rows, float)
+    return MotTable(a[:, 0], a[:, 1].astype(int), a[:, 2:6], np.full((len(a), 2), np.nan), np.ones(len(a)), None,
+                    'mot15')
+
+
+def test_measure_detection_noise_counted_by_hand():
+    # two people over 3 frames; person 2 missed in frame 2; a false positive in frames 2 and 3 (one of 2 frames);
+    # the detections of person 1 are shifted right by 10 % and down by 5 % of the 100 px box height
+    gt = table([[f, i, x, 0, 40, 100] for f in (1, 2, 3) for i, x in ((1, 0), (2, 200))])
+    det = table([[f, -1, 10, 5, 40, 100] for f in (1, 2, 3)] + [[1, -1, 200, 0, 40, 100], [3, -1, 200, 0, 40, 100]]
+                + [[2, -1, 500, 0, 40, 100], [3, -1, 502, 0, 40, 100]])
+    m = S.measure_detection_noise([(gt, det)])
+    assert m['recall_visible'] == pytest.approx(5 / 6)
+    assert m['fp_per_frame'] == pytest.approx(2 / 3)
+    assert m['fp_mean_length'] == pytest.approx(2.0)
+    # person 2's errors are 0, person 1's 0.1 and 0.05: robust std of [0.1, 0.1, 0.1, 0, 0] is 0
+    assert m['sigma_x_rel'] == pytest.approx(0.0) and m['sigma_log_height'] == pytest.approx(0.0)
+
+
+def test_place_camera_faces_the_wide_side_and_sees_the_scene():
+    rng = np.random.default_rng(0)
+    xy = np.column_stack([rng.uniform(-10, 10, 400), rng.uniform(3, 7, 400)])   # wide along x
+    cam = S.place_camera(xy)
+    assert abs(math.sin(cam.yaw)) > 0.99          # looks along y
+    uv, z = cam.project(np.column_stack([xy, np.zeros(len(xy))]))
+    inside = (z > 0) & (uv[:, 0] >= 0) & (uv[:, 0] < cam.width) & (uv[:, 1] >= 0) & (uv[:, 1] < cam.height)
+    assert inside.mean() > 0.85
+
+
+def data_root():
+    root = os.environ.get('MAP_TRACKING_DATA', str(Path(__file__).resolve().parents[2].parent / 'shared' / 'data'))
+    if not os.path.isdir(os.path.join(root, 'trajectories', 'eth', 'seq_eth')):
+        pytest.skip(f'no train trajectories under {root} (set MAP_TRACKING_DATA to the shared data folder)')
+    return root
+
+
+def test_synthetic_train_sets_from_the_real_trajectories():
+    root = data_root()
+    sets = S.synthetic_train_sets(root, S.DetectionNoise())
+    assert [s[0].name for s in sets] == [f'synthetic:{r}' for r in S.TRAIN_TRAJECTORY_SETS]
+    for seq, gt, det, model in sets:
+        per_frame = len(gt) / seq.length
+        assert seq.length == 450 and per_frame > 4, (seq.name, per_frame)      # a crowd, for a minute
+        assert 0.4 * len(gt) < len(det) < len(gt)
+        np.testing.assert_allclose(model.image_to_ground(foot_points(gt.boxes)), gt.world, atol=1e-6)
