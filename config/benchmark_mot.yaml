@@ -23,6 +23,12 @@
 # run because the robot's default embedder is the histogram (config/detector.yaml), a choice made from the
 # held-out re-ID scores of issue 6; the choice between the two was made by the train objective, before any
 # held-out tracking run with the histogram.
+# Since Dec 17 the descent also scores three synthetic elevated-camera train sequences (benchmark.synthetic: the
+# real train trajectories of ETH seq_eth and UCY zara01/02 seen by a reasoned camera 6 m up at 7.5 fps, with a
+# detection noise measured on the train detections; counted as one set; `tune --no-synthetic` leaves them out).
+# Re-tuned with them (`tune --from-config --embedder E`, two starts each; protocol committed first, 170d599):
+# histogram 0.759 (real sets 0.783, synthetic 0.687; no move from these values), fused 0.756, cnn 0.756 (both
+# with accel 0.5, n_init_time 0.2, cosine 0.2; synthetic 0.729) -> the histogram and the values below stay.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -66,9 +72,11 @@ min_score:
   ours: 0.3
 
 # ---- Appearance ---------------------------------------------------------------------------------------------
-# embedder: cnn (models/reid_mot.pt, the re-ID CNN trained on the train sequences) or histogram (the colour
-#   histogram, the robot's default). Tuned on train (world objective, each embedder with its own two-start
-#   tune): histogram 0.783 (MOTA 0.742, IDF1 0.823) against cnn 0.740 (0.708, 0.772) -> histogram.
+# embedder: cnn (models/reid_mot.pt, the re-ID CNN trained on the train sequences), histogram (the colour
+#   histogram, the robot's default) or fused (both; cosine distance = the mean of the two). Tuned on train
+#   (world objective, each embedder with its own two-start tune): histogram 0.783 (MOTA 0.742, IDF1 0.823)
+#   against cnn 0.740 (0.708, 0.772) and fused 0.755 (0.718, 0.792) -> histogram; with the synthetic sets
+#   (above) histogram 0.759, fused 0.756, cnn 0.756 -> histogram.
 embedder: histogram
 reid_weights: models/reid_mot.pt
 

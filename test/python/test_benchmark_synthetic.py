@@ -142,3 +142,30 @@ def test_synthetic_train_sets_from_the_real_trajectories():
         assert seq.length == 450 and per_frame > 4, (seq.name, per_frame)      # a crowd, for a minute
         assert 0.4 * len(gt) < len(det) < len(gt)
         np.testing.assert_allclose(model.image_to_ground(foot_points(gt.boxes)), gt.world, atol=1e-6)
+
+
+def test_objective_counts_the_synthetic_sets_as_one():
+    try:
+        from map_tracking.benchmark.tune import objective
+        from map_tracking.benchmark.mot_benchmark import RunConfig, ground_lift, prepare_detections
+        import map_tracking.tracking  # noqa: F401  (the C++ bindings)
+    except ImportError as e:
+        pytest.skip(f'map_tracking.tracking bindings not importable ({e}); build the workspace and source '
+                    f'devel/setup.bash')
+    cam = camera()
+    run = RunConfig(appearance=False)
+    sets = []
+    for k, recall in enumerate((1.0, 0.7, 0.4)):
+        seq, gt, det = S.synthesize(f's{k}', two_walkers(), cam, replace(NO_NOISE, recall_visible=recall),
+                                    fps=5.0, window=4.0, start=0.0, seed=k)
+        sets.append((seq, gt, prepare_detections(seq, det, ground_lift(cam.ground_model(), run), 0.0, None)))
+    real = (replace(sets[0][0], synthetic=False), sets[0][1], sets[0][2])
+    one = [objective([s], run)['score'] for s in (real, sets[1], sets[2])]
+    assert len(set(np.round(one, 6))) == 3                     # three different scores
+    both = objective([real, sets[1], sets[2]], run)
+    assert both['score'] == pytest.approx((one[0] + (one[1] + one[2]) / 2) / 2)
+    assert both['score_real'] == pytest.approx(one[0])
+    assert both['score_synthetic'] == pytest.approx((one[1] + one[2]) / 2)
+    # without a synthetic set it is the plain mean, and no split is reported
+    plain = objective([real, (replace(sets[1][0], synthetic=False), *sets[1][1:])], run)
+    assert plain['score'] == pytest.approx((one[0] + one[1]) / 2) and 'score_real' not in plain

@@ -1,18 +1,20 @@
 """Choosing the benchmark's tracker parameters on TRAIN sequences only (ROS-free).
 
-The held-out sequences (PETS09-S2L1, TUD-Stadtmitte) are never looked at here. The train sequences
-(TUD-Campus, KITTI-17, MOT16-09-half; data README) have no camera model, so each gets a level-camera ground
-homography fitted from its own ground-truth boxes (``level_camera_homography``: horizon row and camera height
-from box height vs foot row, a 1.7 m person, focal = ``focal`` px or the image height), the detections are
-lifted through it exactly as in the benchmark (foot point, pixel-noise covariance) and the tracks are scored
-with the metrics of ``objective``: ``world`` (default) -- CLEAR MOT / IDF1 on the ground plane at 1 m, as the
-benchmark scores the held-out sequences, against the ground truth's foot points mapped through the same
-level-camera model (a pseudo ground truth: the model's own errors cancel, its amplification of pixel noise
-far from the camera does not); ``iou`` -- the 2D IoU metrics (their boxes are the matched detections' boxes);
-``both`` -- their mean. The objective is the mean over sequences of (MOTA + IDF1) / 2. The tracker parameters are chosen on TUD-Campus and KITTI-17 with
-SORT's Faster R-CNN detections (at the min_score chosen for them) plus MOT16-09-half with its public DPM
-detections at score >= 0.3 (DeepSORT's MOTChallenge default, not tuned). Coordinate descent: each parameter in turn over its candidate
-values, the others fixed at the best so far, ``passes`` times. Appearance: the CNN embeddings of the crops.
+The held-out sequences (PETS09-S2L1, TUD-Stadtmitte) are never looked at here. The train sequences (TUD-Campus,
+KITTI-17, MOT16-09-half; data README) have no camera model, so each gets a level-camera ground homography fitted
+from its own ground-truth boxes (``level_camera_homography``: horizon row and camera height from box height vs foot
+row, a 1.7 m person, focal = ``focal`` px or the image height), the detections are lifted through it exactly as in
+the benchmark (foot point, pixel-noise covariance) and the tracks are scored with the metrics of ``objective``:
+``world`` (default) -- CLEAR MOT / IDF1 on the ground plane at 1 m, as the benchmark scores the held-out sequences,
+against the ground truth's foot points mapped through the same level-camera model (a pseudo ground truth: the
+model's own errors cancel, its amplification of pixel noise far from the camera does not); ``iou`` -- the 2D IoU
+metrics (their boxes are the matched detections' boxes); ``both`` -- their mean. The objective is the mean over
+sequences of (MOTA + IDF1) / 2. The tracker parameters are chosen on TUD-Campus and KITTI-17 with SORT's Faster
+R-CNN detections (at the min_score chosen for them) plus MOT16-09-half with its public DPM detections at score >=
+0.3 (DeepSORT's MOTChallenge default, not tuned), plus (``synthetic``, the default) three synthetic elevated-camera
+sequences made from the train trajectories (benchmark.synthetic; no appearance; counted together as one set).
+Coordinate descent: each parameter in turn over its candidate values, the others fixed at the best so far,
+``passes`` times. Appearance: the given embedder's embeddings of the crops.
 """
 import itertools
 import time
