@@ -260,7 +260,7 @@ def test_decimated_train_sets_keep_every_kth_frame_and_its_ground_truth_only():
 
     from map_tracking.benchmark.mot_benchmark import RunConfig
     from map_tracking.benchmark.tune import _rate, decimated, objective
-    seq = SimpleNamespace(fps=4.0)
+    seq = SimpleNamespace(fps=4.0, synthetic=False)   # the fields of mot_benchmark.Sequence that the tune reads
     (s, gt, kept), = decimated([(seq, GT, _frames())], 2)
     assert s is seq and [fd.frame for fd in kept] == [1, 3]
     assert sorted(set(gt.frame.tolist())) == [1, 3] and len(gt) == 4

@@ -27,9 +27,12 @@ from typing import List, Optional
 
 import numpy as np
 
+from ..detection.embedding import EMBEDDERS
 from ..training.data import data_root as default_data_root, repo_root
 from . import oracle
 from .ground_plane import CalibrationError, fit_homography_from_gt, load_ground_model
+
+APPEARANCE = tuple(e for e in EMBEDDERS if e != 'none')   # --embedder: motion only has its own rows
 
 COLUMNS = ('MOTA', 'IDF1', 'MOTP', 'IDs', 'FM', 'FP', 'FN', 'MT', 'PT', 'ML', 'Rcll', 'Prcn', 'HOTA')
 IOU_COLUMNS = ('MOTA', 'IDF1', 'IDs')
@@ -360,7 +363,7 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--out', default='benchmark_results', help='output folder (default ./benchmark_results)')
     r.add_argument('--config', default=default_cfg)
     r.add_argument('--sequences', nargs='+')
-    r.add_argument('--embedder', choices=('cnn', 'histogram', 'fused'), help='override the config')
+    r.add_argument('--embedder', choices=APPEARANCE, help='override the config')
     r.add_argument('--no-detector', action='store_true', help='skip the "ours + our detector" rows')
     r.add_argument('--no-wildtrack', action='store_true')
     r.add_argument('--threads', type=int, default=1, help='torch CPU threads (default 1)')
@@ -381,7 +384,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="no search: the train objective of --config's values (with --decimate)")
     t.add_argument('--decimate', type=int, nargs='+', default=[1],
                    help='--score-only: also at 1/K of the frame rate, for each K (default 1)')
-    t.add_argument('--embedder', choices=('cnn', 'histogram', 'fused'),
+    t.add_argument('--embedder', choices=APPEARANCE,
                    help="appearance the parameters are tuned with (default: the config's embedder)")
     t.add_argument('--cache', default='/tmp', help='folder for our detector\'s train detections')
     t.add_argument('--no-synthetic', action='store_true',

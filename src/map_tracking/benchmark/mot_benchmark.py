@@ -67,6 +67,7 @@ class Sequence:
     width: int
     height: int
     image_ext: str = '.jpg'
+    synthetic: bool = False   # made by benchmark.synthetic: no images, path is its trajectories' folder
 
     @classmethod
     def load(cls, path) -> 'Sequence':

@@ -23,6 +23,7 @@ them together as ONE train sequence (their mean), next to the three real ones: t
 real detector failures, so they should not outvote real data.
 """
 import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence as Seq, Tuple
@@ -31,6 +32,7 @@ import numpy as np
 
 from ..evaluation.mot_io import MotTable
 from .ground_plane import HomographyGround
+from .mot_benchmark import Sequence
 
 BOX_ASPECT = 0.41            # width / height of a pedestrian box (MOTChallenge boxes)
 TRAIN_TRAJECTORY_SETS = ('eth/seq_eth', 'ucy/zara01', 'ucy/zara02')   # data README: train
@@ -146,29 +148,12 @@ def hidden_fraction(boxes: np.ndarray, samples: int = 8) -> np.ndarray:
     return out
 
 
-@dataclass
-class SyntheticSequence:
-    """A sequence-like object for the tune (benchmark.mot_benchmark.Sequence's fields; no images)."""
-    name: str
-    fps: float
-    length: int
-    width: int
-    height: int
-    path: Optional[Path] = None
-    synthetic: bool = True
-
-    def frames(self) -> List[int]:
-        return list(range(1, self.length + 1))
-
-    def image_path(self, frame: int) -> Path:
-        return Path('/nonexistent') / f'{frame:06d}.jpg'
-
-
 def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera, noise: DetectionNoise,
-               fps: float = 7.5, window: float = 60.0, start: Optional[float] = None, seed: int = 0
-               ) -> Tuple[SyntheticSequence, MotTable, MotTable]:
-    """The ground truth (MOT15 rows with world x, y: every person whose feet are in the image) and the
-    detections of ``window`` seconds of ``tracks`` ({id: (k, 3) t, x, y}) seen by ``camera`` at ``fps``."""
+               fps: float = 7.5, window: float = 60.0, start: Optional[float] = None, seed: int = 0,
+               source: Path = Path(os.devnull)) -> Tuple[Sequence, MotTable, MotTable]:
+    """The sequence (``source``: the trajectories' folder; it has no img1/, so its frames are 1..length), the
+    ground truth (MOT15 rows with world x, y: every person whose feet are in the image) and the detections of
+    ``window`` seconds of ``tracks`` ({id: (k, 3) t, x, y}) seen by ``camera`` at ``fps``."""
     rng = np.random.default_rng(seed)
     start = busiest_window(tracks, window) if start is None else start
     length = int(round(window * fps))
@@ -197,11 +182,10 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
             b, z = person_boxes(camera, p, np.array([1.7]))
             if z[0] > 0.5 and 0 <= b[0, 0] + b[0, 2] / 2 < camera.width and 0 <= b[0, 1] + b[0, 3] < camera.height:
                 clutter.append((b[0], int(rng.geometric(1.0 / max(noise.fp_mean_length, 1.0)))))
-        clutter = [(b, left) for b, left in clutter if left > 0]
-        for k, (b, left) in enumerate(clutter):
+        for b, _ in clutter:
             det_rows.append([f, -1, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])
-            clutter[k] = (b, left - 1)
-    seq = SyntheticSequence(name, fps, length, camera.width, camera.height)
+        clutter = [(b, left - 1) for b, left in clutter if left > 1]
+    seq = Sequence(name, Path(source), fps, length, camera.width, camera.height, synthetic=True)
     return seq, _table(gt_rows, world=True), _table(det_rows, world=False)
 
 
@@ -259,14 +243,14 @@ def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold
             fp_count += len(fps_)
             # persistence: a false positive continues one of the previous frame's when their IoU >= 0.5
             run = np.ones(len(fps_), int)
+            continued = np.zeros(len(previous_fp), bool)
             if len(fps_) and len(previous_fp):
                 iou = box_iou(fps_, previous_fp)
                 best = iou.argmax(axis=1)
                 cont = iou[np.arange(len(fps_)), best] >= iou_threshold
                 run[cont] = previous_run[best[cont]] + 1
-            ended = np.setdiff1d(np.arange(len(previous_fp)),
-                                 best[cont] if len(fps_) and len(previous_fp) else [])
-            fp_runs.extend(previous_run[ended].tolist())
+                continued[best[cont]] = True
+            fp_runs.extend(previous_run[~continued].tolist())
             previous_fp, previous_run = fps_, run
         fp_runs.extend(previous_run.tolist())
 
@@ -281,7 +265,7 @@ def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold
 
 
 def synthetic_train_sets(data_root, noise: DetectionNoise, fps: float = 7.5, window: float = 60.0,
-                         seed: int = 0) -> List[Tuple[SyntheticSequence, MotTable, MotTable, HomographyGround]]:
+                         seed: int = 0) -> List[Tuple[Sequence, MotTable, MotTable, HomographyGround]]:
     """One synthetic sequence per train trajectory set that exists under data_root/trajectories (none when the
     folder is missing): (sequence, ground truth with world x, y, detections, camera ground model)."""
     from ..sim.world import load_obsmat
@@ -294,6 +278,7 @@ def synthetic_train_sets(data_root, noise: DetectionNoise, fps: float = 7.5, win
         start = busiest_window(tracks, window)
         xy = np.concatenate([tr[(tr[:, 0] >= start) & (tr[:, 0] < start + window), 1:3] for tr in tracks.values()])
         camera = place_camera(xy)
-        seq, gt, det = synthesize(f'synthetic:{rel}', tracks, camera, noise, fps, window, start, seed + k)
+        seq, gt, det = synthesize(f'synthetic:{rel}', tracks, camera, noise, fps, window, start, seed + k,
+                                  path.parent)
         out.append((seq, gt, det, camera.ground_model()))
     return out

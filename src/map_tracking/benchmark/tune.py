@@ -101,14 +101,15 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
     noise measured on ``source``'s train detections at ``min_score``."""
     from .mot_benchmark import ground_lift
     sets = []
-    pairs = []
-    for seq_name, det_rel, focal, min_score in [(*s, min_score) for s in TRAIN_SETS[source]] + list(extra):
+    pairs = []   # (gt, detections) of source's own sets: what the synthetic detection noise is measured on
+    own = [(*s, min_score) for s in TRAIN_SETS[source]]
+    for k, (seq_name, det_rel, focal, min_score) in enumerate(own + list(extra)):
         seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
         gt = read_mot(seq.gt_path)
         model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
         lift = ground_lift(model, run)
         dets = read_mot(f'{data_root}/{det_rel}')
-        if (seq_name, det_rel) in [s[:2] for s in TRAIN_SETS[source]]:
+        if k < len(own):
             pairs.append((gt, dets.select(dets.conf >= min_score)))
         frames = prepare_detections(seq, dets, lift, min_score, embedder)
         sets.append((seq, with_ground_truth_world(gt, model), frames))
@@ -118,10 +119,6 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
         for seq, gt, dets, model in synthetic_train_sets(data_root, noise):
             sets.append((seq, gt, prepare_detections(seq, dets, ground_lift(model, run), 0.0, None)))
     return sets
-
-
-def is_synthetic(seq) -> bool:
-    return bool(getattr(seq, 'synthetic', False))
 
 
 OBJECTIVES = ('world', 'iou', 'both')
@@ -166,7 +163,7 @@ def objective(sets, config: RunConfig, metric: str = 'world') -> Dict[str, float
             parts.append(score_world_train(gt, hyp).summary())
         motas.append(np.mean([p['MOTA'] for p in parts]))
         idf1s.append(np.mean([p['IDF1'] for p in parts]))
-    synthetic = np.array([is_synthetic(seq) for seq, _, _ in sets], bool)
+    synthetic = np.array([seq.synthetic for seq, _, _ in sets], bool)
     weights = np.where(synthetic, 1.0 / max(int(synthetic.sum()), 1), 1.0)
     mota, idf1 = np.average(motas, weights=weights), np.average(idf1s, weights=weights)
     out = {'MOTA': float(mota), 'IDF1': float(idf1), 'score': float(mota + idf1) / 2}

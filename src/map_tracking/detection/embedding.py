@@ -227,7 +227,7 @@ class FusedEmbedder:
     """Histogram and CNN embeddings side by side: [sqrt(w) h, sqrt(1 - w) c] with w = histogram_weight, so that
     fused(a) . fused(b) = w h_a.h_b + (1 - w) c_a.c_b (unit rows, since h and c are unit rows)."""
 
-    def __init__(self, histogram: HistogramEmbedder, cnn: 'CnnEmbedder', histogram_weight: float = 0.5):
+    def __init__(self, histogram: HistogramEmbedder, cnn: CnnEmbedder, histogram_weight: float = 0.5):
         if not 0.0 <= histogram_weight <= 1.0:
             raise ValueError(f'histogram_weight must be in [0, 1], got {histogram_weight!r}')
         self.histogram, self.cnn = histogram, cnn

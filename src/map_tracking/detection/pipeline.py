@@ -18,6 +18,7 @@ import cv2
 import numpy as np
 
 from .crops import crop
+from .embedding import EMBEDDERS
 from .ground_plane import GroundPlaneConfig, GroundPlaneError, lift_boxes
 from .lift import DEPTH_ENCODINGS, DepthLifter, LiftConfig, LiftError, depth_to_metres, Intrinsics
 from .pose import TorsoConfig, torso_direction
@@ -452,8 +453,8 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
         raise ConfigError(f'~{e}') from e
     torso = TorsoConfig(keypoint_score_threshold=_number(params, 'keypoint_score_threshold', 0.3, 0.0, 1.0))
     embedder = params.get('embedder', 'histogram')
-    if embedder not in ('histogram', 'cnn', 'fused', 'none'):
-        raise ConfigError(f'~embedder: got {embedder!r}, allowed: histogram, cnn, fused, none')
+    if embedder not in EMBEDDERS:
+        raise ConfigError(f"~embedder: got {embedder!r}, allowed: {', '.join(EMBEDDERS)}")
     embedder_weights = params.get('embedder_weights', '')
     if embedder in ('cnn', 'fused') and (not isinstance(embedder_weights, str) or not embedder_weights):
         raise ConfigError(f"~embedder_weights: required with ~embedder: {embedder} (a weights file of the "
