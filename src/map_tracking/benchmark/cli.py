@@ -30,7 +30,7 @@ import numpy as np
 from ..detection.embedding import EMBEDDERS
 from ..training.data import data_root as default_data_root, repo_root
 from . import oracle
-from .ground_plane import CalibrationError, fit_homography_from_gt, load_ground_model
+from .ground_plane import CalibrationError, camera_from_homography, fit_homography_from_gt, load_ground_model
 
 APPEARANCE = tuple(e for e in EMBEDDERS if e != 'none')   # --embedder: motion only has its own rows
 
@@ -100,6 +100,10 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         model.save(out / f'{name}_homography.yaml')
         log(f'{name}: homography fitted to the ground truth foot points: {fit.inliers.sum()} inliers, '
             f'RMS {fit.rms:.3f} m, median {fit.median:.3f} m -> {out / (name + "_homography.yaml")}')
+        try:   # its camera, for implied heights (principal point at the image centre, square pixels)
+            model = replace(model, P=camera_from_homography(model.H, seq.width, seq.height))
+        except CalibrationError as err:
+            log(f'{name}: {err}: no implied heights, the height gate keeps every detection')
     else:
         model = load_ground_model(_resolve(ground_spec, data))
     run_base = mb.RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
@@ -138,7 +142,8 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         dets = mb.read_mot(path)
         min_score = float(cfg['min_score'][source_key[label]])
         t0 = time.perf_counter()
-        frames = mb.prepare_detections(seq, dets, lift, min_score, embedder)
+        frames = mb.gate_heights(mb.prepare_detections(seq, dets, lift, min_score, embedder,
+                                                       heights=model.implied_heights), run_base.height_range)
         timings[f'prepare {label} s'] = time.perf_counter() - t0
         variants = [('ours + ' + label, run_base)]
         if label in ('public det', 'SORT FRCNN det'):

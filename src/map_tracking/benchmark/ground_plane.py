@@ -16,6 +16,12 @@ spans more metres, so far people get a larger covariance).
   unit of the extrinsic (Wildtrack: centimetres, ``unit=0.01``), results are metres.
 
 ``fit_homography(image_points, world_points)``: normalised DLT (Hartley), optionally inside RANSAC.
+
+Heights: a model that can project 3D points (``world_to_image``: Tsai, OpenCV, and a homography that carries
+its camera's projection matrix ``P`` -- the level train cameras, the synthetic cameras, or
+``camera_from_homography``) gives ``implied_heights(boxes)``: how tall a person standing at a box's foot point
+must be for the box's top edge to be where it is. A detection whose implied height no person has (a poster, a
+reflection, a box that spans two people) can then be dropped (``mot_benchmark.gate_heights``).
 """
 import json
 import xml.etree.ElementTree as ET
@@ -47,6 +53,43 @@ class GroundModel:
 
     def ground_to_image(self, xy) -> np.ndarray:   # pragma: no cover - interface
         raise NotImplementedError
+
+    def world_to_image(self, xyz) -> np.ndarray:
+        """(N, 3) world points (m, z up from the ground) -> (N, 2) pixels; a model without 3D raises."""
+        raise NotImplementedError(f'{type(self).__name__}: no 3D projection (ground plane only)')
+
+    @property
+    def has_heights(self) -> bool:
+        """Whether ``implied_heights`` can answer (the model projects 3D points)."""
+        return True
+
+    def implied_heights(self, boxes_xywh, iterations: int = 8) -> np.ndarray:
+        """(N,) metres: the height z at which the vertical through each box's ground foot point projects onto
+        the row of the box's top edge (secant iterations on z: for a pinhole the row is a Moebius function of
+        z, so a few suffice). NaN where the foot point is not on the ground or the model has no 3D."""
+        b = np.asarray(boxes_xywh, float).reshape(-1, 4)
+        out = np.full(len(b), np.nan)
+        if not len(b) or not self.has_heights:
+            return out
+        xy = self.image_to_ground(foot_points(b))
+        ok = np.isfinite(xy).all(axis=1)
+        if not ok.any():
+            return out
+        xy, top = xy[ok], b[ok, 1]
+
+        def row(z):
+            return self.world_to_image(np.column_stack([xy, z]))[:, 1]
+        z0, z1 = np.zeros(len(xy)), np.full(len(xy), 2.0)
+        r0, r1 = row(z0) - top, row(z1) - top
+        with np.errstate(divide='ignore', invalid='ignore'):
+            for _ in range(iterations):
+                step = np.where(np.abs(r1 - r0) > 1e-12, r1 * (z1 - z0) / (r1 - r0), 0.0)
+                z0, r0 = z1, r1
+                z1 = z1 - step
+                r1 = row(z1) - top
+        z1[~(np.abs(r1) < 0.5)] = np.nan      # did not converge within half a pixel (behind the camera, ...)
+        out[np.flatnonzero(ok)] = z1
+        return out
 
     def ground_jacobian(self, uv, step: float = 0.5) -> np.ndarray:
         """(N, 2, 2): d(x, y) / d(u, v) at each pixel (central differences, `step` pixels)."""
@@ -178,12 +221,39 @@ def _apply_h(H: np.ndarray, p: np.ndarray) -> np.ndarray:
 @dataclass
 class HomographyGround(GroundModel):
     H: np.ndarray       # (3, 3): [x, y, 1] ~ H [u, v, 1], image pixels -> ground metres
+    # (3, 4) optional: the camera's projection [u, v, 1] ~ P [x, y, z, 1] (world metres, z up), scaled as
+    # K [R | t] (its third coordinate is the depth), consistent with H (columns 0, 1, 3 ~ H^-1); without it the
+    # model has no 3D (no implied_heights)
+    P: Optional[np.ndarray] = None
 
     def __post_init__(self):
         self.H = np.asarray(self.H, float).reshape(3, 3)
         if not np.isfinite(self.H).all() or abs(np.linalg.det(self.H)) < 1e-300:
             raise CalibrationError('homography: expected a finite, invertible 3x3 matrix')
         self.H_inv = np.linalg.inv(self.H)
+        if self.P is not None:
+            self.P = np.asarray(self.P, float).reshape(3, 4)
+            if not np.isfinite(self.P).all():
+                raise CalibrationError('homography: the projection matrix P must be finite')
+            g = self.P[:, [0, 1, 3]]
+            g = g / np.linalg.norm(g)
+            h = self.H_inv / np.linalg.norm(self.H_inv)
+            if min(np.abs(g - h).max(), np.abs(g + h).max()) > 1e-6:
+                raise CalibrationError('homography: P does not map the ground plane as H^-1 does')
+
+    @property
+    def has_heights(self) -> bool:
+        return self.P is not None
+
+    def world_to_image(self, xyz) -> np.ndarray:
+        if self.P is None:
+            return super().world_to_image(xyz)
+        w = np.asarray(xyz, float).reshape(-1, 3)
+        q = np.concatenate([w, np.ones((len(w), 1))], axis=1) @ self.P.T
+        with np.errstate(divide='ignore', invalid='ignore'):
+            uv = q[:, :2] / q[:, 2:3]
+        uv[~(q[:, 2] > 0)] = np.nan      # behind the camera (P = K [R | t]: the third row is the depth)
+        return uv
 
     def image_to_ground(self, uv) -> np.ndarray:
         return _apply_h(self.H, _points(uv))
@@ -293,6 +363,42 @@ def fit_homography(image_points, world_points, ransac_threshold: Optional[float]
     full = np.zeros(len(ok), bool)
     full[np.flatnonzero(ok)[inliers]] = True
     return HomographyFit(H, full, float(np.sqrt(np.mean(err[inliers] ** 2))), float(np.median(err)))
+
+
+def camera_from_homography(H, width: int, height: int) -> np.ndarray:
+    """The projection matrix P (3, 4) of the camera behind a ground homography H (image -> ground, metres),
+    assuming square pixels, no skew and the principal point at the image centre (the usual case; a fitted
+    homography alone cannot say more): with K = [[f, 0, cx], [0, f, cy], [0, 0, 1]], K^-1 H^-1 = s [r1 r2 t],
+    and r1 . r2 = 0, |r1| = |r2| each give f^2 (Zhang's constraints); r3 = +-r1 x r2, the sign that puts the
+    camera above the ground (z up on its side). Raises CalibrationError when no positive f^2 comes out (the
+    image plane parallel to the ground: heights are then unobservable)."""
+    g = np.linalg.inv(np.asarray(H, float).reshape(3, 3))
+    c = np.array([[1.0, 0.0, -width / 2.0], [0.0, 1.0, -height / 2.0], [0.0, 0.0, 1.0]])
+    a = c @ g
+    h1, h2 = a[:, 0], a[:, 1]
+    est, wts = [], []
+    for num, den in ((-(h1[0] * h2[0] + h1[1] * h2[1]), h1[2] * h2[2]),
+                     (-(h1[0] ** 2 + h1[1] ** 2 - h2[0] ** 2 - h2[1] ** 2), h1[2] ** 2 - h2[2] ** 2)):
+        if abs(den) > 1e-15 and num / den > 0:
+            est.append(num / den)
+            wts.append(den ** 2)
+    if not est:
+        raise CalibrationError('homography: no focal length is consistent with it (image plane parallel to '
+                               'the ground?); heights are unobservable')
+    f = float(np.sqrt(np.average(est, weights=wts)))
+    K = np.array([[f, 0.0, width / 2.0], [0.0, f, height / 2.0], [0.0, 0.0, 1.0]])
+    m = np.linalg.inv(K) @ g
+    scale = 2.0 / (np.linalg.norm(m[:, 0]) + np.linalg.norm(m[:, 1]))
+    m = m * scale
+    if m[2, 2] < 0:                       # the ground origin in front of the camera: positive depth
+        m = -m
+    r1, r2, t = m[:, 0], m[:, 1], m[:, 2]
+    r3 = np.cross(r1, r2)
+    r3 /= np.linalg.norm(r3)
+    R = np.column_stack([r1, r2, r3])
+    if (-np.linalg.solve(R, t))[2] < 0:   # camera centre below the ground: z points the other way
+        r3 = -r3
+    return K @ np.column_stack([r1, r2, r3, t])
 
 
 def foot_points(boxes_xywh) -> np.ndarray:
@@ -433,5 +539,5 @@ def ground_positions(model: GroundModel, boxes_xywh, sigma_px: float = 2.0, sigm
 
 
 __all__ = ['CalibrationError', 'GroundModel', 'TsaiCamera', 'HomographyGround', 'HomographyFit', 'OpenCvCamera',
-           'fit_homography', 'fit_homography_from_gt', 'foot_points', 'load_ground_model', 'ground_positions',
+           'camera_from_homography', 'fit_homography', 'fit_homography_from_gt', 'foot_points', 'load_ground_model', 'ground_positions',
            'tsai_rotation']

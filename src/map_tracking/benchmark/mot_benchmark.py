@@ -55,7 +55,18 @@ class RunConfig:
     stitch_max_distance: float = 1.5  # m, between their constant-velocity extrapolations to the gap's middle
     stitch_max_cosine: float = 0.3   # appearance: cosine distance of their mean embeddings (with appearance)
     smooth: bool = False             # offline: each track's positions from a constant-velocity RTS smoother
+    # (min, max) m: drop a detection whose implied person height (ground_plane.implied_heights) is outside;
+    # None = off; detections without an implied height (no 3D model, box cut by the image edge) are kept
+    height_range: Optional[Tuple[float, float]] = None
     tracker: Dict[str, float] = field(default_factory=dict)
+
+    def __post_init__(self):
+        if self.height_range is not None:
+            lo, hi = (float(v) for v in self.height_range)
+            if not 0.0 <= lo < hi:
+                raise ValueError(f'height_range: expected [min, max] with 0 <= min < max (m), got '
+                                 f'{list(self.height_range)}')
+            self.height_range = (lo, hi)
 
 
 @dataclass
@@ -110,6 +121,34 @@ class FrameDetections:
     positions: np.ndarray    # (N, 3) m
     covariances: np.ndarray  # (N, 3, 3)
     embeddings: Optional[np.ndarray] = None   # (N, D)
+    heights: Optional[np.ndarray] = None      # (N,) m, implied person height (NaN: unknown)
+
+    def select(self, keep: np.ndarray) -> 'FrameDetections':
+        return FrameDetections(self.frame, self.boxes[keep], self.scores[keep], self.positions[keep],
+                               self.covariances[keep], None if self.embeddings is None else self.embeddings[keep],
+                               None if self.heights is None else self.heights[keep])
+
+
+EDGE_MARGIN = 2.0   # px: a box this close to the image's top or bottom edge is cut; its implied height unknown
+
+
+def gate_heights(frames: List[FrameDetections], height_range: Optional[Tuple[float, float]]
+                 ) -> List[FrameDetections]:
+    """The frames without the detections whose implied height is known and outside ``height_range`` (m):
+    nobody is that tall or that short, so the box is a false detection or spans more or less than one
+    person. Unknown heights (NaN) are kept. None: the frames unchanged."""
+    if height_range is None:
+        return frames
+    lo, hi = height_range
+    out = []
+    for fd in frames:
+        if fd.heights is None:
+            out.append(fd)
+            continue
+        h = fd.heights
+        with np.errstate(invalid='ignore'):
+            out.append(fd.select(~((h < lo) | (h > hi))))
+    return out
 
 
 def _load_rgb(path: Path) -> Optional[np.ndarray]:
@@ -119,9 +158,12 @@ def _load_rgb(path: Path) -> Optional[np.ndarray]:
 
 
 def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score: float,
-                       embedder=None, frames: Optional[List[int]] = None) -> List[FrameDetections]:
+                       embedder=None, frames: Optional[List[int]] = None,
+                       heights: Optional[Callable] = None) -> List[FrameDetections]:
     """Per frame: the detections >= min_score with a ground position (``lift(boxes) -> pos, cov, valid``)
-    and, with an embedder, the embedding of each crop (frames without an image get none)."""
+    and, with an embedder, the embedding of each crop (frames without an image get none); with ``heights``
+    (``GroundModel.implied_heights``), each box's implied person height -- NaN for a box within EDGE_MARGIN of
+    the image's top or bottom edge (cut: its height says nothing)."""
     from ..detection.crops import crop
     frames = frames if frames is not None else seq.frames()
     keep = dets.conf >= min_score
@@ -137,6 +179,11 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
         pos, cov, valid = lift(boxes)
         boxes, pos, cov = boxes[valid], pos[valid], cov[valid]
         scores = table.conf[idx][valid]
+        hts = None
+        if heights is not None:
+            hts = np.asarray(heights(boxes), float).reshape(len(boxes))
+            if seq.height > 0:
+                hts[(boxes[:, 1] < EDGE_MARGIN) | (boxes[:, 1] + boxes[:, 3] > seq.height - EDGE_MARGIN)] = np.nan
         emb = None
         if embedder is not None and len(boxes):
             img = _load_rgb(seq.image_path(f))
@@ -145,8 +192,9 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
                 cs = [crop(img, b, (64, 128)) for b in xyxy]
                 ok = np.array([c is not None for c in cs])
                 boxes, pos, cov, scores = boxes[ok], pos[ok], cov[ok], scores[ok]
+                hts = None if hts is None else hts[ok]
                 emb = embedder.embed([c for c in cs if c is not None]) if ok.any() else None
-        out.append(FrameDetections(int(f), boxes, scores, pos, cov, emb))
+        out.append(FrameDetections(int(f), boxes, scores, pos, cov, emb, hts))
     return out
 
 

@@ -78,10 +78,10 @@ class ElevatedCamera:
         return uv, z
 
     def ground_model(self) -> HomographyGround:
-        """image pixels -> ground (z = 0): the inverse of K [r1 r2 t]."""
+        """image pixels -> ground (z = 0): the inverse of K [r1 r2 t]; with the projection K [R | t] (heights)."""
         t = -self.R @ self.position
         g = self.K @ np.column_stack([self.R[:, 0], self.R[:, 1], t])
-        return HomographyGround(np.linalg.inv(g))
+        return HomographyGround(np.linalg.inv(g), self.K @ np.column_stack([self.R, t]))
 
 
 def place_camera(xy: np.ndarray, height: float = 6.0, focal: float = 700.0, width: int = 960,

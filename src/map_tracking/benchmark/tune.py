@@ -23,8 +23,8 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .mot_benchmark import RunConfig, Sequence as MotSequence, prepare_detections, read_mot, run_tracker, \
-    score_iou
+from .mot_benchmark import RunConfig, Sequence as MotSequence, gate_heights, prepare_detections, read_mot, \
+    run_tracker, score_iou
 
 # name -> (sequence folder under mot/, detection file relative to the data root, focal px or None = image height)
 TRAIN_SETS = {
@@ -51,6 +51,9 @@ RUN_GRID = {
     'stitch_max_distance': [1.0, 1.5, 2.0, 3.0],
     'stitch_max_cosine': [0.2, 0.3, 0.4, 0.6, 2.0],
     'backfill_tentative': [False, True],
+    # implied person height gate (m; None: off): reasoned ranges around adult heights (about 1.5-1.95 m) with a
+    # margin for the box's own error (the train detections' log-height jitter is about 10 %)
+    'height_range': [None, (1.0, 2.6), (1.2, 2.3), (1.4, 2.1)],
 }
 
 
@@ -63,7 +66,8 @@ def level_camera_homography(gt, focal: float, cx: float, width: int, height: int
     A least-squares line h(v) over the boxes that lie inside the image (not truncated) gives v_horizon and
     Hc = H / slope; with the focal length f, the foot pixel (u, v) is on the ground at
     x = (u - cx) Hc / (v - v_h), y = f Hc / (v - v_h) -- a homography (the same kind of model as the
-    benchmark's, with foot-point noise through its Jacobian)."""
+    benchmark's, with foot-point noise through its Jacobian), carrying its projection matrix for implied heights
+    (which, by construction, are about ``person_height`` for the ground truth's untruncated boxes)."""
     from .ground_plane import HomographyGround
     b = gt.boxes
     keep = (gt.conf != 0) & (b[:, 1] > 2) & (b[:, 1] + b[:, 3] < height - 2) & (b[:, 0] > 2) \
@@ -81,7 +85,10 @@ def level_camera_homography(gt, focal: float, cx: float, width: int, height: int
         raise ValueError('box height does not grow towards the image bottom: not a ground-plane scene')
     v_h = -icpt / slope
     hc = person_height / slope
-    return HomographyGround(np.array([[hc, 0.0, -cx * hc], [0.0, 0.0, focal * hc], [0.0, 1.0, -v_h]])), v_h, hc
+    # the same camera in 3D (for implied heights): at (0, 0, hc), looking along +y, image rows down = -z
+    P = np.array([[focal, 0.0, cx], [0.0, focal, v_h], [0.0, 0.0, 1.0]]) @ np.array(
+        [[1.0, 0.0, 0.0, 0.0], [0.0, 0.0, -1.0, hc], [0.0, 1.0, 0.0, 0.0]])
+    return HomographyGround(np.array([[hc, 0.0, -cx * hc], [0.0, 0.0, focal * hc], [0.0, 1.0, -v_h]]), P), v_h, hc
 
 
 def with_ground_truth_world(gt, model):
@@ -111,13 +118,14 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
         dets = read_mot(f'{data_root}/{det_rel}')
         if k < len(own):
             pairs.append((gt, dets.select(dets.conf >= min_score)))
-        frames = prepare_detections(seq, dets, lift, min_score, embedder)
+        frames = prepare_detections(seq, dets, lift, min_score, embedder, heights=model.implied_heights)
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     if synthetic:
         from .synthetic import DetectionNoise, measure_detection_noise, synthetic_train_sets
         noise = DetectionNoise(**measure_detection_noise(pairs))
         for seq, gt, dets, model in synthetic_train_sets(data_root, noise):
-            sets.append((seq, gt, prepare_detections(seq, dets, ground_lift(model, run), 0.0, None)))
+            sets.append((seq, gt, prepare_detections(seq, dets, ground_lift(model, run), 0.0, None,
+                                                     heights=model.implied_heights)))
     return sets
 
 
@@ -155,7 +163,7 @@ def objective(sets, config: RunConfig, metric: str = 'world') -> Dict[str, float
         raise ValueError(f'objective: got {metric!r}, allowed: {", ".join(OBJECTIVES)}')
     motas, idf1s = [], []
     for seq, gt, frames in sets:
-        hyp = run_tracker(frames, seq.fps, config).table
+        hyp = run_tracker(gate_heights(frames, config.height_range), seq.fps, config).table
         parts = []
         if metric in ('iou', 'both'):
             parts.append(score_iou(gt, hyp).summary())
@@ -201,7 +209,8 @@ def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunCo
         from .mot_benchmark import ground_lift
         gt = read_mot(seq.gt_path)
         model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
-        frames = prepare_detections(seq, table, ground_lift(model, base), min(values), embedder)
+        frames = prepare_detections(seq, table, ground_lift(model, base), min(values), embedder,
+                                    heights=model.implied_heights)
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     out = []
     for v in values:
@@ -252,10 +261,7 @@ def _run_keys(c: RunConfig) -> Dict[str, object]:
 
 
 def _above(fd, v):
-    from .mot_benchmark import FrameDetections
-    k = fd.scores >= v
-    return FrameDetections(fd.frame, fd.boxes[k], fd.scores[k], fd.positions[k], fd.covariances[k],
-                           None if fd.embeddings is None else fd.embeddings[k])
+    return fd.select(fd.scores >= v)
 
 
 def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0.003, log=print,
