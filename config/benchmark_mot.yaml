@@ -116,15 +116,20 @@ run:
   # online gap filling; 0 = off). Tuned: 0 / 0.25 / 0.5 / 1 -> 0 (every track end then gives false positives
   # while the track waits for max_age).
   coast_output: 0.0
-  # Implied-height gate (mot_benchmark.gate_heights; ground_plane.implied_heights): a detection is dropped when a
-  # person standing at its foot point would have to be shorter than min or taller than max metres for the box
-  # top to be where it is (a false detection, or a box over two people or half of one). Boxes cut by the
-  # image's top or bottom edge and cameras without 3D are never dropped. null = off. Candidates of the tune:
-  # off, [1.0, 2.6], [1.2, 2.3], [1.4, 2.1] (reasoned around adult heights, 1.5-1.95 m, with the box's own
-  # error). Protocol (committed before the tune): it joins the descent as a run key with each embedder's
-  # two-start tune; whatever the tune chooses is kept, and the held-out benchmark is run once and reported as
-  # it comes.
+  # Implied-height gate (mot_benchmark.gate_heights; ground_plane.implied_heights): the height a person standing
+  # at a box's foot point must have for the box top to be where it is. Taller than max metres: dropped (a false
+  # detection, or a box over two people). Shorter than min: short_boxes -- head: its feet are hidden or cut
+  # off, so it is lifted by its top edge at person_height (ground_plane.head_positions); drop: discarded. Boxes
+  # cut by the image's top or bottom edge and cameras without 3D are left as they are. null = off.
+  # Candidates of the tune: off, [1.0, 2.6], [1.2, 2.3], [1.4, 2.1] (reasoned around adult heights, 1.5-1.95 m,
+  # with the box's own error); short_boxes head / drop.
+  # Protocols (each committed before its tune; each embedder's two-start tune; what the tune chooses is kept,
+  # and the held-out benchmark is run once and reported as it comes): (1) the gate dropping short boxes
+  # (409c9c4); (2) short boxes lifted by their heads.
   height_range: null
+  short_boxes: head
+  person_height: 1.7          # m, the head lift's height prior (reasoned: adults of both sexes)
+  person_height_sigma: 0.1    # m
   # Offline track stitching (benchmark.mot_benchmark.stitch): a track that ends is joined to one that starts
   # at most stitch_max_gap s later when their constant-velocity extrapolations to the middle of the gap are
   # within stitch_max_distance m and their mean embeddings within stitch_max_cosine (cosine distance).

@@ -143,7 +143,8 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         min_score = float(cfg['min_score'][source_key[label]])
         t0 = time.perf_counter()
         frames = mb.gate_heights(mb.prepare_detections(seq, dets, lift, min_score, embedder,
-                                                       heights=model.implied_heights), run_base.height_range)
+                                                       cues=mb.height_cues(model, run_base)),
+                                 run_base.height_range, run_base.short_boxes)
         timings[f'prepare {label} s'] = time.perf_counter() - t0
         variants = [('ours + ' + label, run_base)]
         if label in ('public det', 'SORT FRCNN det'):

@@ -58,6 +58,13 @@ class GroundModel:
         """(N, 3) world points (m, z up from the ground) -> (N, 2) pixels; a model without 3D raises."""
         raise NotImplementedError(f'{type(self).__name__}: no 3D projection (ground plane only)')
 
+    def image_to_plane(self, uv, z: float) -> np.ndarray:
+        """(N, 2) pixels -> (N, 2) x, y (m) where their rays meet the horizontal plane at height z (m); NaN
+        where they do not meet it in front of the camera. z = 0 is image_to_ground; other heights need 3D."""
+        if z == 0.0:
+            return self.image_to_ground(uv)
+        raise NotImplementedError(f'{type(self).__name__}: no 3D projection (ground plane only)')
+
     @property
     def has_heights(self) -> bool:
         """Whether ``implied_heights`` can answer (the model projects 3D points)."""
@@ -107,6 +114,16 @@ class GroundModel:
         j = self.ground_jacobian(uv)
         s2 = np.broadcast_to(np.asarray(sigma_px, float) ** 2, (len(uv),))
         return np.einsum('nij,nkj->nik', j, j) * s2[:, None, None]
+
+
+def _ray_to_plane(centre: np.ndarray, directions: np.ndarray, z: float) -> np.ndarray:
+    """(N, 2) x, y where the rays centre + t d (t > 0) meet the plane at height z (world units); NaN where a ray
+    is parallel to it or points away."""
+    with np.errstate(divide='ignore', invalid='ignore'):
+        t = (z - centre[2]) / directions[:, 2]
+    p = centre[None, :] + t[:, None] * directions
+    p[~(t > 0)] = np.nan
+    return p[:, :2]
 
 
 # ---------------------------------------------------------------------------------------------------------
@@ -185,13 +202,10 @@ class TsaiCamera(GroundModel):
         return dc @ self.R      # = (R^T dc^T)^T
 
     def image_to_ground(self, uv) -> np.ndarray:
-        d = self.rays(uv)
-        c = self.centre
-        with np.errstate(divide='ignore', invalid='ignore'):
-            t = -c[2] / d[:, 2]
-        p = c[None, :] + t[:, None] * d
-        p[~(t > 0)] = np.nan         # ray parallel to or pointing away from the ground
-        return p[:, :2] * self.unit
+        return self.image_to_plane(uv, 0.0)
+
+    def image_to_plane(self, uv, z: float) -> np.ndarray:
+        return _ray_to_plane(self.centre, self.rays(uv), z / self.unit) * self.unit
 
     def world_to_image(self, xyz) -> np.ndarray:
         """(N, 3) world points in metres -> (N, 2) pixels (NaN behind the camera)."""
@@ -244,6 +258,15 @@ class HomographyGround(GroundModel):
     @property
     def has_heights(self) -> bool:
         return self.P is not None
+
+    def image_to_plane(self, uv, z: float) -> np.ndarray:
+        if z == 0.0 or self.P is None:
+            return super().image_to_plane(uv, z)
+        g = np.column_stack([self.P[:, 0], self.P[:, 1], self.P[:, 2] * z + self.P[:, 3]])
+        xy = _apply_h(np.linalg.inv(g), _points(uv))
+        depth = np.column_stack([xy, np.full(len(xy), z), np.ones(len(xy))]) @ self.P[2]
+        xy[~(depth > 0)] = np.nan
+        return xy
 
     def world_to_image(self, xyz) -> np.ndarray:
         if self.P is None:
@@ -497,17 +520,14 @@ class OpenCvCamera(GroundModel):
         return self.world_to_image(np.concatenate([xy, np.zeros((len(xy), 1))], axis=1))
 
     def image_to_ground(self, uv) -> np.ndarray:
+        return self.image_to_plane(uv, 0.0)
+
+    def image_to_plane(self, uv, z: float) -> np.ndarray:
         uv = _points(uv)
         xd = (uv - self.K[:2, 2]) @ np.linalg.inv(self.K[:2, :2]).T
         xn = self._undistort(xd)
         dc = np.concatenate([xn, np.ones((len(xn), 1))], axis=1)
-        d = dc @ self.R                      # world directions
-        c = -self.R.T @ self.t
-        with np.errstate(divide='ignore', invalid='ignore'):
-            s = -c[2] / d[:, 2]
-        p = c[None, :] + s[:, None] * d
-        p[~(s > 0)] = np.nan
-        return p[:, :2] * self.unit
+        return _ray_to_plane(-self.R.T @ self.t, dc @ self.R, z / self.unit) * self.unit
 
 
 def load_ground_model(path) -> GroundModel:
@@ -538,6 +558,37 @@ def ground_positions(model: GroundModel, boxes_xywh, sigma_px: float = 2.0, sigm
     return pos, cov, valid
 
 
+def head_positions(model: GroundModel, boxes_xywh, person_height: float = 1.7, sigma_height: float = 0.1,
+                   sigma_px: float = 2.0, sigma_rel: float = 0.0, sigma_z: float = 0.1
+                   ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Ground positions from the top of the boxes instead of their feet, for boxes whose feet are hidden or
+    cut off: the top-centre pixel's ray meets the plane at ``person_height`` above the person's feet. Returns
+    positions (N, 3) at z = 0, covariances (N, 3, 3) and a validity mask, like ground_positions; the
+    covariance adds the height prior's ``sigma_height`` through d(x, y)/dz to the pixel noise (``sigma_px +
+    sigma_rel * box height`` through d(x, y)/d(u, v)). Needs a model with 3D (``has_heights``)."""
+    b = np.asarray(boxes_xywh, float).reshape(-1, 4)
+    n = len(b)
+    pos, cov = np.zeros((n, 3)), np.zeros((n, 3, 3))
+    if not n:
+        return pos, cov, np.zeros(0, bool)
+    uv = np.stack([b[:, 0] + 0.5 * b[:, 2], b[:, 1]], axis=1)
+    xy = model.image_to_plane(uv, person_height)
+    step, dz = 0.5, 0.05
+    ju = (model.image_to_plane(uv + [step, 0.0], person_height) - model.image_to_plane(uv - [step, 0.0],
+                                                                                          person_height)) / (2 * step)
+    jv = (model.image_to_plane(uv + [0.0, step], person_height) - model.image_to_plane(uv - [0.0, step],
+                                                                                          person_height)) / (2 * step)
+    jz = (model.image_to_plane(uv, person_height + dz) - model.image_to_plane(uv, person_height - dz)) / (2 * dz)
+    j = np.stack([ju, jv], axis=2)
+    s = sigma_px + sigma_rel * b[:, 3]
+    cov[:, :2, :2] = np.einsum('nij,nkj->nik', j, j) * (s ** 2)[:, None, None] \
+        + np.einsum('ni,nj->nij', jz, jz) * sigma_height ** 2
+    cov[:, 2, 2] = sigma_z ** 2
+    pos[:, :2] = xy
+    valid = np.isfinite(xy).all(axis=1) & np.isfinite(cov).all(axis=(1, 2))
+    return pos, cov, valid
+
+
 __all__ = ['CalibrationError', 'GroundModel', 'TsaiCamera', 'HomographyGround', 'HomographyFit', 'OpenCvCamera',
-           'camera_from_homography', 'fit_homography', 'fit_homography_from_gt', 'foot_points', 'load_ground_model', 'ground_positions',
-           'tsai_rotation']
+           'camera_from_homography', 'fit_homography', 'fit_homography_from_gt', 'foot_points', 'head_positions',
+           'load_ground_model', 'ground_positions', 'tsai_rotation']

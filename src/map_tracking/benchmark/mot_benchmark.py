@@ -37,7 +37,10 @@ import numpy as np
 
 from ..evaluation.evaluator import Evaluator, EvaluatorConfig, MotResult
 from ..evaluation.mot_io import MotTable, mot_frames, read_mot
-from .ground_plane import GroundModel, foot_points, ground_positions
+from .ground_plane import GroundModel, foot_points, ground_positions, head_positions
+
+
+SHORT_BOXES = ('head', 'drop')
 
 
 @dataclass
@@ -55,12 +58,23 @@ class RunConfig:
     stitch_max_distance: float = 1.5  # m, between their constant-velocity extrapolations to the gap's middle
     stitch_max_cosine: float = 0.3   # appearance: cosine distance of their mean embeddings (with appearance)
     smooth: bool = False             # offline: each track's positions from a constant-velocity RTS smoother
-    # (min, max) m: drop a detection whose implied person height (ground_plane.implied_heights) is outside;
-    # None = off; detections without an implied height (no 3D model, box cut by the image edge) are kept
+    # (min, max) m: the implied person height (ground_plane.implied_heights) of a plausible box; a taller one
+    # is dropped, a shorter one is handled by short_boxes; None = off; detections without an implied height
+    # (no 3D model, box cut by the image edge) are kept as they are
     height_range: Optional[Tuple[float, float]] = None
+    # a box too short for a person: 'head' -- its feet are hidden or cut off, so its position comes from its
+    # top edge at person_height (ground_plane.head_positions); 'drop' -- discarded
+    short_boxes: str = 'head'
+    person_height: float = 1.7        # m, prior of a person's height for the head lift
+    person_height_sigma: float = 0.1  # m, its std (adults of both sexes)
     tracker: Dict[str, float] = field(default_factory=dict)
 
     def __post_init__(self):
+        if self.short_boxes not in SHORT_BOXES:
+            raise ValueError(f'short_boxes: got {self.short_boxes!r}, allowed: {", ".join(SHORT_BOXES)}')
+        if not (self.person_height > 0 and self.person_height_sigma > 0):
+            raise ValueError(f'person_height, person_height_sigma: expected > 0, got {self.person_height}, '
+                             f'{self.person_height_sigma}')
         if self.height_range is not None:
             lo, hi = (float(v) for v in self.height_range)
             if not 0.0 <= lo < hi:
@@ -122,33 +136,62 @@ class FrameDetections:
     covariances: np.ndarray  # (N, 3, 3)
     embeddings: Optional[np.ndarray] = None   # (N, D)
     heights: Optional[np.ndarray] = None      # (N,) m, implied person height (NaN: unknown)
+    head_positions: Optional[np.ndarray] = None     # (N, 3) m, from the box top (head_positions; NaN: none)
+    head_covariances: Optional[np.ndarray] = None   # (N, 3, 3)
 
     def select(self, keep: np.ndarray) -> 'FrameDetections':
+        def pick(a):
+            return None if a is None else a[keep]
         return FrameDetections(self.frame, self.boxes[keep], self.scores[keep], self.positions[keep],
-                               self.covariances[keep], None if self.embeddings is None else self.embeddings[keep],
-                               None if self.heights is None else self.heights[keep])
+                               self.covariances[keep], pick(self.embeddings), pick(self.heights),
+                               pick(self.head_positions), pick(self.head_covariances))
 
 
 EDGE_MARGIN = 2.0   # px: a box this close to the image's top or bottom edge is cut; its implied height unknown
 
 
-def gate_heights(frames: List[FrameDetections], height_range: Optional[Tuple[float, float]]
-                 ) -> List[FrameDetections]:
-    """The frames without the detections whose implied height is known and outside ``height_range`` (m):
-    nobody is that tall or that short, so the box is a false detection or spans more or less than one
-    person. Unknown heights (NaN) are kept. None: the frames unchanged."""
+def gate_heights(frames: List[FrameDetections], height_range: Optional[Tuple[float, float]],
+                 short_boxes: str = 'head') -> List[FrameDetections]:
+    """The frames with the implied-height gate applied: a detection whose implied height (m) is known and
+    above ``height_range`` is dropped (nobody is that tall: a false detection, or a box over two people); one
+    below it has its feet hidden or cut off -- ``short_boxes='head'``: it takes its head-lifted position
+    (``head_positions``; dropped if it has none), ``'drop'``: dropped. Unknown heights (NaN) are kept as they
+    are. None: the frames unchanged."""
     if height_range is None:
         return frames
+    if short_boxes not in SHORT_BOXES:
+        raise ValueError(f'short_boxes: got {short_boxes!r}, allowed: {", ".join(SHORT_BOXES)}')
     lo, hi = height_range
     out = []
     for fd in frames:
         if fd.heights is None:
             out.append(fd)
             continue
-        h = fd.heights
         with np.errstate(invalid='ignore'):
-            out.append(fd.select(~((h < lo) | (h > hi))))
+            tall, short = fd.heights > hi, fd.heights < lo
+        if short_boxes == 'head' and short.any() and fd.head_positions is not None:
+            relift = short & np.isfinite(fd.head_positions).all(axis=1)
+            pos, cov = fd.positions.copy(), fd.covariances.copy()
+            pos[relift], cov[relift] = fd.head_positions[relift], fd.head_covariances[relift]
+            fd = FrameDetections(fd.frame, fd.boxes, fd.scores, pos, cov, fd.embeddings, fd.heights,
+                                 fd.head_positions, fd.head_covariances)
+            short = short & ~relift
+        out.append(fd.select(~(tall | short)))
     return out
+
+
+def height_cues(model: GroundModel, config: RunConfig) -> Optional[Callable]:
+    """For prepare_detections: boxes -> (implied heights (N,), head-lifted positions (N, 3), their covariances
+    (N, 3, 3)) through ``model`` with ``config``'s height prior and pixel noise; None for a model without 3D."""
+    if not model.has_heights:
+        return None
+
+    def cues(boxes):
+        pos, cov, valid = head_positions(model, boxes, config.person_height, config.person_height_sigma,
+                                         config.pixel_sigma, config.pixel_sigma_rel, config.sigma_z)
+        pos[~valid] = np.nan
+        return model.implied_heights(boxes), pos, cov
+    return cues
 
 
 def _load_rgb(path: Path) -> Optional[np.ndarray]:
@@ -159,11 +202,11 @@ def _load_rgb(path: Path) -> Optional[np.ndarray]:
 
 def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score: float,
                        embedder=None, frames: Optional[List[int]] = None,
-                       heights: Optional[Callable] = None) -> List[FrameDetections]:
+                       cues: Optional[Callable] = None) -> List[FrameDetections]:
     """Per frame: the detections >= min_score with a ground position (``lift(boxes) -> pos, cov, valid``)
-    and, with an embedder, the embedding of each crop (frames without an image get none); with ``heights``
-    (``GroundModel.implied_heights``), each box's implied person height -- NaN for a box within EDGE_MARGIN of
-    the image's top or bottom edge (cut: its height says nothing)."""
+    and, with an embedder, the embedding of each crop (frames without an image get none); with ``cues``
+    (``height_cues``), each box's implied person height -- NaN for a box within EDGE_MARGIN of the image's top
+    or bottom edge (cut: its height says nothing) -- and its head-lifted position."""
     from ..detection.crops import crop
     frames = frames if frames is not None else seq.frames()
     keep = dets.conf >= min_score
@@ -179,9 +222,10 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
         pos, cov, valid = lift(boxes)
         boxes, pos, cov = boxes[valid], pos[valid], cov[valid]
         scores = table.conf[idx][valid]
-        hts = None
-        if heights is not None:
-            hts = np.asarray(heights(boxes), float).reshape(len(boxes))
+        hts = hpos = hcov = None
+        if cues is not None:
+            hts, hpos, hcov = cues(boxes)
+            hts = np.asarray(hts, float).reshape(len(boxes))
             if seq.height > 0:
                 hts[(boxes[:, 1] < EDGE_MARGIN) | (boxes[:, 1] + boxes[:, 3] > seq.height - EDGE_MARGIN)] = np.nan
         emb = None
@@ -192,9 +236,10 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
                 cs = [crop(img, b, (64, 128)) for b in xyxy]
                 ok = np.array([c is not None for c in cs])
                 boxes, pos, cov, scores = boxes[ok], pos[ok], cov[ok], scores[ok]
-                hts = None if hts is None else hts[ok]
+                if hts is not None:
+                    hts, hpos, hcov = hts[ok], hpos[ok], hcov[ok]
                 emb = embedder.embed([c for c in cs if c is not None]) if ok.any() else None
-        out.append(FrameDetections(int(f), boxes, scores, pos, cov, emb, hts))
+        out.append(FrameDetections(int(f), boxes, scores, pos, cov, emb, hts, hpos, hcov))
     return out
 
 

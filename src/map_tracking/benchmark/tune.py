@@ -23,8 +23,8 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from .mot_benchmark import RunConfig, Sequence as MotSequence, gate_heights, prepare_detections, read_mot, \
-    run_tracker, score_iou
+from .mot_benchmark import RunConfig, Sequence as MotSequence, gate_heights, height_cues, prepare_detections, \
+    read_mot, run_tracker, score_iou
 
 # name -> (sequence folder under mot/, detection file relative to the data root, focal px or None = image height)
 TRAIN_SETS = {
@@ -52,8 +52,10 @@ RUN_GRID = {
     'stitch_max_cosine': [0.2, 0.3, 0.4, 0.6, 2.0],
     'backfill_tentative': [False, True],
     # implied person height gate (m; None: off): reasoned ranges around adult heights (about 1.5-1.95 m) with a
-    # margin for the box's own error (the train detections' log-height jitter is about 10 %)
+    # margin for the box's own error (the train detections' log-height jitter is about 10 %); then what to do
+    # with a box too short for a person (its feet hidden: lift it by its head, or drop it)
     'height_range': [None, (1.0, 2.6), (1.2, 2.3), (1.4, 2.1)],
+    'short_boxes': ['head', 'drop'],
 }
 
 
@@ -118,14 +120,14 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
         dets = read_mot(f'{data_root}/{det_rel}')
         if k < len(own):
             pairs.append((gt, dets.select(dets.conf >= min_score)))
-        frames = prepare_detections(seq, dets, lift, min_score, embedder, heights=model.implied_heights)
+        frames = prepare_detections(seq, dets, lift, min_score, embedder, cues=height_cues(model, run))
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     if synthetic:
         from .synthetic import DetectionNoise, measure_detection_noise, synthetic_train_sets
         noise = DetectionNoise(**measure_detection_noise(pairs))
         for seq, gt, dets, model in synthetic_train_sets(data_root, noise):
             sets.append((seq, gt, prepare_detections(seq, dets, ground_lift(model, run), 0.0, None,
-                                                     heights=model.implied_heights)))
+                                                     cues=height_cues(model, run))))
     return sets
 
 
@@ -163,7 +165,7 @@ def objective(sets, config: RunConfig, metric: str = 'world') -> Dict[str, float
         raise ValueError(f'objective: got {metric!r}, allowed: {", ".join(OBJECTIVES)}')
     motas, idf1s = [], []
     for seq, gt, frames in sets:
-        hyp = run_tracker(gate_heights(frames, config.height_range), seq.fps, config).table
+        hyp = run_tracker(gate_heights(frames, config.height_range, config.short_boxes), seq.fps, config).table
         parts = []
         if metric in ('iou', 'both'):
             parts.append(score_iou(gt, hyp).summary())
@@ -210,7 +212,7 @@ def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunCo
         gt = read_mot(seq.gt_path)
         model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
         frames = prepare_detections(seq, table, ground_lift(model, base), min(values), embedder,
-                                    heights=model.implied_heights)
+                                    cues=height_cues(model, base))
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     out = []
     for v in values:
