@@ -119,7 +119,8 @@ run:
   # Implied-height gate (mot_benchmark.gate_heights; ground_plane.implied_heights): the height a person standing
   # at a box's foot point must have for the box top to be where it is. Taller than max metres: dropped (a false
   # detection, or a box over two people). Shorter than min: short_boxes -- head: its feet are hidden or cut
-  # off, so it is lifted by its top edge at person_height (ground_plane.head_positions); drop: discarded. Boxes
+  # off, so it is lifted by its top edge at person_height (ground_plane.head_positions), or left as it is
+  # where its top ray cannot reach that height (a child, someone sitting); drop: discarded. Boxes
   # cut by the image's top or bottom edge and cameras without 3D are left as they are. null = off.
   # Candidates of the tune: off, [1.0, 2.6], [1.2, 2.3], [1.4, 2.1] (reasoned around adult heights, 1.5-1.95 m,
   # with the box's own error); short_boxes head / drop.

@@ -141,15 +141,16 @@ def test_gate_drops_only_known_heights_outside_the_range():
     assert len(gate_heights([no_heights], (1.2, 2.3))[0].scores) == 6          # a model without 3D: all kept
 
 
-def test_gate_lifts_short_boxes_by_their_heads_and_drops_those_without_one():
+def test_gate_lifts_short_boxes_by_their_heads_and_keeps_those_without_one():
     fd = _frame([1.7, 0.6, 3.5, 0.8])
     head = np.array([[9.0, 9.0, 0.0], [5.0, 6.0, 0.0], [9.0, 9.0, 0.0], [np.nan, np.nan, 0.0]])
     fd = FrameDetections(fd.frame, fd.boxes, fd.scores, fd.positions, fd.covariances, fd.embeddings, fd.heights,
                          head, np.tile(np.eye(3) * 4.0, (4, 1, 1)))
     kept = gate_heights([fd], (1.2, 2.3), 'head')[0]
-    np.testing.assert_array_equal(kept.scores, [0.0, 1.0])     # the tall one and the short one without a head go
-    np.testing.assert_array_equal(kept.positions, [[0.0, 0.0, 0.0], [5.0, 6.0, 0.0]])   # only the short one moves
-    np.testing.assert_array_equal(kept.covariances[1], np.eye(3) * 4.0)
+    np.testing.assert_array_equal(kept.scores, [0.0, 1.0, 3.0])          # only the tall one goes
+    np.testing.assert_array_equal(kept.positions, np.zeros((3, 3)) + [[0, 0, 0], [5, 6, 0], [0, 0, 0]])
+    np.testing.assert_array_equal(kept.covariances[1], np.eye(3) * 4.0)   # only the short one with a head moves
+    np.testing.assert_array_equal(kept.covariances[2], np.eye(3))
     assert fd.positions[1].tolist() == [0.0, 0.0, 0.0]          # the input is not modified
     with pytest.raises(ValueError, match='short_boxes'):
         gate_heights([fd], (1.2, 2.3), 'shrink')

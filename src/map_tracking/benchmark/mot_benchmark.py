@@ -154,9 +154,10 @@ def gate_heights(frames: List[FrameDetections], height_range: Optional[Tuple[flo
                  short_boxes: str = 'head') -> List[FrameDetections]:
     """The frames with the implied-height gate applied: a detection whose implied height (m) is known and
     above ``height_range`` is dropped (nobody is that tall: a false detection, or a box over two people); one
-    below it has its feet hidden or cut off -- ``short_boxes='head'``: it takes its head-lifted position
-    (``head_positions``; dropped if it has none), ``'drop'``: dropped. Unknown heights (NaN) are kept as they
-    are. None: the frames unchanged."""
+    below it -- ``short_boxes='head'``: its feet are hidden or cut off, so it takes its head-lifted position
+    (``head_positions``) where it has one, and is left as it is where its top ray cannot reach a person's
+    height (a child, someone sitting, or a camera model off near its horizon: no better answer); ``'drop'``:
+    dropped. Unknown heights (NaN) are kept as they are. None: the frames unchanged."""
     if height_range is None:
         return frames
     if short_boxes not in SHORT_BOXES:
@@ -175,7 +176,8 @@ def gate_heights(frames: List[FrameDetections], height_range: Optional[Tuple[flo
             pos[relift], cov[relift] = fd.head_positions[relift], fd.head_covariances[relift]
             fd = FrameDetections(fd.frame, fd.boxes, fd.scores, pos, cov, fd.embeddings, fd.heights,
                                  fd.head_positions, fd.head_covariances)
-            short = short & ~relift
+        if short_boxes == 'head':
+            short = np.zeros_like(short)
         out.append(fd.select(~(tall | short)))
     return out
 
