@@ -169,3 +169,68 @@ def test_objective_counts_the_synthetic_sets_as_one():
     # without a synthetic set it is the plain mean, and no split is reported
     plain = objective([real, (replace(sets[1][0], synthetic=False), *sets[1][1:])], run)
     assert plain['score'] == pytest.approx((one[0] + one[1]) / 2) and 'score_real' not in plain
+
+
+def test_synthesize_writes_the_person_of_each_detection_and_minus_one_for_clutter():
+    noise = replace(NO_NOISE, fp_per_frame=1.0)
+    _, gt, det = S.synthesize('t', two_walkers(), camera(), noise, fps=5.0, window=4.0, start=0.0, seed=1)
+    for f, pid, box in zip(det.frame, det.ids, det.boxes):
+        g = gt.select(gt.frame == f)
+        if pid >= 0:
+            assert np.abs(g.boxes[g.ids == pid] - box).max() < 1e-9          # exactly its person's box
+        else:
+            assert not (np.abs(g.boxes - box).max(axis=1) < 1e-9).any()      # clutter is nobody's box
+    assert (det.ids < 0).any() and (det.ids >= 0).any()
+
+
+def _prepared(gt_rows, det_boxes_per_frame, embeddings_per_frame):
+    """A real-looking prepared set: ground truth (frame, id, box) and frames of detections with embeddings."""
+    from map_tracking.benchmark.mot_benchmark import FrameDetections
+    g = np.asarray(gt_rows, float)
+    gt = MotTable(g[:, 0], g[:, 1].astype(int), g[:, 2:6], np.full((len(g), 2), np.nan), np.ones(len(g)), None,
+                  'mot15')
+    frames = []
+    for f, (boxes, emb) in enumerate(zip(det_boxes_per_frame, embeddings_per_frame), start=1):
+        n = len(boxes)
+        frames.append(FrameDetections(f, np.asarray(boxes, float).reshape(n, 4), np.ones(n), np.zeros((n, 3)),
+                                      np.tile(np.eye(3), (n, 1, 1)), np.asarray(emb, float).reshape(n, 2)))
+    return None, gt, frames
+
+
+def test_appearance_bank_groups_matched_detections_by_person_and_keeps_false_ones():
+    a, b = [0.0, 0.0, 10.0, 20.0], [100.0, 0.0, 10.0, 20.0]
+    gt_rows = [[f, pid, *box] for f in range(1, 7) for pid, box in ((1, a), (2, b))]
+    # person 1 detected in all 6 frames, person 2 in 4 (fewer than MIN_BANK_CROPS = 5: not used), one false
+    boxes = [[a, b], [a, b], [a, b], [a, b, [300.0, 0, 10, 20]], [a], [a]]
+    emb = [[[1, f], [2, f]][:len(bx)] + ([[9, 9]] if len(bx) == 3 else []) for f, bx in enumerate(boxes)]
+    bank, false = S.appearance_bank([_prepared(gt_rows, boxes, emb)])
+    assert len(bank) == 1
+    np.testing.assert_array_equal(bank[0], [[1, f] for f in range(6)])     # person 1's, in frame order
+    np.testing.assert_array_equal(false, [[9, 9]])
+
+
+def test_with_appearance_gives_each_person_one_identity_walked_back_and_forth():
+    from map_tracking.benchmark.mot_benchmark import FrameDetections
+    bank = [np.array([[1.0, 0], [1.0, 1], [1.0, 2]]), np.array([[2.0, 0], [2.0, 1], [2.0, 2]])]
+    false = np.array([[9.0, 9.0]])
+    boxes = {1: [7, 0, 10, 20], 2: [50, 0, 10, 20]}
+    rows, frames = [], []
+    for f in range(1, 7):
+        fb = [boxes[1], boxes[2]] + ([[300, 0, 10, 20]] if f == 3 else [])
+        rows += [[f, 1, *boxes[1]], [f, 2, *boxes[2]]] + ([[f, -1, 300, 0, 10, 20]] if f == 3 else [])
+        n = len(fb)
+        frames.append(FrameDetections(f, np.asarray(fb, float), np.ones(n), np.zeros((n, 3)),
+                                      np.tile(np.eye(3), (n, 1, 1))))
+    a = np.asarray(rows, float)
+    det = MotTable(a[:, 0], a[:, 1].astype(int), a[:, 2:6], np.full((len(a), 2), np.nan), np.ones(len(a)), None,
+                   'mot15')
+    out = S.with_appearance(frames, det, bank, false, seed=0)
+    first = [fd.embeddings[0] for fd in out]
+    second = [fd.embeddings[1] for fd in out]
+    assert len({e[0] for e in first}) == 1 and len({e[0] for e in second}) == 1   # one identity per person
+    assert first[0][0] != second[0][0]                                            # two people, two identities
+    assert [e[1] for e in first] == [0, 1, 2, 1, 0, 1]                            # back and forth
+    np.testing.assert_array_equal(out[2].embeddings[2], [9.0, 9.0])              # the false positive
+    assert frames[0].embeddings is None                                            # the input is not modified
+    with pytest.raises(ValueError, match='empty'):
+        S.with_appearance(frames, det, [], false)

@@ -17,10 +17,16 @@ be tuned on. This module builds such sequences from data that may be tuned on:
   false positive persists. A person more than half hidden behind nearer people (box overlap in the image) is
   not detected.
 
-No images: the sequences carry no appearance, so they inform the motion and life-cycle parameters (n_init,
-max_age, acceleration noise, gates, gap filling, stitching), not the appearance threshold. The tune counts
-them together as ONE train sequence (their mean), next to the three real ones: they lack real appearance and
-real detector failures, so they should not outvote real data.
+- **appearance** (``appearance_bank``, ``with_appearance``; since Dec 17): no images, so each synthetic person
+  is given a real *train* identity: the embeddings of the real train detections matched to one ground-truth
+  person of TUD-Campus, KITTI-17 or MOT16-09-half (with the tune's embedder), walked through in their frame
+  order (back and forth); a false positive gets the embedding of a real unmatched train detection. The cosine
+  distances within and between identities are then the embedder's own on real crops of people.
+
+They inform the motion and life-cycle parameters (n_init, max_age, acceleration noise, gates, gap filling,
+stitching) and, through the borrowed embeddings, the appearance thresholds. The tune counts them together as
+ONE train sequence (their mean), next to the three real ones: their appearance is borrowed and their
+detector failures modelled, so they should not outvote real data.
 """
 import math
 import os
@@ -153,7 +159,8 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
                source: Path = Path(os.devnull)) -> Tuple[Sequence, MotTable, MotTable]:
     """The sequence (``source``: the trajectories' folder; it has no img1/, so its frames are 1..length), the
     ground truth (MOT15 rows with world x, y: every person whose feet are in the image) and the detections of
-    ``window`` seconds of ``tracks`` ({id: (k, 3) t, x, y}) seen by ``camera`` at ``fps``."""
+    ``window`` seconds of ``tracks`` ({id: (k, 3) t, x, y}) seen by ``camera`` at ``fps`` (their id column: the
+    person a detection is of, -1 for a false positive)."""
     rng = np.random.default_rng(seed)
     start = busiest_window(tracks, window) if start is None else start
     length = int(round(window * fps))
@@ -173,9 +180,10 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
         for tid, b, p in zip(ids, boxes, xy):
             gt_rows.append([f, tid, *b, 1.0, p[0], p[1]])
         hidden = hidden_fraction(boxes)
-        for b, hid in zip(boxes, hidden):
+        for tid, b, hid in zip(ids, boxes, hidden):
             if hid <= 0.5 and rng.uniform() < noise.recall_visible:
-                det_rows.append([f, -1, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])
+                det_rows.append([f, tid, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])   # id: its person (for
+                # with_appearance; the tracker never sees it)
         for _ in range(rng.poisson(birth_rate)):
             # a false positive where a person could stand: a person-sized box at a random point of the scene
             p = rng.uniform(lo, hi)[None]
@@ -281,4 +289,73 @@ def synthetic_train_sets(data_root, noise: DetectionNoise, fps: float = 7.5, win
         seq, gt, det = synthesize(f'synthetic:{rel}', tracks, camera, noise, fps, window, start, seed + k,
                                   path.parent)
         out.append((seq, gt, det, camera.ground_model()))
+    return out
+
+
+MIN_BANK_CROPS = 5   # an identity with fewer matched detections is not used (too few views to walk through)
+
+
+def appearance_bank(real_sets, iou_threshold: float = 0.5) -> Tuple[List[np.ndarray], np.ndarray]:
+    """From prepared real train sets ((sequence, ground truth, frames with embeddings), tune.prepare): per
+    ground-truth person, the embeddings (K, D) of the detections matched to it (optimal per frame on IoU, >=
+    ``iou_threshold``) in frame order, for persons with at least MIN_BANK_CROPS of them; and the embeddings of
+    the unmatched detections (false positives; (M, D))."""
+    from scipy.optimize import linear_sum_assignment
+    from ..evaluation.similarity import box_iou
+    identities: List[np.ndarray] = []
+    false = []
+    for k, (seq, gt, frames) in enumerate(real_sets):
+        g_all = gt.select(gt.conf != 0)
+        per_id: Dict[int, list] = {}
+        for fd in frames:
+            if fd.embeddings is None or not len(fd.boxes):
+                continue
+            g = g_all.select(g_all.frame == fd.frame)
+            matched = np.zeros(len(fd.boxes), bool)
+            if len(g):
+                iou = box_iou(g.boxes, fd.boxes)
+                rows, cols = linear_sum_assignment(-iou)
+                for r, c in zip(rows, cols):
+                    if iou[r, c] >= iou_threshold:
+                        matched[c] = True
+                        per_id.setdefault(int(g.ids[r]), []).append(fd.embeddings[c])
+            false.extend(fd.embeddings[~matched])
+        identities.extend(np.asarray(v, float) for _, v in sorted(per_id.items()) if len(v) >= MIN_BANK_CROPS)
+    dim = identities[0].shape[1] if identities else 0
+    return identities, np.asarray(false, float).reshape(-1, dim)
+
+
+def with_appearance(frames, detections: MotTable, bank: List[np.ndarray], false: np.ndarray, seed: int = 0):
+    """The prepared frames of a synthetic sequence with an embedding per detection: the person of each
+    detection (the id column of ``detections``, as ``synthesize`` writes it) is given one identity of ``bank``
+    (a seeded permutation; identities are reused only when the sequence has more people than the bank), and
+    its k-th detection takes that identity's embeddings in order, back and forth; a false positive (id < 0)
+    takes a random row of ``false``. Frames are matched to the table by their boxes (prepare_detections copies
+    them)."""
+    if not bank:
+        raise ValueError('with_appearance: the appearance bank is empty (no real train detection matched a person)')
+    from .mot_benchmark import FrameDetections
+    rng = np.random.default_rng(seed)
+    order = rng.permutation(len(bank))
+    people = sorted(int(i) for i in np.unique(detections.ids) if i >= 0)
+    identity = {pid: bank[order[k % len(bank)]] for k, pid in enumerate(people)}
+    seen: Dict[int, int] = {}
+    out = []
+    for fd in frames:
+        rows = np.flatnonzero(detections.frame == fd.frame)
+        emb = np.zeros((len(fd.boxes), bank[0].shape[1]))
+        for j, box in enumerate(fd.boxes):
+            hit = rows[np.all(np.isclose(detections.boxes[rows], box), axis=1)]
+            pid = int(detections.ids[hit[0]]) if len(hit) else -1
+            if pid < 0:
+                emb[j] = false[rng.integers(len(false))] if len(false) else rng.choice(bank)[0]
+                continue
+            views = identity[pid]
+            k = seen.get(pid, 0)
+            seen[pid] = k + 1
+            period = max(2 * len(views) - 2, 1)               # 0, 1, ..., K-1, K-2, ..., 1, 0, 1, ...
+            i = k % period
+            emb[j] = views[i if i < len(views) else period - i]
+        out.append(FrameDetections(fd.frame, fd.boxes, fd.scores, fd.positions, fd.covariances, emb, fd.heights,
+                                   fd.head_positions, fd.head_covariances))
     return out

@@ -123,11 +123,15 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
         frames = prepare_detections(seq, dets, lift, min_score, embedder, cues=height_cues(model, run))
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     if synthetic:
-        from .synthetic import DetectionNoise, measure_detection_noise, synthetic_train_sets
+        from .synthetic import DetectionNoise, appearance_bank, measure_detection_noise, synthetic_train_sets, \
+            with_appearance
         noise = DetectionNoise(**measure_detection_noise(pairs))
-        for seq, gt, dets, model in synthetic_train_sets(data_root, noise):
-            sets.append((seq, gt, prepare_detections(seq, dets, ground_lift(model, run), 0.0, None,
-                                                     cues=height_cues(model, run))))
+        bank = appearance_bank(sets) if embedder is not None else None
+        for k, (seq, gt, dets, model) in enumerate(synthetic_train_sets(data_root, noise)):
+            frames = prepare_detections(seq, dets, ground_lift(model, run), 0.0, None, cues=height_cues(model, run))
+            if bank is not None and bank[0]:
+                frames = with_appearance(frames, dets, *bank, seed=k)
+            sets.append((seq, gt, frames))
     return sets
 
 
