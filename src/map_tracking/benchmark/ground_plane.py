@@ -20,8 +20,10 @@ spans more metres, so far people get a larger covariance).
 Heights: a model that can project 3D points (``world_to_image``: Tsai, OpenCV, and a homography that carries
 its camera's projection matrix ``P`` -- the level train cameras, the synthetic cameras, or
 ``camera_from_homography``) gives ``implied_heights(boxes)``: how tall a person standing at a box's foot point
-must be for the box's top edge to be where it is. A detection whose implied height no person has (a poster, a
-reflection, a box that spans two people) can then be dropped (``mot_benchmark.gate_heights``).
+must be for the box's top edge to be where it is; and ``image_to_plane(uv, z)``, the ray's point at height z,
+which ``head_positions`` uses to place a person whose feet are hidden by the top of its box. A detection too
+tall for anyone (a poster, a reflection, a box over two people) can then be dropped and one too short lifted
+by its head (``mot_benchmark.gate_heights``).
 """
 import json
 import xml.etree.ElementTree as ET

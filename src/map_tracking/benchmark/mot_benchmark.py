@@ -63,7 +63,8 @@ class RunConfig:
     # (no 3D model, box cut by the image edge) are kept as they are
     height_range: Optional[Tuple[float, float]] = None
     # a box too short for a person: 'head' -- its feet are hidden or cut off, so its position comes from its
-    # top edge at person_height (ground_plane.head_positions); 'drop' -- discarded
+    # top edge at person_height (ground_plane.head_positions) where that ray reaches it, else it stays as it
+    # is; 'drop' -- discarded
     short_boxes: str = 'head'
     person_height: float = 1.7        # m, prior of a person's height for the head lift
     person_height_sigma: float = 0.1  # m, its std (adults of both sexes)
@@ -170,15 +171,16 @@ def gate_heights(frames: List[FrameDetections], height_range: Optional[Tuple[flo
             continue
         with np.errstate(invalid='ignore'):
             tall, short = fd.heights > hi, fd.heights < lo
-        if short_boxes == 'head' and short.any() and fd.head_positions is not None:
+        if short_boxes == 'drop':
+            out.append(fd.select(~(tall | short)))
+            continue
+        if short.any() and fd.head_positions is not None:
             relift = short & np.isfinite(fd.head_positions).all(axis=1)
             pos, cov = fd.positions.copy(), fd.covariances.copy()
             pos[relift], cov[relift] = fd.head_positions[relift], fd.head_covariances[relift]
             fd = FrameDetections(fd.frame, fd.boxes, fd.scores, pos, cov, fd.embeddings, fd.heights,
                                  fd.head_positions, fd.head_covariances)
-        if short_boxes == 'head':
-            short = np.zeros_like(short)
-        out.append(fd.select(~(tall | short)))
+        out.append(fd.select(~tall))
     return out
 
 
