@@ -29,6 +29,9 @@
 # Re-tuned with them (`tune --from-config --embedder E`, two starts each; protocol committed first, 170d599):
 # histogram 0.759 (real sets 0.783, synthetic 0.687; no move from these values), fused 0.756, cnn 0.756 (both
 # with accel 0.5, n_init_time 0.2, cosine 0.2; synthetic 0.729) -> the histogram and the values below stay.
+# Since Dec 17 (56ba02b) the synthetic sets borrow real train appearance (benchmark.synthetic.appearance_bank):
+# re-tuned (protocol 3, with the height-gate candidates below): histogram 0.776 (real 0.783, synthetic 0.755; no
+# move), cnn 0.775 (real 0.772, synthetic 0.785), fused 0.771 (real 0.766, synthetic 0.789) -> the histogram and the values below stay.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -126,7 +129,11 @@ run:
   # with the box's own error); short_boxes head / drop.
   # Protocols (each committed before its tune; each embedder's two-start tune; what the tune chooses is kept,
   # and the held-out benchmark is run once and reported as it comes): (1) the gate dropping short boxes
-  # (409c9c4); (2) short boxes lifted by their heads.
+  # (409c9c4): off for every embedder (it lost MOT16-09-half's true detections below its level camera's
+  # horizon); (2) short boxes lifted by their heads, or left as they are where the top ray cannot reach
+  # person_height: neutral on train (0.759 off, 0.760 at [1.2, 2.3]); its tune superseded by (3) the
+  # synthetic sets with borrowed appearance (56ba02b): off for the histogram, [1.2, 2.3] for the CNN, whose
+  # objective is 0.001 lower -> off.
   height_range: null
   short_boxes: head
   person_height: 1.7          # m, the head lift's height prior (reasoned: adults of both sexes)
