@@ -93,6 +93,19 @@ def test_a_bare_homography_has_no_heights_and_its_camera_is_recovered():
     np.testing.assert_allclose(recovered.implied_heights(_boxes(cam.ground_model())), HEIGHTS, atol=2e-3)
 
 
+def test_a_model_without_3d_says_so_instead_of_failing():
+    from map_tracking.benchmark.ground_plane import GroundModel
+
+    class GroundOnly(GroundModel):          # a ground-plane-only model, as a user might add
+        def image_to_ground(self, uv):
+            return np.asarray(uv, float) * 0.01
+
+    m = GroundOnly()
+    assert not m.has_heights
+    assert np.isnan(m.implied_heights([[0.0, 0.0, 10.0, 20.0]])).all()
+    assert height_cues(m, RunConfig()) is None
+
+
 def test_camera_from_homography_refuses_a_camera_looking_straight_down():
     # image plane parallel to the ground: an affine H (no focal length is observable from it)
     with pytest.raises(CalibrationError):

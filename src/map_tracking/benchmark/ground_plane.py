@@ -70,7 +70,7 @@ class GroundModel:
     @property
     def has_heights(self) -> bool:
         """Whether ``implied_heights`` can answer (the model projects 3D points)."""
-        return True
+        return type(self).world_to_image is not GroundModel.world_to_image
 
     def implied_heights(self, boxes_xywh, iterations: int = 8) -> np.ndarray:
         """(N,) metres: the height z at which the vertical through each box's ground foot point projects onto
