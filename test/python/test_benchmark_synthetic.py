@@ -231,6 +231,8 @@ def test_with_appearance_gives_each_person_one_identity_walked_back_and_forth():
     assert first[0][0] != second[0][0]                                            # two people, two identities
     assert [e[1] for e in first] == [0, 1, 2, 1, 0, 1]                            # back and forth
     np.testing.assert_array_equal(out[2].embeddings[2], [9.0, 9.0])              # the false positive
+    no_false = S.with_appearance(frames, det, bank, np.zeros((0, 2)), seed=0)     # none: a bank identity's view
+    assert any(np.array_equal(no_false[2].embeddings[2], v[0]) for v in bank)
     assert frames[0].embeddings is None                                            # the input is not modified
     with pytest.raises(ValueError, match='empty'):
         S.with_appearance(frames, det, [], false)

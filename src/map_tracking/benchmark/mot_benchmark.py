@@ -29,7 +29,7 @@ e.g. SORT on PETS09-S2L1 MOTA 0.717, are measured so); ``'devkit'`` drops conf =
 """
 import configparser
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Callable, Dict, List, Optional, Tuple
 
@@ -178,8 +178,7 @@ def gate_heights(frames: List[FrameDetections], height_range: Optional[Tuple[flo
             relift = short & np.isfinite(fd.head_positions).all(axis=1)
             pos, cov = fd.positions.copy(), fd.covariances.copy()
             pos[relift], cov[relift] = fd.head_positions[relift], fd.head_covariances[relift]
-            fd = FrameDetections(fd.frame, fd.boxes, fd.scores, pos, cov, fd.embeddings, fd.heights,
-                                 fd.head_positions, fd.head_covariances)
+            fd = replace(fd, positions=pos, covariances=cov)
         out.append(fd.select(~tall))
     return out
 
@@ -250,7 +249,6 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
 def online_config(config: RunConfig) -> RunConfig:
     """What a live node would publish: the same tracker without the offline steps (no backfill of tentative
     frames, no stitching, no smoothing, no interpolation); coasting output is online and stays."""
-    from dataclasses import replace
     return replace(config, backfill_tentative=False, stitch_max_gap=0.0, smooth=False, interpolate_max_gap=0.0)
 
 

@@ -30,7 +30,7 @@ detector failures modelled, so they should not outvote real data.
 """
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Dict, List, Optional, Sequence as Seq, Tuple
 
@@ -334,7 +334,6 @@ def with_appearance(frames, detections: MotTable, bank: List[np.ndarray], false:
     them)."""
     if not bank:
         raise ValueError('with_appearance: the appearance bank is empty (no real train detection matched a person)')
-    from .mot_benchmark import FrameDetections
     rng = np.random.default_rng(seed)
     order = rng.permutation(len(bank))
     people = sorted(int(i) for i in np.unique(detections.ids) if i >= 0)
@@ -348,7 +347,7 @@ def with_appearance(frames, detections: MotTable, bank: List[np.ndarray], false:
             hit = rows[np.all(np.isclose(detections.boxes[rows], box), axis=1)]
             pid = int(detections.ids[hit[0]]) if len(hit) else -1
             if pid < 0:
-                emb[j] = false[rng.integers(len(false))] if len(false) else rng.choice(bank)[0]
+                emb[j] = false[rng.integers(len(false))] if len(false) else bank[rng.integers(len(bank))][0]
                 continue
             views = identity[pid]
             k = seen.get(pid, 0)
@@ -356,6 +355,5 @@ def with_appearance(frames, detections: MotTable, bank: List[np.ndarray], false:
             period = max(2 * len(views) - 2, 1)               # 0, 1, ..., K-1, K-2, ..., 1, 0, 1, ...
             i = k % period
             emb[j] = views[i if i < len(views) else period - i]
-        out.append(FrameDetections(fd.frame, fd.boxes, fd.scores, fd.positions, fd.covariances, emb, fd.heights,
-                                   fd.head_positions, fd.head_covariances))
+        out.append(replace(fd, embeddings=emb))
     return out

@@ -12,7 +12,8 @@ metrics (their boxes are the matched detections' boxes); ``both`` -- their mean.
 sequences of (MOTA + IDF1) / 2. The tracker parameters are chosen on TUD-Campus and KITTI-17 with SORT's Faster
 R-CNN detections (at the min_score chosen for them) plus MOT16-09-half with its public DPM detections at score >=
 0.3 (DeepSORT's MOTChallenge default, not tuned), plus (``synthetic``, the default) three synthetic elevated-camera
-sequences made from the train trajectories (benchmark.synthetic; no appearance; counted together as one set).
+sequences made from the train trajectories (benchmark.synthetic; appearance borrowed from the real train
+detections; counted together as one set).
 Coordinate descent: each parameter in turn over its candidate values, the others fixed at the best so far,
 ``passes`` times. Appearance: the given embedder's embeddings of the crops.
 """
