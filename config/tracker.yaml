@@ -68,6 +68,15 @@ max_euclidean_distance: 1.5
 #   16.2662 = chi-square 0.999 quantile: with the 0.95 gate alone 1 true detection in 20 would start a
 #   spurious track.
 second_stage_gating_threshold: 16.2662
+# second_stage_max_cosine_distance: in the second stage, a pair whose detection and track both have
+#   appearance is not admissible when the detection's smallest cosine distance to the track's gallery
+#   exceeds this, 0 .. 2. Default 2.0: no veto (the second stage is motion only, as DeepSORT's IoU stage).
+second_stage_max_cosine_distance: 2.0
+# second_stage_appearance_weight: in the second stage, cost added per unit of cosine distance for pairs
+#   with appearance on both sides, >= 0 (m for euclidean, squared-Mahalanobis units for mahalanobis), so that
+#   of two people side by side each keeps the detection that looks like it when the distances are close.
+#   Admissibility stays the metric's bound. Default 0: motion only.
+second_stage_appearance_weight: 0.0
 
 # ---- Life cycle ----------------------------------------------------------------------------------------
 # n_init: hits (associated detections) that confirm a tentative track, >= 1. A tentative track is deleted

@@ -54,6 +54,10 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   t.max_euclidean_distance = p.getDouble("max_euclidean_distance", t.max_euclidean_distance, 0.0, 100.0, true);
   t.second_stage_gating_threshold =
       p.getDouble("second_stage_gating_threshold", t.second_stage_gating_threshold, 0.0, 1e4, true);
+  t.second_stage_max_cosine_distance =
+      p.getDouble("second_stage_max_cosine_distance", t.second_stage_max_cosine_distance, 0.0, 2.0);
+  t.second_stage_appearance_weight =
+      p.getDouble("second_stage_appearance_weight", t.second_stage_appearance_weight, 0.0, 1e4);
   // Life cycle.
   t.n_init = p.getInt("n_init", t.n_init, 1, 1000);
   t.n_init_time = p.getDouble("n_init_time", t.n_init_time, 0.0, 3600.0);

@@ -58,6 +58,10 @@ std::string TrackerConfig::validate() const
   if (!std::isfinite(second_stage_gating_threshold) || second_stage_gating_threshold < gating_threshold)
     return bad("second_stage_gating_threshold", second_stage_gating_threshold,
                "finite, >= gating_threshold (chi-square 0.999, 3 dof: 16.2662)");
+  if (!(second_stage_max_cosine_distance >= 0.0 && second_stage_max_cosine_distance <= 2.0))
+    return bad("second_stage_max_cosine_distance", second_stage_max_cosine_distance, "0 .. 2; 2: no veto");
+  if (!nonNegativeFinite(second_stage_appearance_weight))
+    return bad("second_stage_appearance_weight", second_stage_appearance_weight, "finite, >= 0; 0: motion only");
   if (!positiveFinite(max_euclidean_distance))
     return bad("max_euclidean_distance", max_euclidean_distance, "finite, > 0 m");
   if (n_init < 1) return bad("n_init", n_init, ">= 1");
@@ -301,16 +305,32 @@ void Tracker::Impl::processBatch(DetectionBatch& batch, UpdateResult& result)
     if (!det_done[j])
       stage_dets.push_back(j);
   const bool euclidean = config.second_stage_metric == SecondStageMetric::Euclidean;
+  const double metric_bound = euclidean ? config.max_euclidean_distance : config.second_stage_gating_threshold;
+  const double weight = config.second_stage_appearance_weight;
+  const bool use_appearance = weight > 0.0 || config.second_stage_max_cosine_distance < 2.0;
   const CostFunction metric = [&](int i, int j) -> double {
     const double d2 = gated(i, j);
     if (!std::isfinite(d2))
       return kInfeasibleCost;
-    if (!euclidean)
-      return d2;
-    return (batch.detections[valid[j]].position - tracks[i].mean().head<3>()).norm();
+    const double cost =
+        euclidean ? (batch.detections[valid[j]].position - tracks[i].mean().head<3>()).norm() : d2;
+    if (cost > metric_bound)
+      return kInfeasibleCost;  // admissibility is the metric's alone, whatever the appearance term
+    if (!use_appearance)
+      return cost;
+    const Track& track = tracks[i];
+    const std::vector<float>& e = unit[valid[j]];
+    if (e.empty() || track.gallery().empty() || track.gallery().dim() != embedding_dim)
+      return cost;
+    const double cosine = track.gallery().minCosineDistance(e.data());
+    if (cosine > config.second_stage_max_cosine_distance)
+      return kInfeasibleCost;
+    return cost + weight * cosine;
   };
-  matcher.matchingCascade(metric, euclidean ? config.max_euclidean_distance : config.second_stage_gating_threshold,
-                          stage_tracks, stage_levels, stage_dets, second, &candidates);
+  // Pairs beyond the metric bound are already infeasible above; the bound handed to the matcher
+  // only has to admit the largest appearance term on top of it.
+  matcher.matchingCascade(metric, metric_bound + weight * config.second_stage_max_cosine_distance, stage_tracks,
+                          stage_levels, stage_dets, second, &candidates);
   matches.insert(matches.end(), second.matches.begin(), second.matches.end());
   matches.swap(first.matches);  // keep the buffer for the next batch
 

@@ -27,7 +27,12 @@
 //     metric distance (Euclidean distance in m <= max_euclidean_distance, or the squared
 //     Mahalanobis distance), also level by level (a recently seen track first), gated by a wider
 //     quantile, second_stage_gating_threshold (chi-square 0.999): with the 0.95 gate alone, 1 in
-//     20 true detections would start a spurious track;
+//     20 true detections would start a spurious track. Where the detection and the track both
+//     have appearance, two optional terms use it here too (both off by default): a pair whose
+//     cosine distance exceeds second_stage_max_cosine_distance is not admissible, and
+//     second_stage_appearance_weight x cosine distance is added to the cost -- so that of two
+//     people walking side by side, each keeps the detection that looks like it when the motion
+//     alone cannot tell them apart (the cascade's tight appearance gate leaves such pairs here);
 //  6. matched tracks are updated; a tentative track whose last source (camera c and detector k)
 //     produced this batch without it is deleted (a miss is only counted by the source that saw
 //     it: another camera not seeing it says nothing, it may be outside that camera's view);
@@ -88,6 +93,13 @@ struct TrackerConfig
   /// Squared Mahalanobis gate of the second stage (and its cost bound when Mahalanobis):
   /// chi-square 0.999, 3 dof. Must be >= gating_threshold.
   double second_stage_gating_threshold = 16.2662;
+  /// Second stage, pairs with appearance on both sides: largest cosine distance to the track's
+  /// gallery (0..2; 2, the default, vetoes nothing).
+  double second_stage_max_cosine_distance = 2.0;
+  /// Second stage, pairs with appearance on both sides: cost added per unit of cosine distance
+  /// (>= 0; in m for the Euclidean metric, squared-Mahalanobis units otherwise; 0 = motion only,
+  /// the default). Admissibility is still decided by the metric bound (and the veto above).
+  double second_stage_appearance_weight = 0.0;
   // Life cycle.
   int n_init = 3;         ///< hits to confirm a track (>= 1)
   /// s (>= 0); > 0: a tentative track is confirmed once its detections span n_init_time seconds

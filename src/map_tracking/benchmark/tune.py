@@ -43,6 +43,10 @@ TRACKER_GRID = {
     'accel_noise_xy': [0.5, 1.0, 1.5, 3.0],
     'max_cosine_distance': [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
     'max_euclidean_distance': [0.75, 1.0, 1.5, 2.0, 2.5, 3.0],
+    # appearance in the second stage (tracker.h, step 5; Dec 17): a veto above this cosine distance (2: off),
+    # reasoned above the cascade's own thresholds; and a cost of this many metres per unit cosine distance
+    'second_stage_max_cosine_distance': [2.0, 0.8, 0.6, 0.4, 0.3],
+    'second_stage_appearance_weight': [0.0, 0.5, 1.0, 2.0, 4.0],
 }
 RUN_GRID = {
     'interpolate_max_gap': [0.0, 0.5, 1.0, 2.0, 3.0, 4.0],

@@ -143,16 +143,24 @@ class ReferenceTracker:
         levels = [int(math.floor((t - tracks[i].last_update) / c.cascade_step)) for i in rest]
         euclidean = c.second_stage_metric == SecondStageMetric.EUCLIDEAN
 
+        max2 = c.max_euclidean_distance if euclidean else c.second_stage_gating_threshold
+        weight, veto = c.second_stage_appearance_weight, c.second_stage_max_cosine_distance
+
         def metric(rows, cols):
             g = gate[np.ix_(rows, cols)]
-            if not euclidean:
-                return g
-            dist = np.linalg.norm(z[cols][None] - np.array([tracks[i].mean[:3] for i in rows])[:, None], axis=2)
-            return np.where(np.isfinite(g), dist, np.inf)
+            if euclidean:
+                g = np.where(np.isfinite(g), np.linalg.norm(
+                    z[cols][None] - np.array([tracks[i].mean[:3] for i in rows])[:, None], axis=2), np.inf)
+            g = np.where(g <= max2, g, np.inf)
+            if weight > 0.0 or veto < 2.0:     # appearance in the second stage (tracker.h, step 5)
+                for r, i in enumerate(rows):
+                    if tracks[i].count:
+                        cos = 1.0 - (tracks[i].gallery[:tracks[i].count] @ unit[cols].T).max(axis=0)
+                        g[r] = np.where(cos <= veto, g[r] + weight * cos, np.inf)
+            return g
 
-        max2 = c.max_euclidean_distance if euclidean else c.second_stage_gating_threshold
         more, unmatched_tracks, unmatched_dets = self._cascade(
-            metric, max2, rest, levels, [j for j in range(m) if j not in matched_dets])
+            metric, max2 + weight * veto, rest, levels, [j for j in range(m) if j not in matched_dets])
         matches += more
         ids = np.zeros(m, dtype=np.int64)
         for i, j in matches:

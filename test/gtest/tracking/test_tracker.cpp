@@ -66,6 +66,12 @@ TEST(Tracker, InvalidConfigThrowsWithTheKey)
   c = TrackerConfig();
   c.n_init_time = -0.1;
   EXPECT_NE(c.validate().find("n_init_time"), std::string::npos);
+  c = TrackerConfig();
+  c.second_stage_max_cosine_distance = 2.5;
+  EXPECT_NE(c.validate().find("second_stage_max_cosine_distance"), std::string::npos);
+  c = TrackerConfig();
+  c.second_stage_appearance_weight = -1.0;
+  EXPECT_NE(c.validate().find("second_stage_appearance_weight"), std::string::npos);
   EXPECT_EQ(TrackerConfig().validate(), "");
 }
 
@@ -235,6 +241,77 @@ TEST(Tracker, AppearanceKeepsIdentitiesWhenPositionsSwapInsideTheGate)
     ASSERT_EQ(o.outcome, AssociationOutcome::Matched);
     EXPECT_EQ(o.track_id, o.index == 0 ? 1u : 2u);
   }
+}
+
+namespace
+{
+// Two people 0.6 m apart, seen with std 0.2 m, whose detections come out crossed by 0.4 m in the
+// third frame: the motion-optimal assignment swaps them. The tracks stay tentative (n_init 100), so
+// the appearance cascade never runs and everything is decided by the second stage. Returns the track
+// id given to detection 0 (person A, appearance 0) of the third frame.
+uint64_t trackOfCrossedPersonA(const TrackerConfig& base, bool with_embeddings = true)
+{
+  TrackerConfig c = base;
+  c.reorder_latency = 0.0;
+  c.n_init = 100;
+  Tracker tracker(c);
+  auto noisy = [&](double x, int appearance) {
+    Detection d = person(x, 0, with_embeddings ? appearance : -1);
+    d.covariance = Eigen::Matrix3d::Identity() * 0.04;
+    return d;
+  };
+  tracker.update(batch(0.0, "front", {noisy(0.0, 0), noisy(0.6, 1)}));
+  tracker.update(batch(0.1, "front", {noisy(0.0, 0), noisy(0.6, 1)}));
+  const UpdateResult r = tracker.update(batch(0.2, "front", {noisy(0.4, 0), noisy(0.2, 1)}));
+  EXPECT_EQ(r.detections.size(), 2u);
+  for (const auto& o : r.detections)
+    if (o.index == 0)
+    {
+      EXPECT_EQ(o.outcome, AssociationOutcome::Matched);
+      return o.track_id;
+    }
+  return 0;
+}
+}  // namespace
+
+TEST(Tracker, SecondStageIsMotionOnlyByDefault)
+{
+  // The negative control: by distance alone person A's detection goes to B's track (id 2).
+  EXPECT_EQ(trackOfCrossedPersonA(TrackerConfig()), 2u);
+}
+
+TEST(Tracker, SecondStageAppearanceWeightKeepsSideBySideIdentities)
+{
+  TrackerConfig c;
+  c.second_stage_appearance_weight = 1.0;  // m per unit cosine distance: the swap costs 0.4 + 2 m
+  EXPECT_EQ(trackOfCrossedPersonA(c), 1u);
+  c.second_stage_appearance_weight = 0.1;  // too light to outweigh the 0.4 m the swap saves
+  EXPECT_EQ(trackOfCrossedPersonA(c), 2u);
+  // Without embeddings the term has nothing to say: motion decides.
+  c.second_stage_appearance_weight = 1.0;
+  EXPECT_EQ(trackOfCrossedPersonA(c, false), 2u);
+}
+
+TEST(Tracker, SecondStageCosineVetoForbidsPairsThatLookDifferent)
+{
+  TrackerConfig c;
+  c.second_stage_max_cosine_distance = 0.5;
+  EXPECT_EQ(trackOfCrossedPersonA(c), 1u);
+
+  // Alone, a detection that looks unlike the only track nearby starts its own track.
+  c.reorder_latency = 0.0;
+  c.n_init = 100;
+  Tracker tracker(c);
+  tracker.update(batch(0.0, "front", {person(0.0, 0, 0)}));
+  UpdateResult r = tracker.update(batch(0.1, "front", {person(0.05, 0, 1)}));
+  ASSERT_EQ(r.detections.size(), 1u);
+  EXPECT_EQ(r.detections[0].outcome, AssociationOutcome::NewTrack);
+  // ... and one that looks like it is matched as before.
+  tracker = Tracker(c);
+  tracker.update(batch(0.0, "front", {person(0.0, 0, 0)}));
+  r = tracker.update(batch(0.1, "front", {person(0.05, 0, 0)}));
+  ASSERT_EQ(r.detections.size(), 1u);
+  EXPECT_EQ(r.detections[0].outcome, AssociationOutcome::Matched);
 }
 
 TEST(Tracker, OutOfOrderBatchesAreReorderedAndLateOnesDropped)
