@@ -32,6 +32,11 @@
 # Since Dec 17 (56ba02b) the synthetic sets borrow real train appearance (benchmark.synthetic.appearance_bank):
 # re-tuned (protocol 3, with the height-gate candidates below): histogram 0.776 (real 0.783, synthetic 0.755; no
 # move), cnn 0.775 (real 0.772, synthetic 0.785), fused 0.771 (real 0.766, synthetic 0.789) -> the histogram and the values below stay.
+# Since Dec 17 (6f1bd6f, protocol 4) the tracker can use appearance in its second stage too (a cosine veto, an
+# appearance cost; tracker.h step 5), both tune candidates: re-tuned, each embedder two starts -- cnn 0.786 (real
+# 0.773, synthetic 0.828), histogram 0.782 (real 0.783, synthetic 0.779; from its values it only took the veto
+# 0.4), fused 0.782 (real 0.765, synthetic 0.831) -> the CNN and its values below (the best train objective is kept,
+# as the protocol says; its lead over the histogram, 0.004, is above the descent's 0.003 margin).
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -69,8 +74,10 @@ world_gt: all
 #     0.4 / 0.5 / 0.6 -> 0.3 (objective 0.177 / 0.644 / 0.675 / 0.671 / 0.628 / 0.548; with the CNN and its
 #     values 0.3 too; the 2D objective with the earlier tracker values had chosen 0.2). Rerun it when the
 #     weights change. (The detector was trained on these sequences: optimistic there.)
+#   Protocol 4 (CNN, the embedder chosen): public 0 / 10 / 20 / 30 / 50 -> 10 (0.593 / 0.599 / 0.564 / 0.502 /
+#     0.262); sort_frcnn 0 / 0.3 / 0.5 / 0.7 / 0.9 -> 0.7 (0.657 / 0.657 / 0.657 / 0.668 / 0.655).
 min_score:
-  public: 0.0
+  public: 10.0
   sort_frcnn: 0.7
   ours: 0.3
 
@@ -80,7 +87,8 @@ min_score:
 #   (world objective, each embedder with its own two-start tune): histogram 0.783 (MOTA 0.742, IDF1 0.823)
 #   against cnn 0.740 (0.708, 0.772) and fused 0.755 (0.718, 0.792) -> histogram; with the synthetic sets
 #   (above) histogram 0.759, fused 0.756, cnn 0.756 -> histogram.
-embedder: histogram
+#   Protocol 4 (second-stage appearance): cnn 0.786, histogram 0.782, fused 0.782 -> cnn.
+embedder: cnn
 reid_weights: models/reid_mot.pt
 
 # ---- Our detector (the "ours + our detector" row; --no-detector skips it) ------------------------------------
@@ -145,12 +153,13 @@ run:
   # -> 4 s, 2 m, 0.3 (histogram; the CNN tune: 4 s, 1.5 m, 0.3; the descents from the defaults: 4 s, 1.5 m,
   # 0.3 with the histogram, off with the CNN). The 2D tune had left it off (+0.003 at 4 s, not more than the
   # margin).
+  # Protocol 4 (CNN): 4 s, 3 m, 0.3.
   stitch_max_gap: 4.0
-  stitch_max_distance: 2.0
+  stitch_max_distance: 3.0
   stitch_max_cosine: 0.3
 
 # ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
-# Tuned on train: `benchmark_mot tune --from-config --embedder histogram` (world objective; Dec 17, 149 s).
+# Before protocol 4 (below), tuned on train: `benchmark_mot tune --from-config --embedder histogram` (world objective; Dec 17, 149 s).
 # Coordinate descent is path dependent, so it runs twice, with the run keys above in the same descent (2 passes
 # each): from config/tracker.yaml's defaults it ends at max_age 1, max_euclidean_distance 2 (train objective
 # 0.745); from the values of the CNN tune (below, in brackets) at the values below (0.783, kept). The others
@@ -164,12 +173,19 @@ run:
 #   max_euclidean_distance  1.5  [0.75, 1, 1.5, 2, 2.5, 3]   -> 2    [1.5]
 #   Train objective, world: (MOTA + IDF1) / 2 = 0.783 (MOTA 0.742, IDF1 0.823); motion only 0.653; under the
 #   2D objective 0.671. The CNN tune (Dec 13; `tune --from-config --embedder cnn`): 0.740 (0.708, 0.772).
+# Protocol 4 (Dec 17, `tune --from-config --embedder cnn`, 1079 s; two new keys, candidates
+#   second_stage_max_cosine_distance 2 (off) / 0.8 / 0.6 / 0.4 / 0.3 and second_stage_appearance_weight 0 / 0.5 / 1 /
+#   2 / 4 m): from the values above it ended at the values below (0.786: MOTA 0.753, IDF1 0.820; motion only 0.727);
+#   from the defaults at 0.770 (n_init 5, n_init_time 0.1, accel 0.5, veto 0.4, stitching over 1 s). The
+#   histogram's tune from its values took only the veto 0.4 (0.782); no tune took the appearance cost.
 tracker:
   n_init: 4
+  n_init_time: 0.2
   max_age: 1.0
-  accel_noise_xy: 1.0
-  max_cosine_distance: 0.1
+  accel_noise_xy: 0.5
+  max_cosine_distance: 0.2
   max_euclidean_distance: 2.0
+  second_stage_max_cosine_distance: 0.6
 
 # ---- Wildtrack (benchmark.wildtrack.WildtrackConfig) --------------------------------------------------------
 # Not tuned (no train split of Wildtrack exists): config/tracker.yaml's defaults, reasoned pixel noise.

@@ -94,6 +94,21 @@ def test_core_agrees_with_the_numpy_reference_implementation():
     assert figures['tracks'] == 40
 
 
+def test_core_agrees_with_the_reference_with_appearance_in_the_second_stage():
+    """The same agreement with the second stage's appearance veto and cost on (tracker.h, step 5), and a
+    cascade so strict (cosine 0.01) that the second stage makes most of the matches."""
+    pytest.importorskip('scipy.optimize', reason='scipy is needed for the reference')
+    from map_tracking.tracking.bench import run_size
+    config = TrackerConfig(reorder_latency=0.0, max_cosine_distance=0.01, second_stage_max_cosine_distance=0.5,
+                           second_stage_appearance_weight=1.0)
+    assert config.validate() == ''
+    figures = run_size(40, seed=5, frames=(20, 40), config=config)
+    assert figures['agreement'] == 1.0
+    assert 40 <= figures['tracks'] <= 44      # the veto may split off a track: both implementations alike
+    with pytest.raises(ValueError, match='second_stage_appearance_weight'):
+        Tracker(TrackerConfig(second_stage_appearance_weight=-0.5))
+
+
 def test_reset_restarts_time_but_not_ids():
     tracker = Tracker(TrackerConfig(reorder_latency=0.0))
     tracker.update(DetectionBatch(100.0, 'front', 'bbox', [Detection([0, 0, 0])]))
