@@ -99,3 +99,35 @@ def test_cnn_detector_on_rendered_frames_tracks_a_person_in_view():
     r = trials.run_trial(spec, pipeline, TrackerConfig(n_init=2))
     assert r.clear.idsw == 0 and r.mota > 0.5, r.summary()
     assert r.motp > 0.5   # within 0.5 m on average: the 3D lift from the rendered depth works
+
+
+def test_tracker_params_override_the_defaults_and_bad_ones_are_refused(tmp_path, capsys):
+    from map_tracking.tracking import SecondStageMetric
+    c = trials.tracker_config_from(['second_stage_max_cosine_distance=0.4', 'n_init=5',
+                                    'second_stage_metric=mahalanobis'])
+    assert c.second_stage_max_cosine_distance == pytest.approx(0.4) and c.n_init == 5
+    assert c.second_stage_metric == SecondStageMetric.MAHALANOBIS
+    assert c.max_age == TrackerConfig().max_age          # the rest stays at the defaults
+    for bad, why in (('n_init', 'KEY=VALUE'), ('no_such_key=1', 'not a TrackerConfig key'),
+                     ('validate=1', 'not a TrackerConfig key'), ('n_init=many', 'is not a int'),
+                     ('second_stage_max_cosine_distance=3', 'second_stage_max_cosine_distance'),
+                     ('second_stage_metric=cosine', 'allowed euclidean, mahalanobis')):
+        with pytest.raises(ValueError, match=why):
+            trials.tracker_config_from([bad])
+    # the command says so and exits 2, before running anything
+    assert trials.main(['--trials', '1', '--frames', '5', '--tracker-param', 'max_age=-1']) == 2
+    assert 'max_age' in capsys.readouterr().err
+
+
+def test_tracker_param_reaches_the_trials(tmp_path):
+    """The same trial with a tracker that confirms at the first hit and with one that never confirms within
+    the trial: the override must change what is tracked (and the header says which values were used)."""
+    out = tmp_path / 'table.md'
+    assert trials.main(['--trials', '1', '--frames', '20', '--config', 'sim (no embeddings)',
+                        '--tracker-param', 'n_init=1000', '--output', str(out)]) == 0
+    text = out.read_text()
+    assert 'default TrackerConfig with n_init=1000' in text
+    # no track is ever confirmed: nothing is tracked, so every ground-truth row is a miss (MOTA 0)
+    row = [line for line in text.splitlines() if line.startswith('| sim (no embeddings) | all |')][0]
+    cells = [c.strip() for c in row.strip('|').split('|')]
+    assert float(cells[3]) == pytest.approx(0.0) and int(cells[8]) == 0

@@ -348,13 +348,50 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--embedder', action='append', choices=('cnn', 'histogram', 'none'),
                    help='cnn: appearance embedder(s) (default: cnn, the shipped re-ID network)')
     p.add_argument('--threads', type=int, default=0, help='cnn: torch CPU threads (default: all cores)')
+    p.add_argument('--tracker-param', action='append', default=[], metavar='KEY=VALUE',
+                   help='a TrackerConfig value instead of its default (repeatable), e.g. '
+                        'second_stage_max_cosine_distance=0.4')
     return p
+
+
+def tracker_config_from(params: Sequence[str]):
+    """A TrackerConfig (reorder_latency and the rest at their defaults) with KEY=VALUE overrides; ValueError
+    naming the problem for a malformed item, an unknown key or a value the tracker refuses."""
+    import yaml
+    from map_tracking.tracking import SecondStageMetric, TrackerConfig
+    config = TrackerConfig()
+    for item in params:
+        key, sep, text = item.partition('=')
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f'--tracker-param {item!r}: expected KEY=VALUE')
+        if key.startswith('_') or not hasattr(config, key) or callable(getattr(config, key)):
+            raise ValueError(f'--tracker-param {key!r}: not a TrackerConfig key')
+        value = yaml.safe_load(text)
+        if key == 'second_stage_metric':
+            value = {'euclidean': SecondStageMetric.EUCLIDEAN,
+                     'mahalanobis': SecondStageMetric.MAHALANOBIS}.get(str(value).lower())
+            if value is None:
+                raise ValueError(f'--tracker-param second_stage_metric: {text!r} (allowed euclidean, mahalanobis)')
+        try:
+            setattr(config, key, type(getattr(config, key))(value))
+        except (TypeError, ValueError) as e:
+            raise ValueError(f'--tracker-param {key}: {text!r} is not a {type(getattr(config, key)).__name__} ({e})')
+    error = config.validate()
+    if error:
+        raise ValueError(f'--tracker-param: {error}')
+    return config
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     args = build_parser().parse_args(argv)
     if args.trials < 1 or args.frames < 2:
         print('run_trials: --trials must be >= 1 and --frames >= 2', file=sys.stderr)
+        return 2
+    try:
+        tracker_config = tracker_config_from(args.tracker_param)
+    except ValueError as e:
+        print(f'run_trials: {e}', file=sys.stderr)
         return 2
     configs = {}
     if args.detector in ('sim', 'both'):
@@ -371,17 +408,18 @@ def main(argv: Optional[List[str]] = None) -> int:
                 return 2
     specs = make_specs(args.trials, args.frames, args.seed)
     start = time.monotonic()
-    per_type, overall = run_all(specs, configs)
+    per_type, overall = run_all(specs, configs, tracker_config)
     elapsed = time.monotonic() - start
     rows = table_rows(per_type, overall)
     sim_text = ('the SIMULATED detector (map_tracking.sim.sim_detector: detections from ground truth with noise, '
                 'misses and false positives, no images)')
     cnn_text = ("the package's CenterNet (models/centernet_mobilenetv2_person.pth) on images rendered by the "
                 "simulator's ray caster, both cameras in one batch, median-depth 3D lift")
+    tracker_text = f' with {", ".join(args.tracker_param)}' if args.tracker_param else ''
     which = {'sim': sim_text, 'cnn': cnn_text, 'both': f'{cnn_text}; and {sim_text}'}[args.detector]
     header = (f'Table 1 (reproduced offline): {args.trials} trials, {sum(s.frames for s in specs)} frames per '
               f'detector configuration, seeds {args.seed}..{args.seed + args.trials - 1}. Detector: {which}. '
-              f'Tracker: default TrackerConfig. Matching: 1 m in the map ground plane.')
+              f'Tracker: default TrackerConfig{tracker_text}. Matching: 1 m in the map ground plane.')
     text = format_markdown(rows, header)
     print(text)
     print(f'\n({elapsed:.1f} s)')

@@ -26,6 +26,14 @@ Detection person(double x, double y, int appearance = -1, const std::string& lab
   return d;
 }
 
+// A detection with std 0.2 m in every direction (appearance < 0: none).
+Detection noisyPerson(double x, int appearance)
+{
+  Detection d = person(x, 0, appearance);
+  d.covariance = Eigen::Matrix3d::Identity() * 0.04;
+  return d;
+}
+
 DetectionBatch batch(double stamp, const std::string& camera, std::vector<Detection> detections,
                      const std::string& detector = "bbox")
 {
@@ -227,11 +235,7 @@ TEST(Tracker, AppearanceKeepsIdentitiesWhenPositionsSwapInsideTheGate)
   Tracker tracker(c);
   // Noisy detections (std 0.2 m): a 0.3 m swap is inside both gates, so motion alone would keep
   // each track on the detection at its own place.
-  auto noisy = [](double x, int appearance) {
-    Detection d = person(x, 0, appearance);
-    d.covariance = Eigen::Matrix3d::Identity() * 0.04;
-    return d;
-  };
+  const auto noisy = noisyPerson;
   tracker.update(batch(0.0, "front", {noisy(0, 0), noisy(0.3, 1)}));
   tracker.update(batch(0.1, "front", {noisy(0, 0), noisy(0.3, 1)}));
   const UpdateResult r = tracker.update(batch(0.2, "front", {noisy(0.3, 0), noisy(0.0, 1)}));
@@ -255,11 +259,7 @@ uint64_t trackOfCrossedPersonA(const TrackerConfig& base, bool with_embeddings =
   c.reorder_latency = 0.0;
   c.n_init = 100;
   Tracker tracker(c);
-  auto noisy = [&](double x, int appearance) {
-    Detection d = person(x, 0, with_embeddings ? appearance : -1);
-    d.covariance = Eigen::Matrix3d::Identity() * 0.04;
-    return d;
-  };
+  auto noisy = [&](double x, int appearance) { return noisyPerson(x, with_embeddings ? appearance : -1); };
   tracker.update(batch(0.0, "front", {noisy(0.0, 0), noisy(0.6, 1)}));
   tracker.update(batch(0.1, "front", {noisy(0.0, 0), noisy(0.6, 1)}));
   const UpdateResult r = tracker.update(batch(0.2, "front", {noisy(0.4, 0), noisy(0.2, 1)}));
