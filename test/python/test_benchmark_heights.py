@@ -199,8 +199,10 @@ def test_prepare_detections_leaves_boxes_cut_by_the_image_edge_without_a_height(
     assert height_cues(HomographyGround(model.H), RunConfig()) is None     # no 3D: no cues
 
 
-@pytest.mark.skipif(not (DATA / 'calibration' / 'pets2009' / 'View_001.xml').is_file(),
-                    reason='shared data absent (MAP_TRACKING_DATA or ../shared/data): no PETS 2009 calibration')
+@pytest.mark.skipif(not ((DATA / 'calibration' / 'pets2009' / 'View_001.xml').is_file()
+                         and (DATA / 'mot' / 'PETS09-S2L1' / 'gt' / 'gt.txt').is_file()),
+                    reason='shared data absent (MAP_TRACKING_DATA or ../shared/data): no PETS 2009 calibration '
+                           'or PETS09-S2L1 ground truth')
 def test_pets_view_001_gives_adult_heights_to_its_ground_truth_boxes():
     """PETS09-S2L1's annotated people, through its Tsai calibration: adult heights (a calibration check, not a
     tuning: the gate's candidates were fixed before this and are not tuned on held-out data)."""

@@ -100,20 +100,21 @@ class GroundModel:
         out[np.flatnonzero(ok)] = z1
         return out
 
-    def ground_jacobian(self, uv, step: float = 0.5) -> np.ndarray:
-        """(N, 2, 2): d(x, y) / d(u, v) at each pixel (central differences, `step` pixels)."""
+    def ground_jacobian(self, uv, step: float = 0.5, z: float = 0.0) -> np.ndarray:
+        """(N, 2, 2): d(x, y) / d(u, v) at each pixel (central differences, `step` pixels) of its ray's point on
+        the plane at height z (m; 0: the ground)."""
         uv = _points(uv)
         du = np.array([step, 0.0])
         dv = np.array([0.0, step])
-        ju = (self.image_to_ground(uv + du) - self.image_to_ground(uv - du)) / (2 * step)
-        jv = (self.image_to_ground(uv + dv) - self.image_to_ground(uv - dv)) / (2 * step)
+        ju = (self.image_to_plane(uv + du, z) - self.image_to_plane(uv - du, z)) / (2 * step)
+        jv = (self.image_to_plane(uv + dv, z) - self.image_to_plane(uv - dv, z)) / (2 * step)
         return np.stack([ju, jv], axis=2)
 
-    def ground_covariance(self, uv, sigma_px) -> np.ndarray:
-        """(N, 2, 2) covariance (m^2) of the ground point of each pixel for an isotropic pixel noise sigma_px
-        (a scalar or one per point)."""
+    def ground_covariance(self, uv, sigma_px, z: float = 0.0) -> np.ndarray:
+        """(N, 2, 2) covariance (m^2) of the ground point (or, with z, the point at height z m) of each pixel for
+        an isotropic pixel noise sigma_px (a scalar or one per point)."""
         uv = _points(uv)
-        j = self.ground_jacobian(uv)
+        j = self.ground_jacobian(uv, z=z)
         s2 = np.broadcast_to(np.asarray(sigma_px, float) ** 2, (len(uv),))
         return np.einsum('nij,nkj->nik', j, j) * s2[:, None, None]
 
@@ -575,15 +576,9 @@ def head_positions(model: GroundModel, boxes_xywh, person_height: float = 1.7, s
         return pos, cov, np.zeros(0, bool)
     uv = np.stack([b[:, 0] + 0.5 * b[:, 2], b[:, 1]], axis=1)
     xy = model.image_to_plane(uv, person_height)
-    step, dz = 0.5, 0.05
-    ju = (model.image_to_plane(uv + [step, 0.0], person_height) - model.image_to_plane(uv - [step, 0.0],
-                                                                                          person_height)) / (2 * step)
-    jv = (model.image_to_plane(uv + [0.0, step], person_height) - model.image_to_plane(uv - [0.0, step],
-                                                                                          person_height)) / (2 * step)
+    dz = 0.05
     jz = (model.image_to_plane(uv, person_height + dz) - model.image_to_plane(uv, person_height - dz)) / (2 * dz)
-    j = np.stack([ju, jv], axis=2)
-    s = sigma_px + sigma_rel * b[:, 3]
-    cov[:, :2, :2] = np.einsum('nij,nkj->nik', j, j) * (s ** 2)[:, None, None] \
+    cov[:, :2, :2] = model.ground_covariance(uv, sigma_px + sigma_rel * b[:, 3], z=person_height) \
         + np.einsum('ni,nj->nij', jz, jz) * sigma_height ** 2
     cov[:, 2, 2] = sigma_z ** 2
     pos[:, :2] = xy
