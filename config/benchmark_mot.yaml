@@ -37,6 +37,16 @@
 # 0.773, synthetic 0.828), histogram 0.782 (real 0.783, synthetic 0.779; from its values it only took the veto
 # 0.4), fused 0.782 (real 0.765, synthetic 0.831) -> the CNN and its values below (the best train objective is kept,
 # as the protocol says; its lead over the histogram, 0.004, is above the descent's 0.003 margin).
+# Protocol 5 (Dec 17, committed before its tunes): the synthetic sets' detection noise gains two failure modes
+# measured on the train detections (benchmark.synthetic): recall by the hidden fraction (0.82 / 0.77 / 0.65 /
+# 0.19 for [0, .25) / [.25, .5) / [.5, .75) / [.75, 1], instead of 0.81 up to half hidden and none beyond) and
+# false positives on part of a person (0.089 per person and frame, placed as the measured ones are: 10 % of them
+# cut more than half a box height above the feet; they borrow their person's appearance) beside background
+# clutter (0.046 per frame). The cnn and histogram embedders each get the two-start tune (`tune --from-config
+# --embedder E`: from the defaults and from its protocol-4 end point), same grid as protocol 4; the best train
+# objective is kept; the held-out benchmark is run once and reported as it comes. (The fused embedder, never
+# ahead on train, is left out for time.) Before its tune, at the values below: 0.799 (real 0.773, synthetic
+# 0.880; the old noise model: 0.786, synthetic 0.828).
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------

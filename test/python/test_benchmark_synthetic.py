@@ -236,3 +236,76 @@ def test_with_appearance_gives_each_person_one_identity_walked_back_and_forth():
     assert frames[0].embeddings is None                                            # the input is not modified
     with pytest.raises(ValueError, match='empty'):
         S.with_appearance(frames, det, [], false)
+
+
+def test_measure_detection_noise_splits_false_positives_and_bins_recall_by_hidden_fraction():
+    # frame 1: person 1 alone and detected, person 2 (far, bottom 100) fully inside the near person 3's box
+    # (bottom 160) and missed, person 3 detected; a box on the upper half of person 1 (a near false positive)
+    # and one on nobody (clutter). Frame 2: person 1 only, missed.
+    gt = table([[1, 1, 0, 0, 40, 100], [1, 2, 310, 20, 20, 80], [1, 3, 300, 0, 60, 160],
+                [2, 1, 0, 0, 40, 100]])
+    det = table([[1, -1, 0, 0, 40, 100], [1, -1, 300, 0, 60, 160], [1, -1, 4, 0, 40, 50],
+                 [1, -1, 600, 0, 40, 100]])
+    m = S.measure_detection_noise([(gt, det)])
+    # hidden fractions: persons 1, 3 and frame 2's person 1 are unhidden (2 of 3 detected), person 2 hidden
+    np.testing.assert_allclose(m['recall_by_hidden'], [2 / 3, 0.0, 0.0, 0.0])
+    assert m['fp_per_frame'] == pytest.approx(1 / 2)              # the clutter box, over 2 frames
+    assert m['near_fp_per_person'] == pytest.approx(1 / 4)       # one near box over 4 person-frames
+    # its offset from person 1's box: centre +4 px, foot -50 px (of 100), half the height
+    np.testing.assert_allclose(m['near_fp_offsets'], [[0.04, -0.5, math.log(0.5)]])
+
+
+def test_recall_by_hidden_fraction_replaces_the_half_hidden_rule():
+    cam = camera()
+    # person 2 is (partly) hidden around t = 2 s: with the old rule it is missed when more than half hidden;
+    # with recall 1 in every bin it is detected in every frame, with recall 0 in the bins above 0.25 only when
+    # at most a quarter hidden
+    _, gt, det_all = S.synthesize('t', two_walkers(), cam, replace(NO_NOISE, recall_by_hidden=(1, 1, 1, 1)),
+                                  fps=5.0, window=4.0, start=0.0)
+    assert len(det_all) == len(gt)
+    _, _, det_q = S.synthesize('t', two_walkers(), cam, replace(NO_NOISE, recall_by_hidden=(1, 0, 0, 0)),
+                               fps=5.0, window=4.0, start=0.0)
+    _, _, det_old = S.synthesize('t', two_walkers(), cam, NO_NOISE, fps=5.0, window=4.0, start=0.0)
+    assert len(det_q) < len(det_old) < len(det_all)
+    for f in range(1, 21):
+        hidden = S.hidden_fraction(gt.boxes[gt.frame == f])
+        assert (det_q.frame == f).sum() == int((hidden < 0.25).sum())
+
+
+def test_near_false_positives_follow_their_person_with_the_measured_offset_and_persist():
+    off = np.array([[0.0, -0.5, math.log(0.5)]])                  # the upper half of the person's box
+    noise = replace(NO_NOISE, recall_visible=0.0, near_fp_per_person=0.5, near_fp_offsets=off,
+                    fp_mean_length=3.0)
+    _, gt, det = S.synthesize('t', two_walkers(), camera(), noise, fps=5.0, window=4.0, start=0.0, seed=2)
+    assert len(det) > 0
+    for f, pid, box in zip(det.frame, det.ids, det.boxes):
+        g = gt.boxes[(gt.frame == f) & (gt.ids == pid)][0]       # written with its person's id
+        np.testing.assert_allclose(box, [g[0] + g[2] / 2 - S.BOX_ASPECT * g[3] / 4, g[1], S.BOX_ASPECT * g[3] / 2,
+                                         g[3] / 2], atol=1e-9)
+    # they persist: more rows than births would give at length 1 (negative control: fp_mean_length 1)
+    short = replace(noise, fp_mean_length=1.0, near_fp_per_person=0.5 / 3.0)
+    _, _, det1 = S.synthesize('t', two_walkers(), camera(), short, fps=5.0, window=4.0, start=0.0, seed=2)
+    runs = lambda d: sum(1 for pid in set(d.ids) for f in d.frame[d.ids == pid] if f - 1 in d.frame[d.ids == pid])
+    assert runs(det) > runs(det1)
+    # no offsets, no near false positives
+    assert len(S.synthesize('t', two_walkers(), camera(), replace(noise, near_fp_offsets=None), fps=5.0,
+                            window=4.0, start=0.0, seed=2)[2]) == 0
+
+
+def test_the_measured_train_noise_has_near_false_positives():
+    """On the real train detections most false positives lie on part of a person (data README: TUD-Campus,
+    KITTI-17 with SORT's detections at the tune's threshold 0.7)."""
+    root = data_root()
+    from map_tracking.evaluation.mot_io import read_mot
+    pairs = []
+    for name in ('TUD-Campus', 'KITTI-17'):
+        d = read_mot(f'{root}/public_detections/sort_frcnn/{name}/det/det.txt')
+        pairs.append((read_mot(f'{root}/mot/{name}/gt/gt.txt'), d.select(d.conf >= 0.7)))
+    m = S.measure_detection_noise(pairs)
+    frames = 71 + 145
+    people = sum(int((g.conf != 0).sum()) for g, _ in pairs)
+    assert m['near_fp_per_person'] * people > m['fp_per_frame'] * frames      # more near than clutter
+    r = m['recall_by_hidden']
+    assert r[0] > r[3] and r[0] > 0.7 and r[3] < 0.4                         # hidden people are missed more
+    # some near boxes are cut well above the feet (an occluder hides the legs)
+    assert np.percentile(m['near_fp_offsets'][:, 1], 10) < -0.25

@@ -12,16 +12,23 @@ be tuned on. This module builds such sequences from data that may be tuned on:
   its distance chosen so that the scene's width fills the image (``ElevatedCamera``, ``place_camera``): a
   reasoned camera, not any held-out calibration;
 - **detections**: a noise model *measured* on the train detections (SORT's Faster R-CNN on TUD-Campus and
-  KITTI-17 at the tune's score threshold; ``measure_detection_noise``): the recall of people not occluded by
-  a nearer person, box jitter relative to the box height, false positives per frame and how many frames a
-  false positive persists. A person more than half hidden behind nearer people (box overlap in the image) is
-  not detected.
+  KITTI-17 at the tune's score threshold; ``measure_detection_noise``): box jitter relative to the box height,
+  how many frames a false positive persists, and (since Dec 17, protocol 5) the recall by the fraction of a
+  person hidden behind nearer people (``recall_by_hidden``) and two kinds of false positive: background
+  clutter (overlapping nobody) per frame, and boxes on part of a person (``near_fp_per_person``; IoU >= 0.1
+  with a person's box but not a match: a box cut at an occluder, a second box on one person), placed as the
+  measured ones were relative to their person (``near_fp_offsets``). Most real false positives are of the second
+  kind (61-94 % on the train sequences). Without ``recall_by_hidden`` (the model before protocol 5) a person
+  more than half hidden is not detected and the others with ``recall_visible``.
 
 - **appearance** (``appearance_bank``, ``with_appearance``; since Dec 17): no images, so each synthetic person
   is given a real *train* identity: the embeddings of the real train detections matched to one ground-truth
   person of TUD-Campus, KITTI-17 or MOT16-09-half (with the tune's embedder), walked through in their frame
   order (back and forth); a false positive gets the embedding of a real unmatched train detection. The cosine
-  distances within and between identities are then the embedder's own on real crops of people.
+  distances within and between identities are then the embedder's own on real crops of people. A box on
+  part of a person takes that person's identity: measured on the train sequences, such a box's embedding is
+  near its person's detection in the same frame (median cosine distance 0.21 with the re-ID CNN, 0.11 with
+  the histogram) and far from the next person's (0.66, 0.29).
 
 They inform the motion and life-cycle parameters (n_init, max_age, acceleration noise, gates, gap filling,
 stitching) and, through the borrowed embeddings, the appearance thresholds. The tune counts them together as
@@ -41,6 +48,8 @@ from .ground_plane import HomographyGround
 from .mot_benchmark import Sequence
 
 BOX_ASPECT = 0.41            # width / height of a pedestrian box (MOTChallenge boxes)
+HIDDEN_EDGES = (0.25, 0.5, 0.75)   # bins of DetectionNoise.recall_by_hidden: [0, .25), [.25, .5), [.5, .75), [.75, 1]
+NEAR_IOU = 0.1               # an unmatched detection overlapping a person's box at least this much is "near" it
 TRAIN_TRAJECTORY_SETS = ('eth/seq_eth', 'ucy/zara01', 'ucy/zara02')   # data README: train
 
 
@@ -48,7 +57,14 @@ TRAIN_TRAJECTORY_SETS = ('eth/seq_eth', 'ucy/zara01', 'ucy/zara02')   # data REA
 class DetectionNoise:
     """How a real detector errs, relative to the ground-truth boxes (measure_detection_noise)."""
     recall_visible: float = 0.9      # P(detected) for a person at most half hidden by nearer people
-    fp_per_frame: float = 0.3        # false positives per frame
+    # P(detected) by the hidden fraction, one value per bin of HIDDEN_EDGES; None: recall_visible up to half
+    # hidden, nobody beyond
+    recall_by_hidden: Optional[Tuple[float, ...]] = None
+    fp_per_frame: float = 0.3        # background false positives per frame (overlapping nobody's box)
+    near_fp_per_person: float = 0.0  # false positives on part of a person, per person and frame
+    # (K, 3): (x error, foot error) / box height and log(height ratio) of each measured near false positive
+    # relative to its person's box; None or empty: no near false positives
+    near_fp_offsets: Optional[np.ndarray] = None
     fp_mean_length: float = 1.5      # frames a false positive persists (mean of a geometric law, >= 1)
     sigma_x_rel: float = 0.04        # std of the box centre's x error / box height
     sigma_foot_rel: float = 0.04     # std of the box bottom's y error / box height
@@ -160,7 +176,7 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
     """The sequence (``source``: the trajectories' folder; it has no img1/, so its frames are 1..length), the
     ground truth (MOT15 rows with world x, y: every person whose feet are in the image) and the detections of
     ``window`` seconds of ``tracks`` ({id: (k, 3) t, x, y}) seen by ``camera`` at ``fps`` (their id column: the
-    person a detection is of, -1 for a false positive)."""
+    person a detection is of -- its box, or a near false positive on part of it -- and -1 for clutter)."""
     rng = np.random.default_rng(seed)
     start = busiest_window(tracks, window) if start is None else start
     length = int(round(window * fps))
@@ -169,6 +185,7 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
     lo, hi = np.percentile(xy_all, [5, 95], axis=0)
     gt_rows, det_rows = [], []
     clutter: List[Tuple[np.ndarray, int]] = []     # (box, frames left) of persistent false positives
+    near: List[Tuple[int, np.ndarray, int]] = []    # (person, offset, frames left) of persistent near ones
     birth_rate = noise.fp_per_frame / max(noise.fp_mean_length, 1.0)
     for f in range(1, length + 1):
         ids, xy = _positions_at(tracks, start + (f - 1) / fps)
@@ -181,9 +198,22 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
             gt_rows.append([f, tid, *b, 1.0, p[0], p[1]])
         hidden = hidden_fraction(boxes)
         for tid, b, hid in zip(ids, boxes, hidden):
-            if hid <= 0.5 and rng.uniform() < noise.recall_visible:
+            if rng.uniform() < _recall(noise, hid):
                 det_rows.append([f, tid, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])   # id: its person (for
                 # with_appearance; the tracker never sees it)
+        box_of = dict(zip(ids, boxes))
+        for tid, off, _ in near:
+            if tid in box_of:
+                det_rows.append([f, tid, *_offset(box_of[tid], off), 1.0, -1.0, -1.0])
+        near = [(tid, off, left - 1) for tid, off, left in near if left > 1 and tid in box_of]
+        if ids and noise.near_fp_offsets is not None and len(noise.near_fp_offsets):
+            for _ in range(rng.poisson(noise.near_fp_per_person * len(ids) / max(noise.fp_mean_length, 1.0))):
+                tid = ids[int(rng.integers(len(ids)))]
+                off = noise.near_fp_offsets[int(rng.integers(len(noise.near_fp_offsets)))]
+                det_rows.append([f, tid, *_offset(box_of[tid], off), 1.0, -1.0, -1.0])
+                left = int(rng.geometric(1.0 / max(noise.fp_mean_length, 1.0)))
+                if left > 1:
+                    near.append((tid, off, left - 1))
         for _ in range(rng.poisson(birth_rate)):
             # a false positive where a person could stand: a person-sized box at a random point of the scene
             p = rng.uniform(lo, hi)[None]
@@ -195,6 +225,19 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
         clutter = [(b, left - 1) for b, left in clutter if left > 1]
     seq = Sequence(name, Path(source), fps, length, camera.width, camera.height, synthetic=True)
     return seq, _table(gt_rows, world=True), _table(det_rows, world=False)
+
+
+def _recall(noise: DetectionNoise, hidden: float) -> float:
+    if noise.recall_by_hidden is None:
+        return noise.recall_visible if hidden <= 0.5 else 0.0
+    return float(noise.recall_by_hidden[int(np.searchsorted(HIDDEN_EDGES, hidden, side='right'))])
+
+
+def _offset(box: np.ndarray, off: np.ndarray) -> np.ndarray:
+    """A person's box moved by a measured near-false-positive offset (x, foot) / height, log height ratio."""
+    x, y, w, h = box
+    cx, bottom, h2 = x + w / 2 + off[0] * h, y + h + off[1] * h, h * math.exp(off[2])
+    return np.array([cx - BOX_ASPECT * h2 / 2, bottom - h2, BOX_ASPECT * h2, h2])
 
 
 def _jitter(box: np.ndarray, noise: DetectionNoise, rng) -> np.ndarray:
@@ -216,12 +259,17 @@ def _table(rows: list, world: bool) -> MotTable:
 def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold: float = 0.5
                             ) -> Dict[str, float]:
     """DetectionNoise's fields from (ground truth, detections at the tune's threshold) of real train sequences:
-    per frame the detections are matched one-to-one to the ground-truth boxes (optimal on IoU, >= 0.5)."""
+    per frame the detections are matched one-to-one to the ground-truth boxes (optimal on IoU, >= 0.5); an
+    unmatched detection is a near false positive when it overlaps a ground-truth box by IoU >= NEAR_IOU (its
+    offset is taken from the box it overlaps most), else background clutter. A bin of recall_by_hidden with
+    no person gets 0."""
     from scipy.optimize import linear_sum_assignment
     from ..evaluation.similarity import box_iou
     visible_hits = visible_total = 0
-    fp_count = frames = 0
+    fp_count = frames = people = 0
+    bin_hits, bin_total = np.zeros(len(HIDDEN_EDGES) + 1), np.zeros(len(HIDDEN_EDGES) + 1)
     dx, dfoot, dlogh = [], [], []
+    near_offsets = []
     fp_runs: List[int] = []
     for gt, det in pairs:
         gt = gt.select(gt.conf != 0)
@@ -244,10 +292,22 @@ def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold
                         dx.append((d[c, 0] + d[c, 2] / 2 - g[r, 0] - g[r, 2] / 2) / gh)
                         dfoot.append((d[c, 1] + d[c, 3] - g[r, 1] - g[r, 3]) / gh)
                         dlogh.append(math.log(d[c, 3] / gh))
-            visible = hidden_fraction(g) <= 0.5
+            hidden = hidden_fraction(g)
+            visible = hidden <= 0.5
             visible_total += int(visible.sum())
             visible_hits += int((visible & matched_g).sum())
+            people += len(g)
+            bins = np.searchsorted(HIDDEN_EDGES, hidden, side='right')
+            np.add.at(bin_total, bins, 1)
+            np.add.at(bin_hits, bins[matched_g], 1)
             fps_ = d[~matched_d]
+            if len(fps_) and len(g):
+                iou = box_iou(fps_, g)
+                best = iou.argmax(axis=1)
+                for j in np.flatnonzero(iou[np.arange(len(fps_)), best] >= NEAR_IOU):
+                    b, gb = fps_[j], g[best[j]]
+                    near_offsets.append(((b[0] + b[2] / 2 - gb[0] - gb[2] / 2) / gb[3],
+                                         (b[1] + b[3] - gb[1] - gb[3]) / gb[3], math.log(b[3] / gb[3])))
             fp_count += len(fps_)
             # persistence: a false positive continues one of the previous frame's when their IoU >= 0.5
             run = np.ones(len(fps_), int)
@@ -265,8 +325,12 @@ def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold
     def robust_std(v):
         v = np.asarray(v, float)
         return float(1.4826 * np.median(np.abs(v - np.median(v)))) if len(v) else 0.0
+    recall_by_hidden = np.where(bin_total > 0, bin_hits / np.maximum(bin_total, 1), 0.0)
     return {'recall_visible': visible_hits / max(visible_total, 1),
-            'fp_per_frame': fp_count / max(frames, 1),
+            'recall_by_hidden': tuple(float(r) for r in recall_by_hidden),
+            'fp_per_frame': (fp_count - len(near_offsets)) / max(frames, 1),
+            'near_fp_per_person': len(near_offsets) / max(people, 1),
+            'near_fp_offsets': np.asarray(near_offsets, float).reshape(-1, 3),
             'fp_mean_length': float(np.mean(fp_runs)) if fp_runs else 1.0,
             'sigma_x_rel': robust_std(dx), 'sigma_foot_rel': robust_std(dfoot),
             'sigma_log_height': robust_std(dlogh)}
