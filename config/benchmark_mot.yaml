@@ -46,7 +46,10 @@
 # --embedder E`: from the defaults and from its protocol-4 end point), same grid as protocol 4; the best train
 # objective is kept; the held-out benchmark is run once and reported as it comes. (The fused embedder, never
 # ahead on train, is left out for time.) Before its tune, at the values below: 0.799 (real 0.773, synthetic
-# 0.880; the old noise model: 0.786, synthetic 0.828).
+# 0.880; the old noise model: 0.786, synthetic 0.828). Result (1366 s / 1331 s, two at a time): cnn 0.799 (real
+# 0.773, synthetic 0.880; no move from its values; from the defaults 0.773, ending with the height gate
+# [1.2, 2.3], veto 0.4, n_init 5), histogram 0.798 (real 0.783, synthetic 0.844; no move from its protocol-4
+# values; from the defaults 0.768) -> the CNN and every value below stay; the held-out figures stay with them.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
