@@ -50,6 +50,13 @@
 # 0.773, synthetic 0.880; no move from its values; from the defaults 0.773, ending with the height gate
 # [1.2, 2.3], veto 0.4, n_init 5), histogram 0.798 (real 0.783, synthetic 0.844; no move from its protocol-4
 # values; from the defaults 0.768) -> the CNN and every value below stay; the held-out figures stay with them.
+# Protocol 6 (Dec 17, committed before its tune): the "ours online" rows -- what a live consumer of the tracker
+# node gets, no offline step -- ran with the values tuned for the offline rows. They get their own tune:
+# `tune --online --from-config` (tune.tune_online; the configured embedder and SORT-detection threshold; every
+# candidate run as online_config runs it; grid: the tracker keys and coast_output 0 / 0.25 / 0.5 / 1 / 2 s -- the
+# node publishes a confirmed track while it coasts, with its time since update, so how long to keep showing it
+# is the consumer's choice; two starts, the defaults and the offline values; the better end is kept). Its values
+# go into the `online` section below, and the held-out benchmark is run once and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------

@@ -276,3 +276,40 @@ def test_decimated_train_sets_keep_every_kth_frame_and_its_ground_truth_only():
     for bad in (0, 1.5, -2):
         with pytest.raises(ValueError, match='integer >= 1'):
             decimated([(seq, GT, _frames())], bad)
+
+
+def test_online_rows_take_the_online_section_of_the_config():
+    from map_tracking.benchmark.cli import online_run_config
+    from map_tracking.benchmark.mot_benchmark import RunConfig, online_config
+    offline = RunConfig(backfill_tentative=True, stitch_max_gap=4.0, smooth=True, interpolate_max_gap=3.0,
+                        tracker={'n_init': 5, 'max_age': 1.0})
+    assert online_run_config(offline, {}) == online_config(offline)            # no section: the offline values
+    on = online_run_config(offline, {'online': {'tracker': {'max_age': 3.0}, 'coast_output': 0.5}})
+    assert on.tracker == {'max_age': 3.0}        # the whole tracker set: n_init back to its default, not 5
+    assert on.coast_output == 0.5 and not on.smooth and on.stitch_max_gap == 0.0 and not on.backfill_tentative
+    with pytest.raises(ValueError, match='unknown key.*smooth'):
+        online_run_config(offline, {'online': {'smooth': True}})
+
+
+def test_coordinate_descent_searches_only_the_given_grid():
+    """With the online grid the descent can move coast_output and tracker values, never an offline step. One
+    person walks 0.5 m per frame at 1 fps and is missed in frame 4: a confirmed track coasting through it fills
+    the miss (coast_output 0.5 s is no frame; 1 s is one), which backfill or interpolation would also do."""
+    from types import SimpleNamespace
+
+    from map_tracking.benchmark.mot_benchmark import RunConfig, online_config
+    from map_tracking.benchmark.tune import coordinate_descent, objective
+    gt = _table([(f, 1, 0.5 * f, 0.0) for f in range(1, 7)])
+    frames = [FrameDetections(f, np.array([[0.0, 0.0, 10.0, 20.0]]), np.ones(1), np.array([[0.5 * f, 0.0, 0.0]]),
+                              np.eye(3)[None] * 0.01) for f in (1, 2, 3, 5, 6)]
+    frames.insert(3, FrameDetections(4, np.zeros((0, 4)), np.zeros(0), np.zeros((0, 3)), np.zeros((0, 3, 3))))
+    sets = [(SimpleNamespace(fps=1.0, synthetic=False), gt, frames)]
+    base = online_config(RunConfig(appearance=False, tracker={'n_init': 1}))
+    grid = {'coast_output': [0.0, 0.5, 1.0], 'n_init': [1, 2]}
+    end = coordinate_descent(sets, base, passes=1, log=lambda *_: None, grid=grid)
+    assert objective(sets, base)['MOTA'] == pytest.approx(5 / 6)
+    assert end.coast_output == 1.0 and objective(sets, end)['MOTA'] == pytest.approx(1.0)
+    # every other field is the base's: no offline step was switched on
+    assert (end.backfill_tentative, end.smooth, end.stitch_max_gap, end.interpolate_max_gap) == \
+        (False, False, 0.0, 0.0)
+    assert end.tracker == {'n_init': 1}

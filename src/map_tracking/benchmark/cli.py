@@ -88,6 +88,22 @@ def _summary(result) -> dict:
     return {k: (float(v) if isinstance(v, (float, np.floating)) else int(v)) for k, v in result.summary().items()}
 
 
+def online_run_config(run_base, cfg: dict):
+    """The "ours online" rows' RunConfig: ``online_config`` of the offline values; with an ``online`` section in
+    the config (``tune --online``), its ``tracker`` values -- the whole tracker configuration of these rows (a key
+    it lacks takes config/tracker.yaml's default, not the offline value) -- and its ``coast_output``."""
+    from . import mot_benchmark as mb
+    online = mb.online_config(run_base)
+    section = cfg.get('online')
+    if not section:
+        return online
+    unknown = set(section) - {'tracker', 'coast_output'}
+    if unknown:
+        raise ValueError(f'online: unknown key(s) {", ".join(sorted(unknown))} (allowed: tracker, coast_output)')
+    return replace(online, tracker=dict(section.get('tracker') or {}),
+                   coast_output=float(section.get('coast_output', online.coast_output)))
+
+
 def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, embedder, detector_cfg: Optional[dict],
                  log=print) -> dict:
     from . import mot_benchmark as mb
@@ -149,7 +165,7 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         variants = [('ours + ' + label, run_base)]
         if label in ('public det', 'SORT FRCNN det'):
             variants.append((f'ours motion-only + {label}', replace(run_base, appearance=False)))
-        online = mb.online_config(run_base)
+        online = online_run_config(run_base, cfg)
         if online != run_base:
             variants.append((f'ours online + {label}', online))
         for row_name, rc in variants:
@@ -335,6 +351,11 @@ def cmd_tune(args) -> int:
                                int(cfg['detector'].get('input_size', 384)), metric=args.objective)
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
+    elif args.online:
+        from .tune import tune_online
+        start = online_run_config(configured, cfg) if args.from_config else None
+        report = tune_online(data, embedder, float(cfg['min_score']['sort_frcnn']), start=start,
+                             metric=args.objective, synthetic=not args.no_synthetic)
     elif args.score_only:
         from .tune import score_config
         report = {'config': str(args.config), 'rows': score_config(
@@ -386,6 +407,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--config', default=default_cfg)
     t.add_argument('--from-config', action='store_true',
                    help="also start the coordinate descent at --config's run/tracker values; keep the better")
+    t.add_argument('--online', action='store_true',
+                   help="the online rows' tracker values and coast_output (no offline step), at the config's "
+                        "SORT-detection threshold; with --from-config also from the config's online values")
     t.add_argument('--score-only', action='store_true',
                    help="no search: the train objective of --config's values (with --decimate)")
     t.add_argument('--decimate', type=int, nargs='+', default=[1],

@@ -17,7 +17,6 @@ detections; counted together as one set).
 Coordinate descent: each parameter in turn over its candidate values, the others fixed at the best so far,
 ``passes`` times. Appearance: the given embedder's embeddings of the crops.
 """
-import itertools
 import time
 from dataclasses import replace
 from typing import Dict, List, Optional, Sequence
@@ -62,6 +61,11 @@ RUN_GRID = {
     'height_range': [None, (1.0, 2.6), (1.2, 2.3), (1.4, 2.1)],
     'short_boxes': ['head', 'drop'],
 }
+
+# The online rows (mot_benchmark.online_config: what a live consumer of the tracker node gets) have no offline
+# step; their own tune (``tune_online``) searches the tracker values and coast_output -- the node publishes a
+# confirmed track while it coasts, with its time since update, so a consumer chooses how long to keep showing it.
+ONLINE_GRID = {**TRACKER_GRID, 'coast_output': [0.0, 0.25, 0.5, 1.0, 2.0]}
 
 
 EXTRA_TRACKER_SETS = [('MOT16-09-half', 'mot/MOT16-09-half/det/det.txt', None, 0.3)]
@@ -276,13 +280,16 @@ def _above(fd, v):
 
 
 def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0.003, log=print,
-                       metric: str = 'world') -> RunConfig:
+                       metric: str = 'world', grid: Optional[Dict[str, list]] = None) -> RunConfig:
     """A candidate replaces the best so far only when it raises the objective by more than ``margin``: on a few
-    short train sequences, smaller gains are noise, and the defaults are kept unless the data says otherwise."""
+    short train sequences, smaller gains are noise, and the defaults are kept unless the data says otherwise.
+    ``grid``: the keys searched and their candidates (default: TRACKER_GRID and RUN_GRID); a key of
+    TRACKER_GRID goes to the tracker, any other to the RunConfig."""
     best = base
     best_score = objective(sets, best, metric)['score']
+    grid = {**TRACKER_GRID, **RUN_GRID} if grid is None else grid
     for _ in range(passes):
-        for key, values in itertools.chain(TRACKER_GRID.items(), RUN_GRID.items()):
+        for key, values in grid.items():
             for v in values:
                 if key in TRACKER_GRID:
                     cand = replace(best, tracker={**best.tracker, key: v})
@@ -332,5 +339,36 @@ def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metr
     report['train_objective'] = objective(sets, best, metric)
     report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False), metric)
     report['train_objective_other_metrics'] = {m: objective(sets, best, m) for m in OBJECTIVES if m != metric}
+    report['seconds'] = time.perf_counter() - t0
+    return report
+
+
+def tune_online(data_root, embedder, min_score: float, start: Optional[RunConfig] = None, log=print,
+                metric: str = 'world', synthetic: bool = True) -> Dict[str, object]:
+    """The online rows' own tune: the same train sets (SORT's detections at ``min_score``, the config's) and
+    objective, every candidate run as ``online_config`` runs it (no backfill, stitching, smoothing or
+    interpolation), searching ONLINE_GRID only, from the defaults and from ``start`` (its online part); the
+    better end point is kept."""
+    from .mot_benchmark import online_config
+    t0 = time.perf_counter()
+    sets = prepare(data_root, 'sort_frcnn', embedder, float(min_score), EXTRA_TRACKER_SETS, synthetic=synthetic)
+    report: Dict[str, object] = {'sets': [seq.name for seq, _, _ in sets], 'objective': metric,
+                                 'min_score_sort_frcnn': float(min_score)}
+    ends = []
+    starts = [('defaults', online_config(RunConfig(appearance=True)))]
+    if start is not None:
+        starts.append(('start', online_config(replace(start, appearance=True))))
+    for name, s in starts:
+        log(f'online coordinate descent from the {name} {s.tracker} coast_output {s.coast_output}:')
+        end = coordinate_descent(sets, s, log=log, metric=metric, grid=ONLINE_GRID)
+        r = objective(sets, end, metric)
+        report[f'descent_from_{name}'] = {'start': {'tracker': dict(s.tracker), 'coast_output': s.coast_output},
+                                          'tracker': dict(end.tracker), 'coast_output': end.coast_output, **r}
+        ends.append((r['score'], end))
+    best = max(ends, key=lambda e: e[0])[1]       # the first (defaults) on a tie
+    report['tracker'] = dict(best.tracker)
+    report['coast_output'] = best.coast_output
+    report['train_objective'] = objective(sets, best, metric)
+    report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False), metric)
     report['seconds'] = time.perf_counter() - t0
     return report
