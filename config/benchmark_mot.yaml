@@ -207,6 +207,23 @@ tracker:
   max_euclidean_distance: 2.0
   second_stage_max_cosine_distance: 0.6
 
+# ---- The online rows (protocol 6, above; cli.online_run_config) ----------------------------------------------
+# `tune --online --from-config` (Dec 17, 249 s): the online objective at the offline values was 0.611 (MOTA 0.559,
+# IDF1 0.663); from them the descent ended at the values below, 0.702 (MOTA 0.641, IDF1 0.764; real 0.660,
+# synthetic 0.828; motion only 0.634): n_init in hits again (n_init_time 0), max_age 3 s, veto 0.4, and coasting
+# tracks shown for 0.5 s; from the defaults at 0.699 (acceleration 0.5, cosine 0.1, 3 m, veto 0.6, coast 0.25 s).
+# tracker: the whole tracker configuration of these rows (a key left out takes config/tracker.yaml's default).
+online:
+  tracker:
+    n_init: 4
+    n_init_time: 0.0
+    max_age: 3.0
+    accel_noise_xy: 0.5
+    max_cosine_distance: 0.2
+    max_euclidean_distance: 2.0
+    second_stage_max_cosine_distance: 0.4
+  coast_output: 0.5
+
 # ---- Wildtrack (benchmark.wildtrack.WildtrackConfig) --------------------------------------------------------
 # Not tuned (no train split of Wildtrack exists): config/tracker.yaml's defaults, reasoned pixel noise.
 wildtrack:
