@@ -57,6 +57,14 @@
 # node publishes a confirmed track while it coasts, with its time since update, so how long to keep showing it
 # is the consumer's choice; two starts, the defaults and the offline values; the better end is kept). Its values
 # go into the `online` section below, and the held-out benchmark is run once and reported as it comes.
+# Protocol 7 (Dec 17, committed before its tunes): most misses that the offline rows leave inside a person's
+# track on train (MOT16-09-half, the synthetic sets) lie between two different tracks of that person, often
+# because one track went on with someone else. A new offline step cuts a track where its appearance changes
+# (mot_benchmark.cleave; run keys cleave_max_cosine 0 = off / 0.2 / 0.3 / 0.4 / 0.5 / 0.6 and cleave_window
+# 3 / 5 / 8 detections), before stitching. Train probe at the values below before the commit: 0.5 -> 0.802,
+# 0.4 -> 0.803 (window 5) against 0.799. The cnn and histogram embedders each get the two-start tune from their
+# protocol-5 end points; the best train objective is kept; the held-out benchmark is run once if the
+# configuration changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------

@@ -313,3 +313,51 @@ def test_coordinate_descent_searches_only_the_given_grid():
     assert (end.backfill_tentative, end.smooth, end.stitch_max_gap, end.interpolate_max_gap) == \
         (False, False, 0.0, 0.0)
     assert end.tracker == {'n_init': 1}
+
+
+def _embedded_frames(embeddings):
+    """One detection per frame (frames 1..n) with the given 2-d embeddings."""
+    out = []
+    for f, e in enumerate(embeddings, start=1):
+        out.append(FrameDetections(f, np.array([[0.0, 0.0, 10.0, 20.0]]), np.ones(1), np.array([[f, 0.0, 0.0]]),
+                                   np.eye(3)[None] * 0.01, np.array([e], float)))
+    return out
+
+
+def test_cleave_cuts_a_track_where_its_appearance_changes():
+    from map_tracking.benchmark.mot_benchmark import cleave
+    a, b = [1.0, 0.0], [0.0, 1.0]                        # two people, orthogonal embeddings (cosine distance 1)
+    frames = _embedded_frames([a] * 6 + [b] * 6)
+    rows = [(f, 7, np.zeros(4), np.array([f, 0.0])) for f in range(1, 13)] + [(13, 7, np.zeros(4), np.zeros(2))]
+    fates = [(f, 0, 7) for f in range(1, 13)]
+    new_rows, new_fates = cleave(rows, fates, frames, max_cosine=0.5, window=3)
+    ids = {f: t for f, t, _, _ in new_rows}
+    assert {ids[f] for f in range(1, 7)} == {7} and len({ids[f] for f in range(7, 14)}) == 1
+    assert ids[7] != 7 and ids[13] == ids[7]          # the cut at frame 7; a later row (no fate) follows
+    assert [t for _, _, t in new_fates] == [ids[f] for f in range(1, 13)]
+    # negative controls: a track that keeps its appearance, a threshold above the change, a track too short
+    same = _embedded_frames([a] * 12)
+    assert cleave(rows, fates, same, 0.5, 3) == (rows, fates)
+    assert cleave(rows, fates, frames, 1.5, 3)[1] == fates
+    assert cleave(rows, fates, frames, 0.5, 7)[1] == fates       # 12 detections < 2 windows of 7
+
+
+def test_cleave_cuts_every_change_and_keeps_other_tracks():
+    from map_tracking.benchmark.mot_benchmark import cleave
+    a, b = [1.0, 0.0], [0.0, 1.0]
+    frames = _embedded_frames([a] * 4 + [b] * 4 + [a] * 4)   # a -> b -> a: two cuts, three pieces
+    fates = [(f, 0, 1) for f in range(1, 13)]
+    rows = [(f, 1, np.zeros(4), np.zeros(2)) for f in range(1, 13)]
+    _, out = cleave(rows, fates, frames, 0.5, 3)
+    pieces = [t for _, _, t in out]
+    assert pieces[:4] == [1] * 4 and len(set(pieces)) == 3 and pieces[4:8] == [pieces[4]] * 4
+    assert pieces[8] not in (1, pieces[4])
+
+
+def test_online_rows_and_validation_of_the_cleave():
+    from map_tracking.benchmark.mot_benchmark import RunConfig, online_config
+    assert online_config(RunConfig(cleave_max_cosine=0.5)).cleave_max_cosine == 0.0
+    with pytest.raises(ValueError, match='cleave_max_cosine'):
+        RunConfig(cleave_max_cosine=-0.1)
+    with pytest.raises(ValueError, match='cleave_window'):
+        RunConfig(cleave_window=0)

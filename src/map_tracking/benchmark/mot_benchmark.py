@@ -58,6 +58,11 @@ class RunConfig:
     stitch_max_distance: float = 1.5  # m, between their constant-velocity extrapolations to the gap's middle
     stitch_max_cosine: float = 0.3   # appearance: cosine distance of their mean embeddings (with appearance)
     smooth: bool = False             # offline: each track's positions from a constant-velocity RTS smoother
+    # offline, before stitching: a track is cut where the mean embeddings of its cleave_window detections before
+    # and after a point differ by more than this cosine distance -- one track that went from one person to
+    # another (stitching may then join each piece to its person's other pieces); 0: off
+    cleave_max_cosine: float = 0.0
+    cleave_window: int = 5
     # (min, max) m: the implied person height (ground_plane.implied_heights) of a plausible box; a taller one
     # is dropped, a shorter one is handled by short_boxes; None = off; detections without an implied height
     # (no 3D model, box cut by the image edge) are kept as they are
@@ -73,6 +78,9 @@ class RunConfig:
     def __post_init__(self):
         if self.short_boxes not in SHORT_BOXES:
             raise ValueError(f'short_boxes: got {self.short_boxes!r}, allowed: {", ".join(SHORT_BOXES)}')
+        if not (0.0 <= self.cleave_max_cosine <= 2.0 and self.cleave_window >= 1):
+            raise ValueError(f'cleave_max_cosine, cleave_window: expected 0..2 and >= 1, got '
+                             f'{self.cleave_max_cosine}, {self.cleave_window}')
         if not (self.person_height > 0 and self.person_height_sigma > 0):
             raise ValueError(f'person_height, person_height_sigma: expected > 0, got {self.person_height}, '
                              f'{self.person_height_sigma}')
@@ -248,8 +256,9 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
 
 def online_config(config: RunConfig) -> RunConfig:
     """What a live node would publish: the same tracker without the offline steps (no backfill of tentative
-    frames, no stitching, no smoothing, no interpolation); coasting output is online and stays."""
-    return replace(config, backfill_tentative=False, stitch_max_gap=0.0, smooth=False, interpolate_max_gap=0.0)
+    frames, no cleaving, no stitching, no smoothing, no interpolation); coasting output is online and stays."""
+    return replace(config, backfill_tentative=False, stitch_max_gap=0.0, smooth=False, interpolate_max_gap=0.0,
+                   cleave_max_cosine=0.0)
 
 
 def ground_lift(model: GroundModel, config: RunConfig) -> Callable:
@@ -293,7 +302,7 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
         states = tracker.tracks()
         spent += time.perf_counter() - t0
         box_of = {o.track_id: o.index for o in result.detections if o.outcome in matched_outcomes}
-        if record or config.stitch_max_gap > 0 or config.smooth:
+        if record or config.stitch_max_gap > 0 or config.smooth or config.cleave_max_cosine > 0:
             fates.extend((fd.frame, int(i), int(t)) for t, i in box_of.items())
         for s in states:
             if s.id not in box_of or s.time_since_update > 1e-9:
@@ -314,6 +323,8 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
         for d in result.deleted_track_ids:
             pending.pop(d, None)
             last_box.pop(d, None)
+    if config.cleave_max_cosine > 0 and config.appearance:
+        rows, fates = cleave(rows, fates, frames, config.cleave_max_cosine, config.cleave_window)
     if config.stitch_max_gap > 0:
         rows, root = stitch(rows, fps, config.stitch_max_gap, config.stitch_max_distance,
                             config.stitch_max_cosine if config.appearance else None,
@@ -410,6 +421,56 @@ def _track_embeddings(frames: List[FrameDetections], fates) -> Dict[int, np.ndar
         if n > 0:
             sums[tid] = sums.get(tid, 0.0) + v / n
     return {t: v / np.linalg.norm(v) for t, v in sums.items() if np.linalg.norm(v) > 0}
+
+
+def _unit(v) -> np.ndarray:
+    v = np.asarray(v, float)
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else v
+
+
+def cleave(rows, fates, frames: List[FrameDetections], max_cosine: float, window: int):
+    """Offline: cut a track where its appearance changes -- the cosine distance between the mean unit
+    embeddings of the ``window`` detections before a point and the ``window`` from it on exceeds ``max_cosine``
+    (at the largest such change, then again in each piece; a piece keeps at least ``window`` detections). The
+    rows and fates from the cut's frame on get a new track id. Returns (rows, fates)."""
+    by_frame = {fd.frame: fd for fd in frames}
+    seqs: Dict[int, list] = {}
+    for f, j, tid in fates:
+        e = by_frame[f].embeddings
+        if e is not None and j < len(e):
+            seqs.setdefault(tid, []).append((f, _unit(e[j])))
+
+    def cuts(seq) -> List[int]:
+        n = len(seq)
+        if n < 2 * window:
+            return []
+        emb = np.array([v for _, v in seq])
+        best, at = -1.0, None
+        for i in range(window, n - window + 1):
+            d = 1.0 - float(_unit(emb[i - window:i].mean(axis=0)) @ _unit(emb[i:i + window].mean(axis=0)))
+            if d > best:
+                best, at = d, i
+        if best <= max_cosine:
+            return []
+        return cuts(seq[:at]) + [seq[at][0]] + cuts(seq[at:])
+
+    next_id = max([int(r[1]) for r in rows] + [int(t) for _, _, t in fates] + [0]) + 1
+    pieces: Dict[int, Tuple[List[int], List[int]]] = {}     # track -> (cut frames, ids of its pieces)
+    for tid, seq in seqs.items():
+        seq.sort(key=lambda x: x[0])
+        at = cuts(seq)
+        if at:
+            pieces[tid] = (at, [tid] + list(range(next_id, next_id + len(at))))
+            next_id += len(at)
+
+    def new_id(tid, frame):
+        if tid not in pieces:
+            return tid
+        at, ids = pieces[tid]
+        return ids[int(np.searchsorted(at, frame, side='right'))]
+    return ([(r[0], new_id(r[1], r[0]), r[2], r[3]) for r in rows],
+            [(f, j, new_id(t, f)) for f, j, t in fates])
 
 
 def stitch(rows, fps: float, max_gap: float, max_distance: float, max_cosine: Optional[float] = None,

@@ -60,6 +60,10 @@ RUN_GRID = {
     # with a box too short for a person (its feet hidden: lift it by its head, or drop it)
     'height_range': [None, (1.0, 2.6), (1.2, 2.3), (1.4, 2.1)],
     'short_boxes': ['head', 'drop'],
+    # cut a track where its appearance changes (protocol 7): cosine distances around the embedders' own
+    # (same person 0.1-0.2, next person 0.3-0.7 on the train crops), and the detections compared on each side
+    'cleave_max_cosine': [0.0, 0.2, 0.3, 0.4, 0.5, 0.6],
+    'cleave_window': [3, 5, 8],
 }
 
 # The online rows (mot_benchmark.online_config: what a live consumer of the tracker node gets) have no offline
