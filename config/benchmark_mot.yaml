@@ -64,7 +64,10 @@
 # 3 / 5 / 8 detections), before stitching. Train probe at the values below before the commit: 0.5 -> 0.802,
 # 0.4 -> 0.803 (window 5) against 0.799. The cnn and histogram embedders each get the two-start tune from their
 # protocol-5 end points; the best train objective is kept; the held-out benchmark is run once if the
-# configuration changes, and reported as it comes.
+# configuration changes, and reported as it comes. Result (1133 s / 1106 s, two at a time): cnn 0.807 (real
+# 0.785, synthetic 0.873; from its values it took the cleave at 0.4 and interpolation over 4 s; from the defaults
+# 0.773, no cleave), histogram 0.805 (real 0.786, synthetic 0.862; the cleave at 0.4 and an appearance cost of
+# 0.5 m) -> the CNN with the cleave (cleave_max_cosine 0.4, cleave_window 5) and interpolate_max_gap 4.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -143,7 +146,8 @@ run:
   # 0 / 0.5 / 1 / 2 / 3 / 4 -> 3 (last move of the descent from the previous values, 0.735 -> 0.740; from the
   # defaults the descent ended at 2; figures of the CNN tune, the histogram tune kept 3). The 2D tune had 2 as
   # its largest candidate, and chose it.
-  interpolate_max_gap: 3.0
+  # Protocol 7 (CNN): 4.
+  interpolate_max_gap: 4.0
   # RTS smoothing (offline): each track's positions re-estimated from all its detections, past and future, by a
   # constant-velocity Rauch-Tung-Striebel smoother with the tracker's accel_noise_xy and the detections'
   # covariances (benchmark.mot_benchmark.rts_smooth); interpolation then runs between smoothed positions.
@@ -185,6 +189,13 @@ run:
   stitch_max_gap: 4.0
   stitch_max_distance: 3.0
   stitch_max_cosine: 0.3
+  # Offline cleaving (benchmark.mot_benchmark.cleave; protocol 7), before stitching: a track is cut where the mean
+  # embeddings of its cleave_window detections before and after a point are farther apart than cleave_max_cosine
+  # (cosine distance; 0 = off) -- a track that went on with another person; stitching may join each piece to its
+  # person's other pieces. Tuned (world objective; 0 / 0.2 / 0.3 / 0.4 / 0.5 / 0.6 and 3 / 5 / 8 detections) ->
+  # 0.4 with 5 (CNN and histogram alike, from their values; the descents from the defaults left it off).
+  cleave_max_cosine: 0.4
+  cleave_window: 5
 
 # ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
 # Before protocol 4 (below), tuned on train: `benchmark_mot tune --from-config --embedder histogram` (world objective; Dec 17, 149 s).
