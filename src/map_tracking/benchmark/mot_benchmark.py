@@ -18,6 +18,7 @@ One sequence in MOTChallenge layout (``img1/``, ``gt/gt.txt``, ``seqinfo.ini``) 
    ``coast_output`` (s; online) also outputs a confirmed track missed for at most that long, at its predicted
    position with its last box (0 = off); ``stitch_max_gap`` (s; offline) joins a track that ends to one that
    starts within that time, near its extrapolation and with a similar mean embedding (``stitch``; 0 = off);
+   before it, ``cleave_max_cosine`` (offline) cuts a track where its appearance changes (``cleave``; 0 = off);
 7. scores: CLEAR MOT, IDF1 and HOTA in world coordinates (distance <= 1 m, as the 3D MOT 2015 benchmark) and
    the 2D IoU metrics (IoU >= 0.5), by ``evaluation.Evaluator``, the same code for every row.
 
