@@ -156,7 +156,7 @@ run:
   # (the boxes are the detections').
   smooth: true
   # Output a confirmed track that was missed for at most this many seconds at its predicted position (an
-  # online gap filling; 0 = off). Tuned: 0 / 0.25 / 0.5 / 1 -> 0 (every track end then gives false positives
+  # online gap filling; 0 = off). This is the offline rows' value; the online rows have their own (`online`). Tuned: 0 / 0.25 / 0.5 / 1 -> 0 (every track end then gives false positives
   # while the track waits for max_age).
   coast_output: 0.0
   # Implied-height gate (mot_benchmark.gate_heights; ground_plane.implied_heights): the height a person standing
