@@ -409,25 +409,22 @@ def smooth_tracks(rows, fates, frames: List[FrameDetections], fps: float, accel_
     return [(r[0], r[1], r[2], smoothed.get((r[1], r[0]), r[3])) for r in rows]
 
 
+def _unit(v) -> np.ndarray:
+    """v / |v| (a zero vector as it is)."""
+    v = np.asarray(v, float)
+    n = np.linalg.norm(v)
+    return v / n if n > 0 else v
+
+
 def _track_embeddings(frames: List[FrameDetections], fates) -> Dict[int, np.ndarray]:
     """Track id -> the normalised mean of the unit embeddings of its detections."""
     by_frame = {fd.frame: fd for fd in frames}
     sums: Dict[int, np.ndarray] = {}
     for f, j, tid in fates:
         e = by_frame[f].embeddings
-        if e is None or j >= len(e):
-            continue
-        v = np.asarray(e[j], float)
-        n = np.linalg.norm(v)
-        if n > 0:
-            sums[tid] = sums.get(tid, 0.0) + v / n
-    return {t: v / np.linalg.norm(v) for t, v in sums.items() if np.linalg.norm(v) > 0}
-
-
-def _unit(v) -> np.ndarray:
-    v = np.asarray(v, float)
-    n = np.linalg.norm(v)
-    return v / n if n > 0 else v
+        if e is not None and j < len(e):
+            sums[tid] = sums.get(tid, 0.0) + _unit(e[j])
+    return {t: _unit(v) for t, v in sums.items() if np.linalg.norm(v) > 0}
 
 
 def cleave(rows, fates, frames: List[FrameDetections], max_cosine: float, window: int):
