@@ -398,6 +398,138 @@ def test_benchmark_command_end_to_end_on_a_synthetic_data_folder(tmp_path, capsy
     assert (out / 'SYN-01' / 'ours_with_public_det.txt').is_file()
 
 
+_BENCH_CFG = ('sequences: {}\nmax_distance: 1.0\nworld_gt: all\nmin_score: {public: 0.5, sort_frcnn: 0.5, ours: 0.5}\n'
+              'embedder: histogram\nrun: {backfill_tentative: true}\ntracker: {n_init: 2, max_age: 1.0}\n')
+
+
+def _any_sequence(tmp_path):
+    """A sequence folder outside any data folder and not in the config, its homography file, a config."""
+    seq, g = _synthetic_sequence(tmp_path / 'elsewhere')
+    g.save(tmp_path / 'H.yaml')
+    cfg = tmp_path / 'bench.yaml'
+    cfg.write_text(_BENCH_CFG)
+    return seq, g, cfg
+
+
+def test_benchmark_command_on_any_sequence_folder_with_any_detection_and_tracker_files(tmp_path, capsys):
+    """Issue 7 §1: "any MOT-format file" -- a sequence the config does not know (--sequences FOLDER, its camera
+    model from --ground), a detection file of its own (--detections) and another tracker's output
+    (--references), with no shared data folder at all."""
+    _bindings()
+    seq, g, cfg = _any_sequence(tmp_path)
+    lines = (seq / 'det' / 'det.txt').read_text().split()
+    good = tmp_path / 'mydetector.txt'
+    good.write_text('\n'.join(lines) + '\n')
+    # a detector that loses person 2 after frame 10 and adds a low-score false positive each frame
+    lossy = tmp_path / 'lossy.txt'
+    kept = [ln for ln in lines if not (ln.split(',')[0] != '' and int(ln.split(',')[0]) > 10
+                                       and ln.split(',')[3] == '300.0' and float(ln.split(',')[2]) < 600)]
+    fps = [f'{f},-1,300,100,30,80,0.2,-1,-1,-1' for f in range(1, 31)]
+    lossy.write_text('\n'.join(kept + fps) + '\n')
+    weak = tmp_path / 'weak.txt'                                      # all below --detections-min-score
+    weak.write_text('\n'.join(fps) + '\n')
+    tracker = tmp_path / 'mytracker.txt'
+    tracker.write_text((seq / 'gt' / 'gt.txt').read_text())          # a perfect other tracker
+    from map_tracking.benchmark.cli import main
+    out = tmp_path / 'out'
+    assert main(['--data', str(tmp_path / 'no_data_here'), '--config', str(cfg), '--out', str(out),
+                 '--sequences', str(seq), '--ground', str(tmp_path / 'H.yaml'), '--detections', str(good),
+                 str(lossy), str(weak), '--detections-min-score', '0.5', '--references', str(tracker),
+                 '--no-detector', '--no-wildtrack']) == 0
+    printed = capsys.readouterr().out
+    assert '## SYN-01' in printed
+    assert 'every weak det detection scores below its min_score 0.5 (scores 0.2..0.2)' in printed
+    rows = {r['name']: r for r in json.loads((out / 'results.json').read_text())['results'][0]['rows']}
+    for label in ('mydetector det', 'lossy det'):
+        assert {f'ours + {label}', f'ours motion-only + {label}', f'ours online + {label}',
+                f'detection ceiling, {label}'} <= set(rows)
+    assert rows['ours + mydetector det']['world']['MOTA'] == pytest.approx(1.0)
+    assert rows['ours + public det']['world']['MOTA'] == pytest.approx(1.0)      # the folder's det/det.txt
+    # the lost person costs misses; the 0.2-score false positives are below --detections-min-score
+    lossy_row = rows['ours + lossy det']['world']
+    assert lossy_row['FN'] == 20 and lossy_row['FP'] == 0 and lossy_row['MOTA'] < 1.0
+    assert rows['mytracker']['world']['MOTA'] == pytest.approx(1.0)
+    assert (out / 'SYN-01' / 'ours_with_mydetector_det.txt').is_file()
+
+
+def test_benchmark_command_world_truth_from_boxes_without_world_columns(tmp_path, capsys):
+    """A MOT16-layout ground truth (no world columns): the world ground truth is its boxes' foot points
+    through the camera model, said so in the heading; rows of other classes are not people to track; detections
+    80 px (1.6 m) off the people then miss every match (negative control: that world is self-consistent with
+    the camera model, so it scores the tracking, not the calibration)."""
+    _bindings()
+    seq, g, cfg = _any_sequence(tmp_path)
+    mot16 = []
+    for ln in (seq / 'gt' / 'gt.txt').read_text().split():
+        f, i, x, y, w, h = ln.split(',')[:6]
+        mot16.append(f'{f},{i},{x},{y},{w},{h},1,1,1.0')
+        mot16.append(f'{f},{int(i) + 100},{float(x) + 200},{y},{w},{h},1,3,1.0')   # a car (class 3)
+    (seq / 'gt' / 'gt.txt').write_text('\n'.join(mot16) + '\n')
+    from map_tracking.benchmark.cli import main
+    args = ['--config', str(cfg), '--sequences', str(seq), '--no-detector', '--no-wildtrack']
+    assert main(args + ['--out', str(tmp_path / 'a'), '--ground', str(tmp_path / 'H.yaml')]) == 0
+    printed = capsys.readouterr().out
+    assert 'world gt: annotated boxes through the camera model' in printed and 'gt rows: devkit' in printed
+    res = json.loads((tmp_path / 'a' / 'results.json').read_text())['results'][0]
+    rows = {r['name']: r for r in res['rows']}
+    assert rows['ours + public det']['world']['MOTA'] == pytest.approx(1.0)
+    assert rows['ours + public det']['world']['GT'] == 3             # people; the 3 cars are not counted
+    assert rows['ours + public det']['iou']['MOTA'] == pytest.approx(1.0)
+    assert 'World ground truth: annotated boxes' in (tmp_path / 'a' / 'results.md').read_text()
+    shifted = []
+    for ln in (seq / 'det' / 'det.txt').read_text().split():
+        f, i, x, *rest = ln.split(',')
+        shifted.append(','.join([f, i, str(float(x) + 80), *rest]))
+    (seq / 'det' / 'det.txt').write_text('\n'.join(shifted) + '\n')
+    assert main(args + ['--out', str(tmp_path / 'b'), '--ground', str(tmp_path / 'H.yaml')]) == 0
+    off = {r['name']: r for r in json.loads((tmp_path / 'b' / 'results.json').read_text())['results'][0]['rows']}
+    assert off['ours + public det']['world']['FN'] == 90 and off['ours + public det']['world']['MOTA'] < 0
+
+
+def test_benchmark_command_without_ground_truth_writes_tracks_unscored(tmp_path, capsys):
+    _bindings()
+    seq, g, cfg = _any_sequence(tmp_path)
+    (seq / 'gt' / 'gt.txt').unlink()
+    from map_tracking.benchmark.cli import main
+    out = tmp_path / 'out'
+    assert main(['--config', str(cfg), '--out', str(out), '--sequences', str(seq), '--ground',
+                 str(tmp_path / 'H.yaml'), '--no-detector', '--no-wildtrack']) == 0
+    printed = capsys.readouterr().out
+    assert 'not scored' in printed
+    tracks = (out / 'SYN-01' / 'ours_with_public_det.txt').read_text().split()
+    assert len(tracks) == 90 and len({t.split(',')[1] for t in tracks}) == 3
+    assert 'not scored' in (out / 'results.md').read_text()
+    # fit_gt needs the ground truth it fits to
+    assert main(['--config', str(cfg), '--out', str(out), '--sequences', str(seq), '--ground', 'fit_gt',
+                 '--no-detector', '--no-wildtrack']) == 2
+    assert 'fit_gt needs' in capsys.readouterr().err
+
+
+def test_benchmark_command_refuses_unknown_sequences_and_missing_files(tmp_path, capsys):
+    seq, g, cfg = _any_sequence(tmp_path)
+    from map_tracking.benchmark.cli import main
+    base = ['--config', str(cfg), '--out', str(tmp_path / 'out'), '--no-detector', '--no-wildtrack']
+    cases = [
+        (['--sequences', 'NOPE-01', '--data', str(tmp_path)], 'neither a MOTChallenge sequence folder'),
+        (['--sequences', str(seq)], 'no camera model; give --ground'),
+        (['--sequences', str(seq), '--ground', str(tmp_path / 'missing.yaml')], '--ground: no file'),
+        (['--sequences', str(seq), str(seq), '--ground', str(tmp_path / 'H.yaml'), '--detections',
+          str(seq / 'det' / 'det.txt')], 'give exactly one sequence'),
+        (['--sequences', str(seq), '--ground', str(tmp_path / 'H.yaml'), '--detections',
+          str(tmp_path / 'missing.txt')], '--detections: no file'),
+    ]
+    for extra, message in cases:
+        assert main(base + extra) == 2, extra
+        assert message in capsys.readouterr().err, extra
+
+
+def test_detection_labels_are_named_by_file_and_unique():
+    from map_tracking.benchmark.cli import detection_label
+    assert detection_label('/x/y/frcnn.txt') == 'frcnn det'
+    assert detection_label('/data/MOT17-04/det/det.txt') == 'MOT17-04 det'
+    assert detection_label('/a/frcnn.txt', ['frcnn det']) == 'frcnn det (2)'
+
+
 def test_runner_smoothing_brings_noisy_foot_points_closer_to_the_people(tmp_path):
     """`smooth`: the offline RTS smoother re-estimates every output row from the track's detections; with
     noisy foot points the rows get closer to the true positions (negative control: smooth off)."""

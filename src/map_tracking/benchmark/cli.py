@@ -1,7 +1,9 @@
 """``benchmark_mot``: the real-data benchmark (no ROS master needed).
 
     benchmark_mot [run] [--data DIR] [--out DIR] [--config config/benchmark_mot.yaml]
-                  [--sequences PETS09-S2L1 TUD-Stadtmitte] [--no-detector] [--no-wildtrack]
+                  [--sequences PETS09-S2L1 TUD-Stadtmitte | SEQ_FOLDER ...] [--ground CAMERA_MODEL | fit_gt]
+                  [--detections DET.txt ...] [--detections-min-score S] [--references TRACKER.txt ...]
+                  [--no-detector] [--no-wildtrack]
     benchmark_mot fit-homography --gt SEQ/gt/gt.txt --out H.yaml [--ransac 0.5]
     benchmark_mot tune [--data DIR] [--out tune.json] [--from-config] [--objective world|iou|both]
                   # choose the parameters on the TRAIN sequences
@@ -16,6 +18,13 @@ inside a track gap, from unconfirmed tracks, other; false positives away from / 
 Wildtrack table (global tracker vs per-camera trackers merged afterwards); and writes ``results.md``,
 ``results.json``, the MOT files of every row, the homography it fitted and ``pets_trajectories.png`` to the
 output folder.
+
+Any MOTChallenge-layout sequence runs too: ``--sequences`` takes a sequence folder (with ``seqinfo.ini``) as well
+as a name of the config's ``sequences``, with its camera model from ``--ground`` (a Tsai xml, a homography file of
+``fit-homography``, or ``fit_gt``); ``--detections`` adds rows for any MOT-format detection file and
+``--references`` scores any other tracker's MOT output with the same code. Without world columns in its
+``gt/gt.txt`` (MOT16 and later) the world ground truth is the annotated boxes' foot points through the camera
+model (said in the table's heading); without ``gt/gt.txt`` the tracks are written and not scored.
 """
 import argparse
 import json
@@ -104,13 +113,61 @@ def online_run_config(run_base, cfg: dict):
                    coast_output=float(section.get('coast_output', online.coast_output)))
 
 
+def detection_label(path, taken=()) -> str:
+    """The row label of a detection file given by ``--detections``: '<file stem> det' ('<folder> det' for a
+    sequence's ``det/det.txt``), made unique against ``taken``."""
+    path = Path(path)
+    stem = path.parent.parent.name if path.stem == 'det' and path.parent.name == 'det' else path.stem
+    label, k = f'{stem or "file"} det', 2
+    while label in taken:
+        label, k = f'{stem} det ({k})', k + 1
+    return label
+
+
+def resolve_sequences(specs, cfg: dict, data: Path, ground: Optional[str] = None) -> List[tuple]:
+    """``--sequences`` items -> [(name, sequence folder, its config entry)]. An item is a name of the config's
+    ``sequences`` (its folder is DATA/mot/NAME) or a MOTChallenge sequence folder (with seqinfo.ini; its config
+    entry is the config's for its name, if any). ``ground`` (``--ground``) gives the camera model -- a
+    calibration or homography file, or fit_gt -- of every item, and is needed for a folder the config does not
+    know."""
+    configured = cfg.get('sequences') or {}
+    if ground is not None and ground != 'fit_gt':
+        if not Path(ground).is_file():
+            raise ValueError(f'--ground: no file {ground} (a Tsai .xml, a homography .yaml/.json, or fit_gt)')
+        ground = str(Path(ground).resolve())      # relative to where the command runs, not to DATA
+    out = []
+    for spec in specs:
+        folder = Path(spec)
+        if (folder / 'seqinfo.ini').is_file():
+            from .mot_benchmark import Sequence
+            name = Sequence.load(folder).name
+        elif spec in configured:
+            name, folder = spec, data / 'mot' / spec
+        else:
+            raise ValueError(f'sequence {spec!r}: neither a MOTChallenge sequence folder (no seqinfo.ini there) '
+                             f'nor a sequence of the config (have: {", ".join(configured) or "none"})')
+        seq_cfg = dict(configured.get(name) or {})
+        if ground is not None:
+            seq_cfg['ground'] = ground
+        if 'ground' not in seq_cfg:
+            raise ValueError(f'sequence {name!r} ({folder}): no camera model; give --ground (a Tsai .xml, a '
+                             f'homography .yaml/.json of fit-homography, or fit_gt)')
+        out.append((name, folder, seq_cfg))
+    return out
+
+
 def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, embedder, detector_cfg: Optional[dict],
-                 log=print) -> dict:
+                 log=print, folder: Optional[Path] = None, detections=(), references=()) -> dict:
+    """The rows of one sequence. ``folder``: the sequence (default DATA/mot/NAME); ``detections``: extra
+    (label, MOT detection file, min score) sources; ``references``: extra other trackers' MOT files, scored as
+    SORT's and DeepSORT's are."""
     from . import mot_benchmark as mb
-    seq = mb.Sequence.load(data / 'mot' / name)
-    gt = mb.read_mot(seq.gt_path)
+    seq = mb.Sequence.load(folder if folder is not None else data / 'mot' / name)
+    gt = mb.read_mot(seq.gt_path) if seq.gt_path.is_file() else None
     ground_spec = seq_cfg['ground']
     if ground_spec == 'fit_gt':
+        if gt is None:
+            raise ValueError(f'{name}: ground fit_gt needs {seq.gt_path} (with world columns)')
         fit = fit_homography_from_gt(seq.gt_path, ransac_threshold=seq_cfg.get('ransac_threshold', 0.5))
         model = fit.model
         model.save(out / f'{name}_homography.yaml')
@@ -125,6 +182,20 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
     run_base = mb.RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
     world_gt = cfg.get('world_gt', 'all')
     max_d = float(cfg.get('max_distance', 1.0))
+    world_source = 'ground truth'
+    if gt is None:
+        log(f'{name}: no {seq.gt_path}: tracks are written, not scored')
+    else:
+        if gt.layout == 'mot16' and world_gt != 'devkit':
+            # MOT16+ ground truth holds vehicles, static people and distractors: only the devkit's pedestrian
+            # rows are people to track
+            log(f'{name}: MOT16-layout ground truth: world metrics on its devkit rows (pedestrians, conf != 0)')
+            world_gt = 'devkit'
+        if not np.isfinite(gt.world).all(axis=1).any():
+            gt = mb.reference_world(gt, model)
+            world_source = 'annotated boxes through the camera model'
+            log(f'{name}: the ground truth has no world columns: its world positions are its boxes\' foot '
+                f'points through the camera model')
     lift = mb.ground_lift(model, run_base)
     rows = []
     timings = {}
@@ -132,13 +203,22 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
     breakdown = []
 
     def add(row_name, hyp, tracker_s=None, file=None):
-        rows.append({'name': row_name, 'world': _summary(mb.score_world(gt, hyp, max_d, world_gt)),
-                     'iou': _summary(mb.score_iou(gt, hyp)), 'tracker_s': tracker_s,
+        scored = gt is not None
+        rows.append({'name': row_name, 'world': _summary(mb.score_world(gt, hyp, max_d, world_gt)) if scored else {},
+                     'iou': _summary(mb.score_iou(gt, hyp)) if scored else {}, 'tracker_s': tracker_s,
                      'file': None if file is None else str(file)})
 
     sources = {'public det': seq.det_path,
                'SORT FRCNN det': data / 'public_detections' / 'sort_frcnn' / name / 'det' / 'det.txt'}
-    source_key = {'public det': 'public', 'SORT FRCNN det': 'sort_frcnn', 'our detector': 'ours'}
+    min_scores = {'public det': cfg['min_score']['public'], 'SORT FRCNN det': cfg['min_score']['sort_frcnn'],
+                  'our detector': cfg['min_score']['ours']}
+    for label, path, min_score in detections:
+        if not Path(path).is_file():
+            raise ValueError(f'--detections: no file {path}')
+        sources[label], min_scores[label] = Path(path), min_score
+    if detector_cfg is not None and not (seq.path / 'img1').is_dir():
+        log(f'{name}: no images ({seq.path / "img1"}); "our detector" rows skipped')
+        detector_cfg = None
     if detector_cfg is not None:
         cache = out / 'detections' / f'{name}_ours.txt'
         t0 = time.perf_counter()
@@ -156,14 +236,18 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
             log(f'{name}: no {label} ({path}); row skipped')
             continue
         dets = mb.read_mot(path)
-        min_score = float(cfg['min_score'][source_key[label]])
+        min_score = float(min_scores[label])
+        if len(dets) and not (dets.conf >= min_score).any():
+            log(f'{name}: every {label} detection scores below its min_score {min_score:g} (scores '
+                f'{dets.conf.min():g}..{dets.conf.max():g}): its rows are empty; another scale? give the file '
+                f'with --detections and --detections-min-score')
         t0 = time.perf_counter()
         frames = mb.gate_heights(mb.prepare_detections(seq, dets, lift, min_score, embedder,
                                                        cues=mb.height_cues(model, run_base)),
                                  run_base.height_range, run_base.short_boxes)
         timings[f'prepare {label} s'] = time.perf_counter() - t0
         variants = [('ours + ' + label, run_base)]
-        if label in ('public det', 'SORT FRCNN det'):
+        if label != 'our detector':
             variants.append((f'ours motion-only + {label}', replace(run_base, appearance=False)))
         online = online_run_config(run_base, cfg)
         if online != run_base:
@@ -173,10 +257,14 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
             f = out / name / (row_name.replace(' ', '_').replace('+', 'with') + '.txt')
             mb.write_mot(res.table, f)
             add(row_name, res.table, res.tracker_seconds, f)
-            breakdown.append({'name': row_name, **oracle.loss_breakdown(gt, frames, res.table, res.record, max_d,
-                                                                        world_gt)})
             if row_name == 'ours + SORT FRCNN det':
                 tracks_for_plot = res.table
+            if gt is None:
+                continue
+            breakdown.append({'name': row_name, **oracle.loss_breakdown(gt, frames, res.table, res.record, max_d,
+                                                                        world_gt)})
+        if gt is None:
+            continue
         # The ceiling of these detections (oracle.py): a perfect tracker, without and with ideal gap filling.
         for row_name, interp in ((f'detection ceiling, {label}', False),
                                  (f'detection ceiling + ideal gap filling, {label}', True)):
@@ -185,13 +273,19 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
             breakdown.append({'name': row_name, **oracle.loss_breakdown(
                 gt, frames, table, _oracle_record(oracle.oracle_assignment(gt, frames, max_d, world_gt)), max_d,
                 world_gt)})
-    for ref_name, folder in (('SORT', 'sort'), ('DeepSORT', 'deepsort')):
-        path = data / 'reference' / folder / f'{name}.txt'
-        if path.is_file():
+    refs = [(ref_name, data / 'reference' / sub / f'{name}.txt') for ref_name, sub in (('SORT', 'sort'),
+                                                                                        ('DeepSORT', 'deepsort'))]
+    for path in references:
+        if not Path(path).is_file():
+            raise ValueError(f'--references: no file {path}')
+        refs.append((Path(path).stem, Path(path)))
+    for ref_name, path in refs:
+        if path.is_file() and gt is not None:
             add(ref_name, mb.reference_world(mb.read_mot(path), model), None, path)
-    return {'sequence': name, 'ground': str(ground_spec), 'fps': seq.fps, 'frames': seq.length, 'rows': rows,
-            'timings': timings, 'world_gt': world_gt, 'max_distance': max_d, 'breakdown': breakdown,
-            '_plot': (gt, tracks_for_plot)}
+    return {'sequence': name, 'folder': str(seq.path), 'ground': str(ground_spec), 'fps': seq.fps,
+            'frames': seq.length, 'rows': rows, 'timings': timings, 'world_gt': world_gt,
+            'world_gt_source': world_source if gt is not None else None, 'scored': gt is not None,
+            'max_distance': max_d, 'breakdown': breakdown, '_plot': (gt, tracks_for_plot)}
 
 
 def _oracle_record(assign) -> list:
@@ -267,10 +361,21 @@ def run_wildtrack(cfg: dict, data: Path, log=print) -> Optional[dict]:
 def cmd_run(args) -> int:
     t_start = time.perf_counter()
     data = Path(args.data) if args.data else default_data_root()
-    if not (data / 'mot').is_dir():
-        print(f'benchmark_mot: no data at {data} (give --data or set MAP_TRACKING_DATA)', file=sys.stderr)
-        return 2
     cfg = load_config(args.config)
+    sequences = resolve_sequences(args.sequences or list(cfg['sequences']), cfg, data, args.ground)
+    if not (data / 'mot').is_dir() and not all((folder / 'seqinfo.ini').is_file() for _, folder, _ in sequences):
+        print(f'benchmark_mot: no data at {data} (give --data or set MAP_TRACKING_DATA, or give sequence folders '
+              f'with --sequences)', file=sys.stderr)
+        return 2
+    if (args.detections or args.references) and len(sequences) != 1:
+        print('benchmark_mot: --detections and --references hold one sequence\'s frames: give exactly one '
+              f'sequence with --sequences (got {len(sequences)})', file=sys.stderr)
+        return 2
+    labels: List[str] = []
+    for path in args.detections or []:
+        labels.append(detection_label(path, labels))
+    extra = [(label, Path(path), float(args.detections_min_score)) for label, path in zip(labels,
+                                                                                          args.detections or [])]
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     import torch
@@ -279,19 +384,20 @@ def cmd_run(args) -> int:
     emb_name = args.embedder or cfg.get('embedder', 'cnn')
     embedder = make_embedder(emb_name, str(_resolve(cfg.get('reid_weights', 'models/reid_mot.pt'), repo_root())))
     detector_cfg = None if args.no_detector else cfg.get('detector')
-    names = args.sequences or list(cfg['sequences'])
     results = []
-    for name in names:
-        if name not in cfg['sequences']:
-            print(f'benchmark_mot: sequence {name!r} not in {args.config} (have: {", ".join(cfg["sequences"])})',
-                  file=sys.stderr)
-            return 2
-        r = run_sequence(name, cfg['sequences'][name], cfg, data, out, embedder, detector_cfg)
+    for name, folder, seq_cfg in sequences:
+        r = run_sequence(name, seq_cfg, cfg, data, out, embedder, detector_cfg, folder=folder, detections=extra,
+                         references=args.references or [])
         gt, tracks = r.pop('_plot')
-        if name.startswith('PETS'):
+        if name.startswith('PETS') and gt is not None:
             plot_trajectories(gt, tracks, out / 'pets_trajectories.png',
                               f'{name}: ours + SORT FRCNN det (colour = track), ground truth grey')
-        print(f'\n## {name} (world: distance <= {r["max_distance"]:g} m, gt rows: {r["world_gt"]}; '
+        if not r['scored']:
+            print(f'\n## {name}: no ground truth, not scored; tracks written to {out / name}')
+            results.append(r)
+            continue
+        source = '' if r['world_gt_source'] == 'ground truth' else f', world gt: {r["world_gt_source"]}'
+        print(f'\n## {name} (world: distance <= {r["max_distance"]:g} m, gt rows: {r["world_gt"]}{source}; '
               f'iMOTA/iIDF1/iIDs: 2D IoU >= 0.5)')
         print(text_table(r['rows']))
         print(f'\nwhere the rows lose (world, gt rows; oracle.py: "no det" = no detection within '
@@ -311,7 +417,12 @@ def cmd_run(args) -> int:
     md = [f'# benchmark_mot results\n\nembedder: {emb_name}; whole command {total:.1f} s, tracker '
           f'{tracker_total:.2f} s ({100 * tracker_total / total:.1f} %)\n']
     for r in results:
-        md.append(f'## {r["sequence"]}\n\n' + markdown_table(r['rows']) + '\n')
+        if not r.get('scored', True):
+            md.append(f'## {r["sequence"]}\n\nNo ground truth: not scored; tracks in {out / r["sequence"]}.\n')
+            continue
+        source = r.get('world_gt_source')
+        note = '' if source in (None, 'ground truth') else f'World ground truth: {source}.\n\n'
+        md.append(f'## {r["sequence"]}\n\n{note}' + markdown_table(r['rows']) + '\n')
         if r.get('breakdown'):
             md.append('Where the rows lose:\n\n' + breakdown_table(r['breakdown'], markdown=True) + '\n')
     (out / 'results.md').write_text('\n'.join(md))
@@ -389,7 +500,17 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--data', help='shared data folder (default $MAP_TRACKING_DATA or ../shared/data)')
     r.add_argument('--out', default='benchmark_results', help='output folder (default ./benchmark_results)')
     r.add_argument('--config', default=default_cfg)
-    r.add_argument('--sequences', nargs='+')
+    r.add_argument('--sequences', nargs='+',
+                   help="names of the config's sequences (under DATA/mot) or MOTChallenge sequence folders")
+    r.add_argument('--ground', help='camera model of the given sequences: a Tsai calibration .xml, a homography '
+                                    '.yaml/.json (fit-homography), or fit_gt (fitted to the ground truth\'s world '
+                                    'columns); overrides the config')
+    r.add_argument('--detections', nargs='+', metavar='DET', help='MOT-format detection files: rows '
+                   '"ours + <name> det" (with motion-only, online and the detection ceiling) for each sequence')
+    r.add_argument('--detections-min-score', type=float, default=0.0,
+                   help='score threshold of the --detections files (default 0: all)')
+    r.add_argument('--references', nargs='+', metavar='TRACKS', help="other trackers' MOT outputs, scored "
+                   'through the camera model as SORT\'s are (row name: the file stem)')
     r.add_argument('--embedder', choices=APPEARANCE, help='override the config')
     r.add_argument('--no-detector', action='store_true', help='skip the "ours + our detector" rows')
     r.add_argument('--no-wildtrack', action='store_true')

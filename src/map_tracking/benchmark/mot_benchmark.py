@@ -207,6 +207,8 @@ def height_cues(model: GroundModel, config: RunConfig) -> Optional[Callable]:
 
 
 def _load_rgb(path: Path) -> Optional[np.ndarray]:
+    if not path.is_file():      # no image (a sequence without img1/): no crop, and no OpenCV warning
+        return None
     import cv2
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     return None if img is None else np.ascontiguousarray(img[:, :, ::-1])
