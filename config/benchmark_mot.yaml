@@ -68,6 +68,18 @@
 # 0.785, synthetic 0.873; from its values it took the cleave at 0.4 and interpolation over 4 s; from the defaults
 # 0.773, no cleave), histogram 0.805 (real 0.786, synthetic 0.862; the cleave at 0.4 and an appearance cost of
 # 0.5 m) -> the CNN with the cleave (cleave_max_cosine 0.4, cleave_window 5) and interpolate_max_gap 4.
+# Protocol 8 (Dec 17, committed before its tunes): measured on the train detections (SORT's on TUD-Campus and
+# KITTI-17 at 0.7, over the lag nearest 1/7.5 s -- synthetic.measure_detection_noise), a person's misses persist
+# (P(miss | missed before) - P(miss | detected before) = 0.63: 0.63 on TUD-Campus at 25 fps, 0.62 on KITTI-17 at
+# 10 fps) and so do its box errors (correlation x 0.40, foot 0.44, log height 0.48), while the synthetic train
+# sequences drew both independently per frame (re-measured on them: about 0). They now draw them as a two-state
+# Markov chain and AR(1) processes per person (DetectionNoise.miss_persistence, error_correlation; re-measured on
+# them 0.58 and 0.35 / 0.41 / 0.44; misses longer than 1 s: 8 % of miss runs, as on MOT16-09-half's DPM
+# detections, against 1 % before). At the protocol-7 values the train objective becomes 0.804 (real 0.785,
+# synthetic 0.864; it was 0.807, synthetic 0.873). Plan: the cnn (from these values) and the histogram (from its
+# protocol-7 end point) each get the two-start tune; the best train objective is kept; then `tune --online
+# --from-config` with that embedder for the online section; the held-out benchmark is run once if the
+# configuration changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------

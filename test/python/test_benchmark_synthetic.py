@@ -309,3 +309,72 @@ def test_the_measured_train_noise_has_near_false_positives():
     assert r[0] > r[3] and r[0] > 0.7 and r[3] < 0.4                         # hidden people are missed more
     # some near boxes are cut well above the feet (an occluder hides the legs)
     assert np.percentile(m['near_fp_offsets'][:, 1], 10) < -0.25
+
+
+# --- protocol 8: the temporal structure of a detector's errors ----------------------------------------------
+def test_measure_temporal_fields_counted_by_hand():
+    # one person alone, always within the same hidden bin, over 6 frames: detected, detected, missed, missed,
+    # detected, detected; its x error +4 px, +4, -, -, -4, -4 of its 100 px height; a second person always
+    # detected, x error +4, +4, +4, -4, -4, -4
+    hits = [True, True, False, False, True, True]
+    gt = table([[f, 1, 0, 0, 40, 100] for f in range(1, 7)] + [[f, 2, 300, 0, 40, 100] for f in range(1, 7)])
+    det = table([[f, -1, 4 if f < 4 else -4, 0, 40, 100] for f, h in zip(range(1, 7), hits) if h]
+                + [[f, -1, 304 if f < 4 else 296, 0, 40, 100] for f in range(1, 7)])
+    m = S.measure_detection_noise([(gt, det, 7.5)])
+    # lag 1: person 1 gives from hits 1->2 hit, 2->3 miss, 5->6 hit, from misses 3->4 miss, 4->5 hit; person 2
+    # 5 hit -> hit pairs: P(miss | hit) = 1/8, P(miss | miss) = 1/2
+    assert m['miss_persistence'] == pytest.approx(1 / 2 - 1 / 8)
+    # x errors (sequence median 0) of the pairs with both detected, by hand
+    a = [0.04, -0.04, 0.04, 0.04, 0.04, -0.04, -0.04]
+    b = [0.04, -0.04, 0.04, 0.04, -0.04, -0.04, -0.04]
+    assert m['error_correlation'][0] == pytest.approx(np.corrcoef(a, b)[0, 1])
+    assert m['error_correlation'][1:] == (0.0, 0.0)              # foot and height errors are constant
+    assert m['correlation_interval'] == pytest.approx(1 / 7.5)
+    # at 25 fps the lag nearest 1/7.5 s is 3 frames: 1->4 miss, 2->5 hit, 3->6 hit (from a miss) and person 2's
+    # 3 hit -> hit pairs: P(miss | hit) = 1/5, P(miss | miss) = 0 -> no persistence (clipped at 0)
+    assert S.measure_detection_noise([(gt, det, 25.0)])['miss_persistence'] == 0.0
+    # without a frame rate there is no lag: the fields stay 0 (the model before protocol 8)
+    m0 = S.measure_detection_noise([(gt, det)])
+    assert m0['miss_persistence'] == 0.0 and m0['error_correlation'] == (0.0, 0.0, 0.0)
+
+
+def _walkers_apart(n=6, seconds=60.0):
+    """n people side by side, 1.5 m apart across the view, walking slowly towards the camera: nobody hides
+    anybody."""
+    t = np.array([0.0, seconds])
+    return {i: np.column_stack([t, [2.0, -2.0], [1.5 * (i - (n + 1) / 2)] * 2]) for i in range(1, n + 1)}
+
+
+def test_synthesize_gives_the_measured_temporal_structure_and_keeps_the_recall():
+    noise = replace(NO_NOISE, recall_by_hidden=(0.8, 0.8, 0.8, 0.8), sigma_x_rel=0.04, sigma_foot_rel=0.05,
+                    sigma_log_height=0.06, miss_persistence=0.6, error_correlation=(0.5, 0.4, 0.3))
+    iid = replace(noise, miss_persistence=0.0, error_correlation=(0.0, 0.0, 0.0))
+    got = {}
+    for name, nz, fps in (('temporal', noise, 7.5), ('iid', iid, 7.5), ('temporal 15 fps', noise, 15.0)):
+        _, gt, det = S.synthesize('t', _walkers_apart(), camera(), nz, fps=fps, window=60.0, start=0.0, seed=4)
+        got[name] = S.measure_detection_noise([(gt, det, fps)], interval=1 / 7.5)
+    t, i, t15 = got['temporal'], got['iid'], got['temporal 15 fps']
+    assert t['recall_visible'] == pytest.approx(0.8, abs=0.03) and i['recall_visible'] == pytest.approx(0.8, abs=0.03)
+    assert t['miss_persistence'] == pytest.approx(0.6, abs=0.08)
+    np.testing.assert_allclose(t['error_correlation'], (0.5, 0.4, 0.3), atol=0.08)
+    # negative control: the independent model has neither
+    assert i['miss_persistence'] < 0.08 and max(i['error_correlation']) < 0.08
+    # at 15 fps the values hold over the same 1/7.5 s (lag 2 frames): converted per frame, not per frame count
+    assert t15['miss_persistence'] == pytest.approx(0.6, abs=0.08)
+    np.testing.assert_allclose(t15['error_correlation'], (0.5, 0.4, 0.3), atol=0.08)
+    # and the independent model still makes the same draws as before protocol 8 (its sequences unchanged)
+    assert not iid.temporal and noise.temporal
+
+
+def test_the_measured_train_noise_is_temporally_correlated():
+    """On the real train detections (SORT's, TUD-Campus at 25 fps and KITTI-17 at 10 fps) a person missed is
+    likely missed again 1/7.5 s later, and box errors persist."""
+    root = data_root()
+    from map_tracking.evaluation.mot_io import read_mot
+    pairs = []
+    for name, fps in (('TUD-Campus', 25.0), ('KITTI-17', 10.0)):
+        d = read_mot(f'{root}/public_detections/sort_frcnn/{name}/det/det.txt')
+        pairs.append((read_mot(f'{root}/mot/{name}/gt/gt.txt'), d.select(d.conf >= 0.7), fps))
+    m = S.measure_detection_noise(pairs)
+    assert 0.4 < m['miss_persistence'] < 0.9
+    assert all(0.2 < c < 0.7 for c in m['error_correlation'])

@@ -19,7 +19,10 @@ be tuned on. This module builds such sequences from data that may be tuned on:
   with a person's box but not a match: a box cut at an occluder, a second box on one person), placed as the
   measured ones were relative to their person (``near_fp_offsets``). Most real false positives are of the second
   kind (61-94 % on the train sequences). Without ``recall_by_hidden`` (the model before protocol 5) a person
-  more than half hidden is not detected and the others with ``recall_visible``.
+  more than half hidden is not detected and the others with ``recall_visible``. Since protocol 8 (Dec 17) the
+  detector's errors also last, as measured: a person missed is likely missed again (``miss_persistence``, a
+  two-state Markov chain per person that keeps the recall of each hidden-fraction bin) and its box errors
+  persist (``error_correlation``, AR(1) per person); both were drawn independently per frame before.
 
 - **appearance** (``appearance_bank``, ``with_appearance``; since Dec 17): no images, so each synthetic person
   is given a real *train* identity: the embeddings of the real train detections matched to one ground-truth
@@ -69,6 +72,18 @@ class DetectionNoise:
     sigma_x_rel: float = 0.04        # std of the box centre's x error / box height
     sigma_foot_rel: float = 0.04     # std of the box bottom's y error / box height
     sigma_log_height: float = 0.06   # std of log(detected height / true height)
+    # Temporal structure (protocol 8), over correlation_interval seconds: a person's misses persist --
+    # P(miss | missed before) - P(miss | detected before) (0: independent frames, the model before); and the
+    # correlation of a person's (x, foot, log height) errors (0: independent). Synthesised as a two-state
+    # Markov chain and AR(1) processes per person, converted to the sequence's frame interval by
+    # value ** (frame interval / correlation_interval).
+    miss_persistence: float = 0.0
+    error_correlation: Tuple[float, float, float] = (0.0, 0.0, 0.0)
+    correlation_interval: float = 1.0 / 7.5
+
+    @property
+    def temporal(self) -> bool:
+        return self.miss_persistence > 0 or any(c > 0 for c in self.error_correlation)
 
 
 @dataclass
@@ -187,6 +202,13 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
     clutter: List[Tuple[np.ndarray, int]] = []     # (box, frames left) of persistent false positives
     near: List[Tuple[int, np.ndarray, int]] = []    # (person, offset, frames left) of persistent near ones
     birth_rate = noise.fp_per_frame / max(noise.fp_mean_length, 1.0)
+    # per person: missed in its previous frame, and its box error state (standard units)
+    missed: Dict[int, bool] = {}
+    error: Dict[int, np.ndarray] = {}
+    step = (1.0 / fps) / noise.correlation_interval
+    persistence = max(noise.miss_persistence, 0.0) ** step
+    rho = np.clip(np.asarray(noise.error_correlation, float), 0.0, 1.0) ** step
+    sigmas = np.array([noise.sigma_x_rel, noise.sigma_foot_rel, noise.sigma_log_height])
     for f in range(1, length + 1):
         ids, xy = _positions_at(tracks, start + (f - 1) / fps)
         boxes, depth = person_boxes(camera, xy, np.array([heights[i] for i in ids]))
@@ -198,9 +220,21 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
             gt_rows.append([f, tid, *b, 1.0, p[0], p[1]])
         hidden = hidden_fraction(boxes)
         for tid, b, hid in zip(ids, boxes, hidden):
-            if rng.uniform() < _recall(noise, hid):
-                det_rows.append([f, tid, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])   # id: its person (for
-                # with_appearance; the tracker never sees it)
+            if not noise.temporal:      # independent frames (the model before protocol 8; same draws)
+                if rng.uniform() < _recall(noise, hid):
+                    det_rows.append([f, tid, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])   # id: its person (for
+                    # with_appearance; the tracker never sees it)
+                continue
+            p_miss = 1.0 - _recall(noise, hid)
+            if tid in missed:
+                p_miss = p_miss + persistence * (1.0 - p_miss) if missed[tid] else p_miss * (1.0 - persistence)
+            missed[tid] = bool(rng.uniform() < p_miss)
+            e = rng.normal(0.0, 1.0, 3)
+            if tid in error:
+                e = rho * error[tid] + np.sqrt(1.0 - rho ** 2) * e
+            error[tid] = e
+            if not missed[tid]:
+                det_rows.append([f, tid, *_displace(b, *(e * sigmas)), 1.0, -1.0, -1.0])
         box_of = dict(zip(ids, boxes))
         for tid, off, _ in near:
             if tid in box_of:
@@ -241,9 +275,16 @@ def _offset(box: np.ndarray, off: np.ndarray) -> np.ndarray:
 
 
 def _jitter(box: np.ndarray, noise: DetectionNoise, rng) -> np.ndarray:
+    return _displace(box, rng.normal(0, noise.sigma_x_rel), rng.normal(0, noise.sigma_foot_rel),
+                     rng.normal(0, noise.sigma_log_height))
+
+
+def _displace(box: np.ndarray, dx_rel: float, dfoot_rel: float, dlogh: float) -> np.ndarray:
+    """A box with its centre's x and its bottom moved by these fractions of its height, its height scaled by
+    exp(dlogh), and a pedestrian's aspect."""
     x, y, w, h = box
-    cx, bottom = x + w / 2 + rng.normal(0, noise.sigma_x_rel) * h, y + h + rng.normal(0, noise.sigma_foot_rel) * h
-    h2 = h * math.exp(rng.normal(0, noise.sigma_log_height))
+    cx, bottom = x + w / 2 + dx_rel * h, y + h + dfoot_rel * h
+    h2 = h * math.exp(dlogh)
     w2 = BOX_ASPECT * h2
     return np.array([cx - w2 / 2, bottom - h2, w2, h2])
 
@@ -256,13 +297,17 @@ def _table(rows: list, world: bool) -> MotTable:
     return MotTable(a[:, 0], a[:, 1].astype(int), a[:, 2:6], w, a[:, 6], None, 'mot15')
 
 
-def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold: float = 0.5
-                            ) -> Dict[str, float]:
-    """DetectionNoise's fields from (ground truth, detections at the tune's threshold) of real train sequences:
-    per frame the detections are matched one-to-one to the ground-truth boxes (optimal on IoU, >= 0.5); an
-    unmatched detection is a near false positive when it overlaps a ground-truth box by IoU >= NEAR_IOU (its
-    offset is taken from the box it overlaps most), else background clutter. A bin of recall_by_hidden with
-    no person gets 0."""
+def measure_detection_noise(pairs: Seq[tuple], iou_threshold: float = 0.5,
+                            interval: float = 1.0 / 7.5) -> Dict[str, float]:
+    """DetectionNoise's fields from (ground truth, detections at the tune's threshold[, frame rate]) of real
+    train sequences: per frame the detections are matched one-to-one to the ground-truth boxes (optimal on IoU,
+    >= 0.5); an unmatched detection is a near false positive when it overlaps a ground-truth box by IoU >=
+    NEAR_IOU (its offset is taken from the box it overlaps most), else background clutter. A bin of
+    recall_by_hidden with no person gets 0. With the frame rate, the temporal fields (protocol 8) over the lag of
+    that sequence nearest ``interval`` seconds (at least one frame; frame numbers, so a sequence that keeps
+    every n-th frame must give its rate per frame number): miss_persistence from the pairs of a person's frames
+    in the same hidden-fraction bin, error_correlation (Pearson, errors clipped at 3 robust stds) from the
+    pairs where both are matched; pooled over the sequences. Without frame rates they stay 0."""
     from scipy.optimize import linear_sum_assignment
     from ..evaluation.similarity import box_iou
     visible_hits = visible_total = 0
@@ -271,17 +316,25 @@ def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold
     dx, dfoot, dlogh = [], [], []
     near_offsets = []
     fp_runs: List[int] = []
-    for gt, det in pairs:
+    lags = []                  # per sequence with a frame rate: (lag frames, {person: {frame: (hit, bin, error)}})
+    for pair in pairs:
+        gt, det = pair[0], pair[1]
+        fps = pair[2] if len(pair) > 2 else None
+        people_seen: Dict[int, Dict[int, tuple]] = {}
+        if fps:
+            lags.append((max(1, int(round(interval * fps))), people_seen))
         gt = gt.select(gt.conf != 0)
         previous_fp = np.zeros((0, 4))
         previous_run = np.zeros(0, int)
         every = np.concatenate([gt.frame, det.frame])
         for f in np.arange(every.min(), every.max() + 1) if len(every) else []:   # a gap ends a run
             g = gt.boxes[gt.frame == f]
+            g_ids = gt.ids[gt.frame == f]
             d = det.boxes[det.frame == f]
             frames += 1
             matched_d = np.zeros(len(d), bool)
             matched_g = np.zeros(len(g), bool)
+            err = np.full((len(g), 3), np.nan)
             if len(g) and len(d):
                 iou = box_iou(g, d)
                 rows, cols = linear_sum_assignment(-iou)
@@ -289,10 +342,15 @@ def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold
                     if iou[r, c] >= iou_threshold:
                         matched_g[r] = matched_d[c] = True
                         gh = g[r, 3]
-                        dx.append((d[c, 0] + d[c, 2] / 2 - g[r, 0] - g[r, 2] / 2) / gh)
-                        dfoot.append((d[c, 1] + d[c, 3] - g[r, 1] - g[r, 3]) / gh)
-                        dlogh.append(math.log(d[c, 3] / gh))
+                        err[r] = ((d[c, 0] + d[c, 2] / 2 - g[r, 0] - g[r, 2] / 2) / gh,
+                                  (d[c, 1] + d[c, 3] - g[r, 1] - g[r, 3]) / gh, math.log(d[c, 3] / gh))
+                        dx.append(err[r, 0])
+                        dfoot.append(err[r, 1])
+                        dlogh.append(err[r, 2])
             hidden = hidden_fraction(g)
+            if fps:
+                for i, hit, b, e in zip(g_ids, matched_g, np.searchsorted(HIDDEN_EDGES, hidden, side='right'), err):
+                    people_seen.setdefault(int(i), {})[int(f)] = (bool(hit), int(b), e)
             visible = hidden <= 0.5
             visible_total += int(visible.sum())
             visible_hits += int((visible & matched_g).sum())
@@ -326,6 +384,37 @@ def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold
         v = np.asarray(v, float)
         return float(1.4826 * np.median(np.abs(v - np.median(v)))) if len(v) else 0.0
     recall_by_hidden = np.where(bin_total > 0, bin_hits / np.maximum(bin_total, 1), 0.0)
+    # temporal structure: pairs (frame, frame + lag) of one person
+    after = np.zeros((2, 2))          # [missed before, missed after] counts, same hidden bin
+    pairs_e = []
+    for lag, seen in lags:
+        # errors about the sequence's own median: a sequence's constant offset (its annotation's box convention)
+        # is not a person's error persisting, and pooling sequences would count it as one
+        errs = [e for per_frame in seen.values() for hit, _, e in per_frame.values() if hit]
+        centre = np.median(np.asarray(errs), axis=0) if errs else np.zeros(3)
+        for per_frame in seen.values():
+            for f, (hit, b, e) in per_frame.items():
+                nxt = per_frame.get(f + lag)
+                if nxt is None:
+                    continue
+                if nxt[1] == b:
+                    after[int(not hit), int(not nxt[0])] += 1
+                if hit and nxt[0]:
+                    pairs_e.append((e - centre, nxt[2] - centre))
+    miss_persistence = 0.0
+    if after[0].sum() and after[1].sum():
+        miss_persistence = float(np.clip(after[1, 1] / after[1].sum() - after[0, 1] / after[0].sum(), 0.0, 1.0))
+    error_correlation = (0.0, 0.0, 0.0)
+    if len(pairs_e) > 2:
+        a = np.array([p[0] for p in pairs_e])
+        b = np.array([p[1] for p in pairs_e])
+        corr = []
+        for k, v in enumerate((dx, dfoot, dlogh)):
+            lim = 3.0 * max(robust_std(v), 1e-9)
+            x, y = np.clip(a[:, k], -lim, lim), np.clip(b[:, k], -lim, lim)
+            c = np.corrcoef(x, y)[0, 1] if x.std() > 0 and y.std() > 0 else 0.0
+            corr.append(float(np.clip(c, 0.0, 1.0)))
+        error_correlation = tuple(corr)
     return {'recall_visible': visible_hits / max(visible_total, 1),
             'recall_by_hidden': tuple(float(r) for r in recall_by_hidden),
             'fp_per_frame': (fp_count - len(near_offsets)) / max(frames, 1),
@@ -333,7 +422,9 @@ def measure_detection_noise(pairs: Seq[Tuple[MotTable, MotTable]], iou_threshold
             'near_fp_offsets': np.asarray(near_offsets, float).reshape(-1, 3),
             'fp_mean_length': float(np.mean(fp_runs)) if fp_runs else 1.0,
             'sigma_x_rel': robust_std(dx), 'sigma_foot_rel': robust_std(dfoot),
-            'sigma_log_height': robust_std(dlogh)}
+            'sigma_log_height': robust_std(dlogh),
+            'miss_persistence': miss_persistence, 'error_correlation': error_correlation,
+            'correlation_interval': float(interval)}
 
 
 def synthetic_train_sets(data_root, noise: DetectionNoise, fps: float = 7.5, window: float = 60.0,

@@ -132,7 +132,7 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
         lift = ground_lift(model, run)
         dets = read_mot(f'{data_root}/{det_rel}')
         if k < len(own):
-            pairs.append((gt, dets.select(dets.conf >= min_score)))
+            pairs.append((gt, dets.select(dets.conf >= min_score), seq.fps))   # fps: the temporal noise fields
         frames = prepare_detections(seq, dets, lift, min_score, embedder, cues=height_cues(model, run))
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     if synthetic:
