@@ -79,7 +79,10 @@
 # synthetic 0.864; it was 0.807, synthetic 0.873). Plan: the cnn (from these values) and the histogram (from its
 # protocol-7 end point) each get the two-start tune; the best train objective is kept; then `tune --online
 # --from-config` with that embedder for the online section; the held-out benchmark is run once if the
-# configuration changes, and reported as it comes.
+# configuration changes, and reported as it comes. Result (1070 s / 1049 s, two at a time): cnn 0.804 (real 0.785,
+# synthetic 0.864; no move from its values; from the defaults 0.784, synthetic 0.891), histogram 0.800 (real
+# 0.787, synthetic 0.839; it took the height gate [1.2, 2.3] m) -> the CNN configuration stays; the online tune
+# changed the online section (below).
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -243,14 +246,19 @@ tracker:
 # IDF1 0.663); from them the descent ended at the values below, 0.702 (MOTA 0.641, IDF1 0.764; real 0.660,
 # synthetic 0.828; motion only 0.634): n_init in hits again (n_init_time 0), max_age 3 s, veto 0.4, and coasting
 # tracks shown for 0.5 s; from the defaults at 0.699 (acceleration 0.5, cosine 0.1, 3 m, veto 0.6, coast 0.25 s).
+# Protocol 8 (the synthetic sets with persistent misses and box errors; `tune --online --from-config`, 175 s): the
+# values above score 0.692 (MOTA 0.631, IDF1 0.753; real 0.660, synthetic 0.788) and no move gains; from the
+# defaults the descent ends at 0.702 (MOTA 0.652, IDF1 0.753; real 0.677, synthetic 0.777; motion only 0.630) with
+# acceleration 0.5, cosine 0.1, veto 0.4, 2 m and coasting shown for 0.5 s, n_init 3 hits and max_age 2.5 s (the
+# defaults) -> the values below; the held-out benchmark run once with them.
 # tracker: the whole tracker configuration of these rows (a key left out takes config/tracker.yaml's default).
 online:
   tracker:
-    n_init: 4
+    n_init: 3
     n_init_time: 0.0
-    max_age: 3.0
+    max_age: 2.5
     accel_noise_xy: 0.5
-    max_cosine_distance: 0.2
+    max_cosine_distance: 0.1
     max_euclidean_distance: 2.0
     second_stage_max_cosine_distance: 0.4
   coast_output: 0.5
