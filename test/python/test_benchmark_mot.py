@@ -140,6 +140,37 @@ def test_opencv_camera_round_trip_and_units():
     np.testing.assert_allclose(uv, ref.reshape(-1, 2), atol=1e-6)
 
 
+def test_opencv_camera_file_for_any_sequence(tmp_path):
+    """--ground takes an OpenCV camera file (type: opencv; yaml or json): the same camera as built in code,
+    with rvec or R; bad files are refused with the reason, and a homography file still loads as one."""
+    from map_tracking.benchmark.ground_plane import CalibrationError, _rodrigues, load_ground_model
+    rvec = [1.76, 0.47, -0.33]
+    K = [[1743.0, 0, 934.0], [0, 1735.0, 444.0], [0, 0, 1]]
+    dist = [-0.2, 0.05, 0.001, 0.001, 0.0]
+    ref = OpenCvCamera(np.array(K), np.array(dist), _rodrigues(rvec), np.array([-525.0, 45.0, 986.0]), unit=0.01)
+    (tmp_path / 'cam.yaml').write_text(f'type: opencv\nK: {K}\ndist: {dist}\nrvec: {rvec}\n'
+                                       'tvec: [-525.0, 45.0, 986.0]\nunit: 0.01\n')
+    (tmp_path / 'cam.json').write_text(json.dumps({'type': 'opencv', 'K': K, 'dist': dist,
+                                                   'R': _rodrigues(rvec).tolist(), 'tvec': [-525.0, 45.0, 986.0],
+                                                   'unit': 0.01}))
+    uv = np.array([[900.0, 700.0], [300.0, 600.0]])
+    for name in ('cam.yaml', 'cam.json'):
+        cam = load_ground_model(tmp_path / name)
+        assert isinstance(cam, OpenCvCamera)
+        np.testing.assert_allclose(cam.image_to_ground(uv), ref.image_to_ground(uv), atol=1e-9)
+        assert cam.has_heights                                       # a 3D camera: implied heights work
+    bad = {'no K': 'type: opencv\nrvec: [0, 0, 0]\ntvec: [0, 0, 1]\n',
+           'not a rotation': 'type: opencv\nK: [[1, 0, 0], [0, 1, 0], [0, 0, 1]]\nR: [[2, 0, 0], [0, 1, 0], '
+                             '[0, 0, 1]]\ntvec: [0, 0, 1]\n',
+           'syntax': 'type: opencv\nK: [[1, 0\n'}
+    for why, text in bad.items():
+        (tmp_path / 'bad.yaml').write_text(text)
+        with pytest.raises(CalibrationError):
+            load_ground_model(tmp_path / 'bad.yaml')
+    HomographyGround(np.eye(3)).save(tmp_path / 'H.yaml')
+    assert isinstance(load_ground_model(tmp_path / 'H.yaml'), HomographyGround)
+
+
 # --- monocular ground-plane lift -----------------------------------------------------------------------
 def test_ground_plane_lift_hand_computed_case():
     # Camera 1.0 m above a level floor, optical axis horizontal (optical frame: x right, y down, z forward):

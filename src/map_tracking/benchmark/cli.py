@@ -21,8 +21,8 @@ output folder.
 
 Any MOTChallenge-layout sequence runs too: ``--sequences`` takes a sequence folder (with ``seqinfo.ini``) as well
 as a name of the config's ``sequences``, with its camera model from ``--ground`` (a Tsai xml, a homography file of
-``fit-homography``, or ``fit_gt``); ``--detections`` adds rows for any MOT-format detection file and
-``--references`` scores any other tracker's MOT output with the same code. Without world columns in its
+``fit-homography``, an OpenCV camera file, or ``fit_gt``); ``--detections`` adds rows for any MOT-format detection
+file and ``--references`` scores any other tracker's MOT output with the same code. Without world columns in its
 ``gt/gt.txt`` (MOT16 and later) the world ground truth is the annotated boxes' foot points through the camera
 model (said in the table's heading); without ``gt/gt.txt`` the tracks are written and not scored.
 """
@@ -133,7 +133,8 @@ def resolve_sequences(specs, cfg: dict, data: Path, ground: Optional[str] = None
     configured = cfg.get('sequences') or {}
     if ground is not None and ground != 'fit_gt':
         if not Path(ground).is_file():
-            raise ValueError(f'--ground: no file {ground} (a Tsai .xml, a homography .yaml/.json, or fit_gt)')
+            raise ValueError(f'--ground: no file {ground} (a Tsai .xml, a homography or OpenCV camera .yaml/.json, '
+                             f'or fit_gt)')
         ground = str(Path(ground).resolve())      # relative to where the command runs, not to DATA
     out = []
     for spec in specs:
@@ -151,7 +152,7 @@ def resolve_sequences(specs, cfg: dict, data: Path, ground: Optional[str] = None
             seq_cfg['ground'] = ground
         if 'ground' not in seq_cfg:
             raise ValueError(f'sequence {name!r} ({folder}): no camera model; give --ground (a Tsai .xml, a '
-                             f'homography .yaml/.json of fit-homography, or fit_gt)')
+                             f'homography .yaml/.json of fit-homography, an OpenCV camera .yaml/.json, or fit_gt)')
         out.append((name, folder, seq_cfg))
     return out
 
@@ -503,7 +504,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--sequences', nargs='+',
                    help="names of the config's sequences (under DATA/mot) or MOTChallenge sequence folders")
     r.add_argument('--ground', help='camera model of the given sequences: a Tsai calibration .xml, a homography '
-                                    '.yaml/.json (fit-homography), or fit_gt (fitted to the ground truth\'s world '
+                                    '.yaml/.json (fit-homography), an OpenCV camera .yaml/.json (type: opencv, K, '
+                                    'dist, rvec or R, tvec, unit), or fit_gt (fitted to the ground truth\'s world '
                                     'columns); overrides the config')
     r.add_argument('--detections', nargs='+', metavar='DET', help='MOT-format detection files: rows '
                    '"ours + <name> det" (with motion-only, online and the detection ceiling) for each sequence')

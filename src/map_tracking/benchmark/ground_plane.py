@@ -533,11 +533,44 @@ class OpenCvCamera(GroundModel):
         return _ray_to_plane(-self.R.T @ self.t, dc @ self.R, z / self.unit) * self.unit
 
 
+def opencv_camera_from_dict(d: dict, source='') -> OpenCvCamera:
+    """An OpenCvCamera from ``type: opencv`` with ``K`` (3x3 px), ``dist`` (k1, k2, p1, p2[, k3]; optional),
+    the world -> camera rotation as ``rvec`` (Rodrigues) or ``R`` (3x3), ``tvec`` (world origin in the camera
+    frame, in world units) and ``unit`` (metres per world unit; default 1). The world's z axis points up from
+    the ground plane z = 0."""
+    try:
+        K = np.asarray(d['K'], float).reshape(3, 3)
+        dist = np.asarray(d.get('dist', np.zeros(5)), float).reshape(-1)
+        if 'R' in d:
+            R = np.asarray(d['R'], float).reshape(3, 3)
+        else:
+            R = _rodrigues(np.asarray(d['rvec'], float).reshape(3))
+        t = np.asarray(d['tvec'], float).reshape(3)
+        unit = float(d.get('unit', 1.0))
+    except (KeyError, TypeError, ValueError) as err:
+        raise CalibrationError(f'{source}: not an OpenCV camera (type: opencv needs K, rvec or R, tvec; {err!r})') \
+            from None
+    if not (np.all(np.isfinite(K)) and np.all(np.isfinite(R)) and np.all(np.isfinite(t)) and unit > 0):
+        raise CalibrationError(f'{source}: OpenCV camera values must be finite and unit > 0')
+    if abs(np.linalg.det(R) - 1.0) > 1e-3 or np.abs(R @ R.T - np.eye(3)).max() > 1e-3:
+        raise CalibrationError(f'{source}: R is not a rotation (det {np.linalg.det(R):.4f})')
+    return OpenCvCamera(K, dist, R, t, unit, str(d.get('name', '')))
+
+
 def load_ground_model(path) -> GroundModel:
-    """A ground model from a file: Tsai xml (PETS) or a homography json/yaml written by HomographyGround.save."""
+    """A ground model from a file: a Tsai xml (PETS 2009); a json/yaml homography (written by
+    HomographyGround.save, ``H``); or a json/yaml OpenCV camera (``type: opencv``; opencv_camera_from_dict)."""
     path = Path(path)
     if path.suffix == '.xml':
         return TsaiCamera.from_xml(path)
+    import yaml
+    try:
+        text = path.read_text()
+        d = json.loads(text) if path.suffix == '.json' else yaml.safe_load(text)
+    except (UnicodeDecodeError, ValueError, yaml.YAMLError) as err:
+        raise CalibrationError(f'{path}: not a json/yaml camera model ({err})') from None
+    if isinstance(d, dict) and d.get('type') == 'opencv':
+        return opencv_camera_from_dict(d, path)
     return HomographyGround.load(path)
 
 
@@ -587,5 +620,5 @@ def head_positions(model: GroundModel, boxes_xywh, person_height: float = 1.7, s
 
 
 __all__ = ['CalibrationError', 'GroundModel', 'TsaiCamera', 'HomographyGround', 'HomographyFit', 'OpenCvCamera',
-           'camera_from_homography', 'fit_homography', 'fit_homography_from_gt', 'foot_points', 'head_positions',
-           'load_ground_model', 'ground_positions', 'tsai_rotation']
+           'opencv_camera_from_dict', 'camera_from_homography', 'fit_homography', 'fit_homography_from_gt',
+           'foot_points', 'head_positions', 'load_ground_model', 'ground_positions', 'tsai_rotation']
