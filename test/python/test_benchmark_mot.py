@@ -590,3 +590,21 @@ def test_runner_smoothing_brings_noisy_foot_points_closer_to_the_people(tmp_path
             d.append(np.min(np.linalg.norm(gt.world[m] - out.table.world[k], axis=1)))
         errors[smooth] = float(np.mean(d))
     assert errors[True] < 0.8 * errors[False]                      # 0.092 -> 0.060 m
+
+
+def test_tune_score_only_online_scores_the_online_values_without_a_search(tmp_path):
+    """`tune --score-only --online`: the train objective of the config's online rows (their tracker values and
+    coasting, no offline step) -- a score, not a search (it used to start the online tune)."""
+    _bindings()
+    if not (DATA / 'mot' / 'TUD-Campus').is_dir():
+        pytest.skip(f'no train sequences under {DATA} (set MAP_TRACKING_DATA to the shared data folder)')
+    from map_tracking.benchmark.cli import main
+    common = ['tune', '--score-only', '--embedder', 'histogram', '--no-synthetic', '--data', str(DATA)]
+    assert main(common + ['--out', str(tmp_path / 'offline.json')]) == 0
+    assert main(common + ['--online', '--out', str(tmp_path / 'online.json')]) == 0
+    off = json.loads((tmp_path / 'offline.json').read_text())
+    on = json.loads((tmp_path / 'online.json').read_text())
+    assert 'descent_from_defaults' not in on and on['online'] is True and off['online'] is False
+    assert len(on['rows']) == 1 and 0.0 < on['rows'][0]['score'] < 1.0
+    # the offline steps (backfill, stitching, smoothing, interpolation) are worth something on train
+    assert on['rows'][0]['score'] < off['rows'][0]['score']

@@ -463,16 +463,17 @@ def cmd_tune(args) -> int:
                                int(cfg['detector'].get('input_size', 384)), metric=args.objective)
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
+    elif args.score_only:          # with --online: the online rows' values, run as the online rows run
+        from .tune import score_config
+        scored = online_run_config(configured, cfg) if args.online else configured
+        report = {'config': str(args.config), 'rows': score_config(
+            data, embedder, scored, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective,
+            synthetic=not args.no_synthetic), 'online': bool(args.online)}
     elif args.online:
         from .tune import tune_online
         start = online_run_config(configured, cfg) if args.from_config else None
         report = tune_online(data, embedder, float(cfg['min_score']['sort_frcnn']), start=start,
                              metric=args.objective, synthetic=not args.no_synthetic)
-    elif args.score_only:
-        from .tune import score_config
-        report = {'config': str(args.config), 'rows': score_config(
-            data, embedder, configured, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective,
-            synthetic=not args.no_synthetic)}
     else:
         report = tune(data, embedder, start=configured if args.from_config else None, metric=args.objective,
                       synthetic=not args.no_synthetic)
@@ -534,7 +535,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="the online rows' tracker values and coast_output (no offline step), at the config's "
                         "SORT-detection threshold; with --from-config also from the config's online values")
     t.add_argument('--score-only', action='store_true',
-                   help="no search: the train objective of --config's values (with --decimate)")
+                   help="no search: the train objective of --config's values (with --decimate; with --online, "
+                        "of its online rows' values)")
     t.add_argument('--decimate', type=int, nargs='+', default=[1],
                    help='--score-only: also at 1/K of the frame rate, for each K (default 1)')
     t.add_argument('--embedder', choices=APPEARANCE,
