@@ -548,6 +548,8 @@ def test_benchmark_command_refuses_unknown_sequences_and_missing_files(tmp_path,
           str(seq / 'det' / 'det.txt')], 'give exactly one sequence'),
         (['--sequences', str(seq), '--ground', str(tmp_path / 'H.yaml'), '--detections',
           str(tmp_path / 'missing.txt')], '--detections: no file'),
+        (['--sequences', str(seq), '--ground', str(tmp_path / 'H.yaml'), '--references',
+          str(tmp_path / 'missing.txt')], '--references: no file'),
     ]
     for extra, message in cases:
         assert main(base + extra) == 2, extra

@@ -214,8 +214,6 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
     min_scores = {'public det': cfg['min_score']['public'], 'SORT FRCNN det': cfg['min_score']['sort_frcnn'],
                   'our detector': cfg['min_score']['ours']}
     for label, path, min_score in detections:
-        if not Path(path).is_file():
-            raise ValueError(f'--detections: no file {path}')
         sources[label], min_scores[label] = Path(path), min_score
     if detector_cfg is not None and not (seq.path / 'img1').is_dir():
         log(f'{name}: no images ({seq.path / "img1"}); "our detector" rows skipped')
@@ -276,10 +274,7 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
                 world_gt)})
     refs = [(ref_name, data / 'reference' / sub / f'{name}.txt') for ref_name, sub in (('SORT', 'sort'),
                                                                                         ('DeepSORT', 'deepsort'))]
-    for path in references:
-        if not Path(path).is_file():
-            raise ValueError(f'--references: no file {path}')
-        refs.append((Path(path).stem, Path(path)))
+    refs += [(Path(path).stem, Path(path)) for path in references]
     for ref_name, path in refs:
         if path.is_file() and gt is not None:
             add(ref_name, mb.reference_world(mb.read_mot(path), model), None, path)
@@ -372,6 +367,11 @@ def cmd_run(args) -> int:
         print('benchmark_mot: --detections and --references hold one sequence\'s frames: give exactly one '
               f'sequence with --sequences (got {len(sequences)})', file=sys.stderr)
         return 2
+    for option, paths in (('--detections', args.detections), ('--references', args.references)):
+        missing = [p for p in paths or [] if not Path(p).is_file()]
+        if missing:
+            print(f'benchmark_mot: {option}: no file {", ".join(missing)}', file=sys.stderr)
+            return 2
     labels: List[str] = []
     for path in args.detections or []:
         labels.append(detection_label(path, labels))
