@@ -72,7 +72,8 @@
 # KITTI-17 at 0.7, over the lag nearest 1/7.5 s -- synthetic.measure_detection_noise), a person's misses persist
 # (P(miss | missed before) - P(miss | detected before) = 0.63: 0.63 on TUD-Campus at 25 fps, 0.62 on KITTI-17 at
 # 10 fps) and so do its box errors (correlation x 0.40, foot 0.44, log height 0.48), while the synthetic train
-# sequences drew both independently per frame (re-measured on them: about 0). They now draw them as a two-state
+# sequences drew both independently per frame (re-measured on them: 0.15 and 0.03 / 0.00 / 0.00; `benchmark_mot
+# noise` prints all of these). They now draw them as a two-state
 # Markov chain and AR(1) processes per person (DetectionNoise.miss_persistence, error_correlation; re-measured on
 # them 0.58 and 0.35 / 0.41 / 0.44; misses longer than 1 s: 8 % of miss runs, as on MOT16-09-half's DPM
 # detections, against 1 % before). At the protocol-7 values the train objective becomes 0.804 (real 0.785,

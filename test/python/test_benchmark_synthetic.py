@@ -378,3 +378,36 @@ def test_the_measured_train_noise_is_temporally_correlated():
     m = S.measure_detection_noise(pairs)
     assert 0.4 < m['miss_persistence'] < 0.9
     assert all(0.2 < c < 0.7 for c in m['error_correlation'])
+
+
+def test_miss_runs_counted_by_hand():
+    # person 1 over frames 1..6 at 10 fps: hit, miss, miss, hit, miss, miss (a run of 2 and one of 2 at the end);
+    # person 2 always detected; a detection elsewhere matches nobody
+    hits = [True, False, False, True, False, False]
+    gt = table([[f, 1, 0, 0, 40, 100] for f in range(1, 7)] + [[f, 2, 300, 0, 40, 100] for f in range(1, 7)])
+    det = table([[f, -1, 0, 0, 40, 100] for f, h in zip(range(1, 7), hits) if h]
+                + [[f, -1, 300, 0, 40, 100] for f in range(1, 7)] + [[2, -1, 600, 0, 40, 100]])
+    np.testing.assert_allclose(sorted(S.miss_runs(gt, det, 10.0)), [0.2, 0.2])
+    # a sequence keeping every 2nd frame number: each kept frame is worth 2 / fps
+    gt2 = table([[2 * f, 1, 0, 0, 40, 100] for f in range(1, 7)])
+    det2 = table([[2 * f, -1, 0, 0, 40, 100] for f, h in zip(range(1, 7), hits) if h])
+    np.testing.assert_allclose(sorted(S.miss_runs(gt2, det2, 10.0)), [0.4, 0.4])
+    assert len(S.miss_runs(gt, gt, 10.0)) == 0                    # detected throughout: no runs
+
+
+def test_noise_command_reproduces_the_protocol_figures(tmp_path, capsys):
+    """`benchmark_mot noise`: the measured train noise and the synthetic sets re-measured, with and without the
+    temporal structure (protocol 8)."""
+    root = data_root()
+    import json
+    from map_tracking.benchmark.cli import main
+    assert main(['noise', '--data', root, '--out', str(tmp_path / 'noise.json')]) == 0
+    assert 'miss persistence' in capsys.readouterr().out
+    r = json.loads((tmp_path / 'noise.json').read_text())
+    assert r['min_score'] == 0.7 and {'TUD-Campus', 'KITTI-17', 'pooled'} <= set(r['real'])
+    real, syn, indep = r['real']['pooled'], r['synthetic'], r['synthetic, independent frames']
+    # the synthetic sets carry the measured persistence; the independent model has only what occlusion gives
+    assert abs(syn['miss_persistence'] - real['miss_persistence']) < 0.1 < real['miss_persistence'] - indep[
+        'miss_persistence']
+    assert min(syn['error_correlation']) > 0.2 > max(indep['error_correlation'])
+    assert syn['miss_runs']['over_1s'] > 2 * indep['miss_runs']['over_1s']

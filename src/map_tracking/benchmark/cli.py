@@ -7,6 +7,7 @@
     benchmark_mot fit-homography --gt SEQ/gt/gt.txt --out H.yaml [--ransac 0.5]
     benchmark_mot tune [--data DIR] [--out tune.json] [--from-config] [--objective world|iou|both]
                   # choose the parameters on the TRAIN sequences
+    benchmark_mot noise [--data DIR] [--out noise.json]   # the synthetic sets' detection noise, measured on TRAIN
     benchmark_mot wildtrack [--data DIR] [--out DIR]
 
 ``run`` prints one table per sequence (world metrics at 1 m, plus the 2D IoU MOTA / IDF1 / IDs) with the rows
@@ -485,6 +486,33 @@ def cmd_tune(args) -> int:
     return 0
 
 
+def cmd_noise(args) -> int:
+    from .tune import noise_report
+    data = Path(args.data) if args.data else default_data_root()
+    cfg = load_config(args.config)
+    min_score = float(cfg['min_score']['sort_frcnn']) if args.min_score is None else args.min_score
+    report = noise_report(data, min_score)
+
+    def line(name, r):
+        runs = r['miss_runs']
+        return (f'{name:<44} recall by hidden {" / ".join(f"{v:.2f}" for v in r["recall_by_hidden"])}; '
+                f'miss persistence {r["miss_persistence"]:.2f}; error correlation x / foot / log h '
+                f'{" / ".join(f"{v:.2f}" for v in r["error_correlation"])}; jitter {r["sigma_x_rel"]:.3f} / '
+                f'{r["sigma_foot_rel"]:.3f} / {r["sigma_log_height"]:.3f}; miss runs {runs["count"]}, mean '
+                f'{runs["mean_s"]:.2f} s, {100 * runs["over_1s"]:.0f} % over 1 s')
+    print(f'SORT\'s train detections at score >= {min_score:g} (synthetic.measure_detection_noise):')
+    for name, r in report['real'].items():
+        print(line(name, r))
+    if report['synthetic'] is not None:
+        print(line('synthetic train sequences (re-measured)', report['synthetic']))
+        print(line('  the same, frames independent (before)', report['synthetic, independent frames']))
+    else:
+        print(f'synthetic train sequences: none (no train trajectories under {data / "trajectories"})')
+    if args.out:
+        Path(args.out).write_text(json.dumps(report, indent=1) + '\n')
+    return 0
+
+
 def cmd_wildtrack(args) -> int:
     data = Path(args.data) if args.data else default_data_root()
     w = run_wildtrack(load_config(args.config), data)
@@ -548,6 +576,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--objective', choices=('world', 'iou', 'both'), default='world',
                    help='world: ground-plane MOTA/IDF1 at 1 m against the pseudo world ground truth (default); '
                         'iou: the 2D IoU metrics; both: their mean')
+    n = sub.add_parser('noise', help="the detection noise measured on the train detections and re-measured on "
+                                     "the synthetic train sequences (TRAIN only)")
+    n.add_argument('--data')
+    n.add_argument('--config', default=default_cfg)
+    n.add_argument('--min-score', type=float, help="SORT-detection threshold (default: the config's)")
+    n.add_argument('--out', help='also write the report as json')
     w = sub.add_parser('wildtrack', help='the Wildtrack table only')
     w.add_argument('--data')
     w.add_argument('--config', default=default_cfg)
@@ -556,11 +590,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Optional[List[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] not in ('run', 'fit-homography', 'tune', 'wildtrack', '-h', '--help'):
+    if not argv or argv[0] not in ('run', 'fit-homography', 'tune', 'noise', 'wildtrack', '-h', '--help'):
         argv = ['run'] + argv
     args = build_parser().parse_args(argv)
     try:
-        return {'run': cmd_run, 'fit-homography': cmd_fit, 'tune': cmd_tune, 'wildtrack': cmd_wildtrack}[
+        return {'run': cmd_run, 'fit-homography': cmd_fit, 'tune': cmd_tune, 'noise': cmd_noise,
+                'wildtrack': cmd_wildtrack}[
             args.command](args)
     except (OSError, ValueError, CalibrationError) as e:
         print(f'benchmark_mot: {e}', file=sys.stderr)

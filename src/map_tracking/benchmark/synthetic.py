@@ -427,6 +427,40 @@ def measure_detection_noise(pairs: Seq[tuple], iou_threshold: float = 0.5,
             'correlation_interval': float(interval)}
 
 
+def miss_runs(gt: MotTable, det: MotTable, fps: float, iou_threshold: float = 0.5) -> np.ndarray:
+    """Seconds of each run of consecutive frames in which a ground-truth person (conf != 0) has no detection
+    matched to it (optimal per frame on IoU, >= ``iou_threshold``); a run's frames are the person's own
+    annotated frames, each worth its sequence's frame step (the median gap between frame numbers) / ``fps``."""
+    from scipy.optimize import linear_sum_assignment
+    from ..evaluation.similarity import box_iou
+    gt = gt.select(gt.conf != 0)
+    steps = np.diff(np.unique(gt.frame))
+    frame_s = (float(np.median(steps)) if len(steps) else 1.0) / fps
+    hit: Dict[int, List[Tuple[int, bool]]] = {}
+    for f in np.unique(gt.frame):
+        sel = gt.frame == f
+        g, ids, d = gt.boxes[sel], gt.ids[sel], det.boxes[det.frame == f]
+        matched = np.zeros(len(g), bool)
+        if len(g) and len(d):
+            iou = box_iou(g, d)
+            rows, cols = linear_sum_assignment(-iou)
+            matched[rows[iou[rows, cols] >= iou_threshold]] = True
+        for i, m in zip(ids, matched):
+            hit.setdefault(int(i), []).append((int(f), bool(m)))
+    runs = []
+    for frames in hit.values():
+        n = 0
+        for _, m in sorted(frames):
+            if not m:
+                n += 1
+            elif n:
+                runs.append(n * frame_s)
+                n = 0
+        if n:
+            runs.append(n * frame_s)
+    return np.asarray(runs, float)
+
+
 def synthetic_train_sets(data_root, noise: DetectionNoise, fps: float = 7.5, window: float = 60.0,
                          seed: int = 0) -> List[Tuple[Sequence, MotTable, MotTable, HomographyGround]]:
     """One synthetic sequence per train trajectory set that exists under data_root/trajectories (none when the

@@ -148,6 +148,45 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
     return sets
 
 
+def noise_report(data_root, min_score: float, extra=EXTRA_TRACKER_SETS, seed: int = 0) -> Dict[str, object]:
+    """The synthetic sets' detection noise, reproducible (``benchmark_mot noise``): synthetic.DetectionNoise's
+    fields measured on SORT's train detections at ``min_score`` (each sequence and pooled, as tune.prepare
+    measures them), the same fields re-measured on the synthetic train sequences made with the pooled noise
+    (and with its temporal fields zeroed: the model before protocol 8), and the runs of misses (synthetic.miss_runs) of each, with ``extra`` (MOT16-09-half's own detections) as one
+    more real reference."""
+    from .synthetic import DetectionNoise, measure_detection_noise, miss_runs, synthetic_train_sets
+    fields = ('recall_by_hidden', 'fp_per_frame', 'near_fp_per_person', 'fp_mean_length', 'sigma_x_rel',
+              'sigma_foot_rel', 'sigma_log_height', 'miss_persistence', 'error_correlation')
+
+    def summary(m, runs):
+        out = {k: m[k] for k in fields}
+        out['miss_runs'] = {'count': int(len(runs)), 'mean_s': float(runs.mean()) if len(runs) else 0.0,
+                            'over_1s': float((runs > 1.0).mean()) if len(runs) else 0.0}
+        return out
+    report: Dict[str, object] = {'min_score': min_score, 'real': {}}
+    pairs = []
+    for seq_name, det_rel, _ in TRAIN_SETS['sort_frcnn']:
+        seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
+        gt, dets = read_mot(seq.gt_path), read_mot(f'{data_root}/{det_rel}')
+        pairs.append((gt, dets.select(dets.conf >= min_score), seq.fps))
+        report['real'][seq_name] = summary(measure_detection_noise([pairs[-1]]), miss_runs(*pairs[-1]))
+    report['real']['pooled'] = summary(measure_detection_noise(pairs),
+                                       np.concatenate([miss_runs(*p) for p in pairs]))
+    for seq_name, det_rel, _, ms in extra:
+        seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
+        gt, dets = read_mot(seq.gt_path), read_mot(f'{data_root}/{det_rel}')
+        pair = (gt, dets.select(dets.conf >= ms), seq.fps)
+        report['real'][f'{seq_name} (its own detections >= {ms:g})'] = summary(measure_detection_noise([pair]),
+                                                                             miss_runs(*pair))
+    noise = DetectionNoise(**measure_detection_noise(pairs))
+    independent = replace(noise, miss_persistence=0.0, error_correlation=(0.0, 0.0, 0.0))   # before protocol 8
+    for key, nz in (('synthetic', noise), ('synthetic, independent frames', independent)):
+        syn = [(gt, dets, seq.fps) for seq, gt, dets, _ in synthetic_train_sets(data_root, nz, seed=seed)]
+        report[key] = summary(measure_detection_noise(syn), np.concatenate([miss_runs(*p) for p in syn])) \
+            if syn else None
+    return report
+
+
 OBJECTIVES = ('world', 'iou', 'both')
 
 
