@@ -152,8 +152,8 @@ def noise_report(data_root, min_score: float, extra=EXTRA_TRACKER_SETS, seed: in
     """The synthetic sets' detection noise, reproducible (``benchmark_mot noise``): synthetic.DetectionNoise's
     fields measured on SORT's train detections at ``min_score`` (each sequence and pooled, as tune.prepare
     measures them), the same fields re-measured on the synthetic train sequences made with the pooled noise
-    (and with its temporal fields zeroed: the model before protocol 8), and the runs of misses (synthetic.miss_runs) of each, with ``extra`` (MOT16-09-half's own detections) as one
-    more real reference."""
+    (and with its temporal fields zeroed: the model before protocol 8), and the runs of misses
+    (synthetic.miss_runs) of each, with ``extra`` (MOT16-09-half's own detections) as one more real reference."""
     from .synthetic import DetectionNoise, measure_detection_noise, miss_runs, synthetic_train_sets
     fields = ('recall_by_hidden', 'fp_per_frame', 'near_fp_per_person', 'fp_mean_length', 'sigma_x_rel',
               'sigma_foot_rel', 'sigma_log_height', 'miss_persistence', 'error_correlation')
