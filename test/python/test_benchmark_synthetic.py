@@ -362,7 +362,7 @@ def test_synthesize_gives_the_measured_temporal_structure_and_keeps_the_recall()
     # at 15 fps the values hold over the same 1/7.5 s (lag 2 frames): converted per frame, not per frame count
     assert t15['miss_persistence'] == pytest.approx(0.6, abs=0.08)
     np.testing.assert_allclose(t15['error_correlation'], (0.5, 0.4, 0.3), atol=0.08)
-    # and the independent model still makes the same draws as before protocol 8 (its sequences unchanged)
+    # zero temporal fields select the independent-frames path (the draws of the model before protocol 8)
     assert not iid.temporal and noise.temporal
 
 

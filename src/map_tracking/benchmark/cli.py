@@ -231,6 +231,7 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         log(f'{name}: our detector on {seq.length} images in {time.perf_counter() - t0:.1f} s -> {cache}')
         sources['our detector'] = cache
     tracks_for_plot = None
+    online = online_run_config(run_base, cfg)
     for label, path in sources.items():
         if not Path(path).is_file():
             log(f'{name}: no {label} ({path}); row skipped')
@@ -249,7 +250,6 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         variants = [('ours + ' + label, run_base)]
         if label != 'our detector':
             variants.append((f'ours motion-only + {label}', replace(run_base, appearance=False)))
-        online = online_run_config(run_base, cfg)
         if online != run_base:
             variants.append((f'ours online + {label}', online))
         for row_name, rc in variants:
@@ -373,11 +373,9 @@ def cmd_run(args) -> int:
         if missing:
             print(f'benchmark_mot: {option}: no file {", ".join(missing)}', file=sys.stderr)
             return 2
-    labels: List[str] = []
+    extra = []        # (label, file, min score) of each --detections file
     for path in args.detections or []:
-        labels.append(detection_label(path, labels))
-    extra = [(label, Path(path), float(args.detections_min_score)) for label, path in zip(labels,
-                                                                                          args.detections or [])]
+        extra.append((detection_label(path, [e[0] for e in extra]), Path(path), float(args.detections_min_score)))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     import torch

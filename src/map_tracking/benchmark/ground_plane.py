@@ -303,17 +303,25 @@ class HomographyGround(GroundModel):
 
     @classmethod
     def load(cls, path) -> 'HomographyGround':
-        path = Path(path)
-        text = path.read_text()
+        return cls.from_dict(_read_json_or_yaml(path), path)
+
+    @classmethod
+    def from_dict(cls, d, source='') -> 'HomographyGround':
         try:
-            if path.suffix == '.json':
-                d = json.loads(text)
-            else:
-                import yaml
-                d = yaml.safe_load(text)
             return cls(np.asarray(d['H'], float))
         except (KeyError, TypeError, ValueError) as err:
-            raise CalibrationError(f'{path}: not a homography file ({err})') from None
+            raise CalibrationError(f'{source}: not a homography file ({err})') from None
+
+
+def _read_json_or_yaml(path):
+    """The parsed content of a camera-model file: json by its suffix, else yaml."""
+    import yaml
+    path = Path(path)
+    text = path.read_text()
+    try:
+        return json.loads(text) if path.suffix == '.json' else yaml.safe_load(text)
+    except (ValueError, yaml.YAMLError) as err:
+        raise CalibrationError(f'{path}: not json/yaml ({err})') from None
 
 
 def _normaliser(p: np.ndarray) -> np.ndarray:
@@ -563,15 +571,10 @@ def load_ground_model(path) -> GroundModel:
     path = Path(path)
     if path.suffix == '.xml':
         return TsaiCamera.from_xml(path)
-    import yaml
-    try:
-        text = path.read_text()
-        d = json.loads(text) if path.suffix == '.json' else yaml.safe_load(text)
-    except (UnicodeDecodeError, ValueError, yaml.YAMLError) as err:
-        raise CalibrationError(f'{path}: not a json/yaml camera model ({err})') from None
+    d = _read_json_or_yaml(path)
     if isinstance(d, dict) and d.get('type') == 'opencv':
         return opencv_camera_from_dict(d, path)
-    return HomographyGround.load(path)
+    return HomographyGround.from_dict(d, path)
 
 
 def ground_positions(model: GroundModel, boxes_xywh, sigma_px: float = 2.0, sigma_rel: float = 0.0,

@@ -297,6 +297,18 @@ def _table(rows: list, world: bool) -> MotTable:
     return MotTable(a[:, 0], a[:, 1].astype(int), a[:, 2:6], w, a[:, 6], None, 'mot15')
 
 
+def match_boxes(gt_boxes: np.ndarray, det_boxes: np.ndarray, iou_threshold: float = 0.5
+                ) -> List[Tuple[int, int]]:
+    """(ground-truth index, detection index) pairs: one-to-one, optimal on IoU, each at least ``iou_threshold``."""
+    if not len(gt_boxes) or not len(det_boxes):
+        return []
+    from scipy.optimize import linear_sum_assignment
+    from ..evaluation.similarity import box_iou
+    iou = box_iou(gt_boxes, det_boxes)
+    rows, cols = linear_sum_assignment(-iou)
+    return [(int(r), int(c)) for r, c in zip(rows, cols) if iou[r, c] >= iou_threshold]
+
+
 def measure_detection_noise(pairs: Seq[tuple], iou_threshold: float = 0.5,
                             interval: float = 1.0 / 7.5) -> Dict[str, float]:
     """DetectionNoise's fields from (ground truth, detections at the tune's threshold[, frame rate]) of real
@@ -308,7 +320,6 @@ def measure_detection_noise(pairs: Seq[tuple], iou_threshold: float = 0.5,
     every n-th frame must give its rate per frame number): miss_persistence from the pairs of a person's frames
     in the same hidden-fraction bin, error_correlation (Pearson, errors clipped at 3 robust stds) from the
     pairs where both are matched; pooled over the sequences. Without frame rates they stay 0."""
-    from scipy.optimize import linear_sum_assignment
     from ..evaluation.similarity import box_iou
     visible_hits = visible_total = 0
     fp_count = frames = people = 0
@@ -335,27 +346,23 @@ def measure_detection_noise(pairs: Seq[tuple], iou_threshold: float = 0.5,
             matched_d = np.zeros(len(d), bool)
             matched_g = np.zeros(len(g), bool)
             err = np.full((len(g), 3), np.nan)
-            if len(g) and len(d):
-                iou = box_iou(g, d)
-                rows, cols = linear_sum_assignment(-iou)
-                for r, c in zip(rows, cols):
-                    if iou[r, c] >= iou_threshold:
-                        matched_g[r] = matched_d[c] = True
-                        gh = g[r, 3]
-                        err[r] = ((d[c, 0] + d[c, 2] / 2 - g[r, 0] - g[r, 2] / 2) / gh,
-                                  (d[c, 1] + d[c, 3] - g[r, 1] - g[r, 3]) / gh, math.log(d[c, 3] / gh))
-                        dx.append(err[r, 0])
-                        dfoot.append(err[r, 1])
-                        dlogh.append(err[r, 2])
+            for r, c in match_boxes(g, d, iou_threshold):
+                matched_g[r] = matched_d[c] = True
+                gh = g[r, 3]
+                err[r] = ((d[c, 0] + d[c, 2] / 2 - g[r, 0] - g[r, 2] / 2) / gh,
+                          (d[c, 1] + d[c, 3] - g[r, 1] - g[r, 3]) / gh, math.log(d[c, 3] / gh))
+                dx.append(err[r, 0])
+                dfoot.append(err[r, 1])
+                dlogh.append(err[r, 2])
             hidden = hidden_fraction(g)
+            bins = np.searchsorted(HIDDEN_EDGES, hidden, side='right')
             if fps:
-                for i, hit, b, e in zip(g_ids, matched_g, np.searchsorted(HIDDEN_EDGES, hidden, side='right'), err):
+                for i, hit, b, e in zip(g_ids, matched_g, bins, err):
                     people_seen.setdefault(int(i), {})[int(f)] = (bool(hit), int(b), e)
             visible = hidden <= 0.5
             visible_total += int(visible.sum())
             visible_hits += int((visible & matched_g).sum())
             people += len(g)
-            bins = np.searchsorted(HIDDEN_EDGES, hidden, side='right')
             np.add.at(bin_total, bins, 1)
             np.add.at(bin_hits, bins[matched_g], 1)
             fps_ = d[~matched_d]
@@ -431,8 +438,6 @@ def miss_runs(gt: MotTable, det: MotTable, fps: float, iou_threshold: float = 0.
     """Seconds of each run of consecutive frames in which a ground-truth person (conf != 0) has no detection
     matched to it (optimal per frame on IoU, >= ``iou_threshold``); a run's frames are the person's own
     annotated frames, each worth its sequence's frame step (the median gap between frame numbers) / ``fps``."""
-    from scipy.optimize import linear_sum_assignment
-    from ..evaluation.similarity import box_iou
     gt = gt.select(gt.conf != 0)
     steps = np.diff(np.unique(gt.frame))
     frame_s = (float(np.median(steps)) if len(steps) else 1.0) / fps
@@ -441,10 +446,7 @@ def miss_runs(gt: MotTable, det: MotTable, fps: float, iou_threshold: float = 0.
         sel = gt.frame == f
         g, ids, d = gt.boxes[sel], gt.ids[sel], det.boxes[det.frame == f]
         matched = np.zeros(len(g), bool)
-        if len(g) and len(d):
-            iou = box_iou(g, d)
-            rows, cols = linear_sum_assignment(-iou)
-            matched[rows[iou[rows, cols] >= iou_threshold]] = True
+        matched[[r for r, _ in match_boxes(g, d, iou_threshold)]] = True
         for i, m in zip(ids, matched):
             hit.setdefault(int(i), []).append((int(f), bool(m)))
     runs = []
@@ -489,8 +491,6 @@ def appearance_bank(real_sets, iou_threshold: float = 0.5) -> Tuple[List[np.ndar
     ground-truth person, the embeddings (K, D) of the detections matched to it (optimal per frame on IoU, >=
     ``iou_threshold``) in frame order, for persons with at least MIN_BANK_CROPS of them; and the embeddings of
     the unmatched detections (false positives; (M, D))."""
-    from scipy.optimize import linear_sum_assignment
-    from ..evaluation.similarity import box_iou
     identities: List[np.ndarray] = []
     false = []
     for k, (seq, gt, frames) in enumerate(real_sets):
@@ -501,13 +501,9 @@ def appearance_bank(real_sets, iou_threshold: float = 0.5) -> Tuple[List[np.ndar
                 continue
             g = g_all.select(g_all.frame == fd.frame)
             matched = np.zeros(len(fd.boxes), bool)
-            if len(g):
-                iou = box_iou(g.boxes, fd.boxes)
-                rows, cols = linear_sum_assignment(-iou)
-                for r, c in zip(rows, cols):
-                    if iou[r, c] >= iou_threshold:
-                        matched[c] = True
-                        per_id.setdefault(int(g.ids[r]), []).append(fd.embeddings[c])
+            for r, c in match_boxes(g.boxes, fd.boxes, iou_threshold):
+                matched[c] = True
+                per_id.setdefault(int(g.ids[r]), []).append(fd.embeddings[c])
             false.extend(fd.embeddings[~matched])
         identities.extend(np.asarray(v, float) for _, v in sorted(per_id.items()) if len(v) >= MIN_BANK_CROPS)
     dim = identities[0].shape[1] if identities else 0

@@ -163,21 +163,21 @@ def noise_report(data_root, min_score: float, extra=EXTRA_TRACKER_SETS, seed: in
         out['miss_runs'] = {'count': int(len(runs)), 'mean_s': float(runs.mean()) if len(runs) else 0.0,
                             'over_1s': float((runs > 1.0).mean()) if len(runs) else 0.0}
         return out
-    report: Dict[str, object] = {'min_score': min_score, 'real': {}}
-    pairs = []
-    for seq_name, det_rel, _ in TRAIN_SETS['sort_frcnn']:
+    def pair(seq_name, det_rel, threshold):      # (ground truth, detections >= threshold, fps)
         seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
-        gt, dets = read_mot(seq.gt_path), read_mot(f'{data_root}/{det_rel}')
-        pairs.append((gt, dets.select(dets.conf >= min_score), seq.fps))
-        report['real'][seq_name] = summary(measure_detection_noise([pairs[-1]]), miss_runs(*pairs[-1]))
+        dets = read_mot(f'{data_root}/{det_rel}')
+        return read_mot(seq.gt_path), dets.select(dets.conf >= threshold), seq.fps
+
+    report: Dict[str, object] = {'min_score': min_score, 'real': {}}
+    pairs = [pair(seq_name, det_rel, min_score) for seq_name, det_rel, _ in TRAIN_SETS['sort_frcnn']]
+    for (seq_name, _, _), p in zip(TRAIN_SETS['sort_frcnn'], pairs):
+        report['real'][seq_name] = summary(measure_detection_noise([p]), miss_runs(*p))
     report['real']['pooled'] = summary(measure_detection_noise(pairs),
                                        np.concatenate([miss_runs(*p) for p in pairs]))
     for seq_name, det_rel, _, ms in extra:
-        seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
-        gt, dets = read_mot(seq.gt_path), read_mot(f'{data_root}/{det_rel}')
-        pair = (gt, dets.select(dets.conf >= ms), seq.fps)
-        report['real'][f'{seq_name} (its own detections >= {ms:g})'] = summary(measure_detection_noise([pair]),
-                                                                             miss_runs(*pair))
+        p = pair(seq_name, det_rel, ms)
+        report['real'][f'{seq_name} (its own detections >= {ms:g})'] = summary(measure_detection_noise([p]),
+                                                                             miss_runs(*p))
     noise = DetectionNoise(**measure_detection_noise(pairs))
     independent = replace(noise, miss_persistence=0.0, error_correlation=(0.0, 0.0, 0.0))   # before protocol 8
     for key, nz in (('synthetic', noise), ('synthetic, independent frames', independent)):
@@ -407,11 +407,11 @@ def tune_online(data_root, embedder, min_score: float, start: Optional[RunConfig
         r = objective(sets, end, metric)
         report[f'descent_from_{name}'] = {'start': {'tracker': dict(s.tracker), 'coast_output': s.coast_output},
                                           'tracker': dict(end.tracker), 'coast_output': end.coast_output, **r}
-        ends.append((r['score'], end))
-    best = max(ends, key=lambda e: e[0])[1]       # the first (defaults) on a tie
+        ends.append((r, end))
+    best_r, best = max(ends, key=lambda e: e[0]['score'])       # the first (defaults) on a tie
     report['tracker'] = dict(best.tracker)
     report['coast_output'] = best.coast_output
-    report['train_objective'] = objective(sets, best, metric)
+    report['train_objective'] = best_r
     report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False), metric)
     report['seconds'] = time.perf_counter() - t0
     return report
