@@ -84,6 +84,22 @@
 # synthetic 0.864; no move from its values; from the defaults 0.784, synthetic 0.891), histogram 0.800 (real
 # 0.787, synthetic 0.839; it took the height gate [1.2, 2.3] m) -> the CNN configuration stays; the online tune
 # changed the online section (below).
+# Protocol 9 (Dec 18, committed before its tunes): a train-only diagnosis of the synthetic sets' largest loss,
+# false positives next to a person (720 of their 771 at the values below; 586 of those go without
+# interpolation). One person's track A is stitched across a gap to a later piece B, while a second track C of
+# the same person -- started by a duplicate box a moment before A ended -- covers the gap: C coexists with A
+# and with B for a few frames, so stitching, which needs a gap, cannot chain A -> C -> B, and the interpolated
+# gap duplicates C. New (mot_benchmark.stitch): a track may also be joined to one that started at most
+# stitch_max_overlap s before it ended (and ends after it) when the two are within stitch_overlap_distance m on
+# average over their shared frames, keeping the earlier track's row there; candidates 0 (off) / 0.25 / 0.5 / 1
+# / 2 / 4 s and 0.5 / 0.75 / 1 / 1.5 / 2 m. Train probe at the values below before the commit: 1 s, 1 m ->
+# 0.821 (real 0.798, synthetic 0.892) against 0.804. Probed and not put to a tune: the descent's grid edges
+# (interpolation over 6 / 8 s -> 0.804, as at 4 s; stitching distance 4 / 5 m -> 0.804 / 0.804; acceleration
+# noise 0.25 -> 0.807, +0.0029, not above the margin) and interpolated rows yielding to another track's row
+# within 0.2 / 0.3 / 0.5 / 0.75 m (0.806 / 0.805 / 0.790 / 0.776 against 0.807 with torch on 2 threads). Plan:
+# the cnn (from these values) and the histogram (from its protocol-8 end point) each get the two-start tune;
+# the best train objective is kept; the online rows do not stitch, so the online section stays; the held-out
+# benchmark is run once if the configuration changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -205,6 +221,12 @@ run:
   stitch_max_gap: 4.0
   stitch_max_distance: 3.0
   stitch_max_cosine: 0.3
+  # Protocol 9: stitching also joins a track to one that started at most stitch_max_overlap s before it ended
+  # (0 = off) when the two stay within stitch_overlap_distance m on average over the frames they share (two
+  # tracks of one person at a hand-over; the earlier track's row is kept there). Candidates 0 / 0.25 / 0.5 / 1 /
+  # 2 / 4 s and 0.5 / 0.75 / 1 / 1.5 / 2 m; off until its tune.
+  stitch_max_overlap: 0.0
+  stitch_overlap_distance: 1.0
   # Offline cleaving (benchmark.mot_benchmark.cleave; protocol 7), before stitching: a track is cut where the mean
   # embeddings of its cleave_window detections before and after a point are farther apart than cleave_max_cosine
   # (cosine distance; 0 = off) -- a track that went on with another person; stitching may join each piece to its

@@ -130,6 +130,50 @@ def test_stitch_joins_a_broken_track_by_motion_and_appearance():
     assert stitch(rows, fps, 1.0, 1.0, max_cosine=0.3, embeddings=emb)[1][2] == 1
 
 
+def test_stitch_joins_tracks_of_one_person_that_overlap_briefly():
+    """Protocol 9: a hand-over to a second track of the same person that coexists with the first for a few
+    frames. Without the overlap join the first track is joined across the second's life to a later piece
+    (and interpolation would duplicate the second); with it the three pieces chain, one row per frame."""
+    from map_tracking.benchmark.mot_benchmark import interpolate, stitch
+    fps = 10.0
+    box = np.zeros(4)
+
+    def walk(tid, frames, dy=0.0):
+        return [(f, tid, box, np.array([0.1 * f, dy])) for f in frames]
+
+    # person walking 1 m/s along x: track 1 frames 1-20, track 2 (0.05 m beside) 18-44, track 3 (0.3 m beside)
+    # 43-60; track 4 is a neighbour 3 m away over frames 15-35
+    rows = (walk(1, range(1, 21)) + walk(2, range(18, 45), 0.05) + walk(3, range(43, 61), 0.3)
+            + walk(4, range(15, 36), 3.0))
+    # no overlap join (the default): 1 -> 3 over the 2.2 s gap, 2 stays alone beside it
+    joined, root = stitch(rows, fps, max_gap=4.0, max_distance=1.0)
+    assert root == {1: 1, 2: 2, 3: 1, 4: 4}
+    filled = interpolate(joined, 40)
+    assert sum(1 for r in filled if r[1] == 1 and 21 <= r[0] <= 42) == 22      # the gap, beside track 2
+    # overlap join: 1 -> 2 (3 frames shared, 0.05 m apart), then 2 -> 3 (2 frames shared, 0.25 m apart)
+    joined, root = stitch(rows, fps, 4.0, 1.0, max_overlap=0.5, overlap_distance=0.5)
+    assert root == {1: 1, 2: 1, 3: 1, 4: 4}
+    frames_1 = sorted(r[0] for r in joined if r[1] == 1)
+    assert frames_1 == list(range(1, 61))
+    # in the shared frames the earlier track's row is kept
+    assert all(r[3][1] == 0.0 for r in joined if r[1] == 1 and 18 <= r[0] <= 20)
+    assert all(r[3][1] == 0.05 for r in joined if r[1] == 1 and 43 <= r[0] <= 44)
+    assert len(joined) == len(rows) - 5
+    # too long a shared time, too far apart meanwhile, or different appearance: not joined
+    assert stitch(rows, fps, 4.0, 1.0, max_overlap=0.15, overlap_distance=0.5)[1][2] == 2
+    assert stitch(rows, fps, 4.0, 1.0, max_overlap=0.5, overlap_distance=0.04)[1][2] == 2
+    emb = {1: np.array([1.0, 0.0]), 2: np.array([0.0, 1.0]), 3: np.array([1.0, 0.0]), 4: np.array([1.0, 0.0])}
+    assert stitch(rows, fps, 4.0, 1.0, 0.3, emb, max_overlap=0.5, overlap_distance=0.5)[1][2] == 2
+    # the neighbour shares frames with tracks 1 and 2 but is 3 m away: never joined, even when generous
+    assert stitch(rows, fps, 4.0, 1.0, max_overlap=4.0, overlap_distance=2.0)[1][4] == 4
+    # a track wholly inside another's life is no successor (it neither starts nor ends later)
+    inside = walk(1, range(1, 41)) + walk(5, range(10, 20), 0.05)
+    assert stitch(inside, fps, 4.0, 1.0, max_overlap=4.0, overlap_distance=1.0)[1] == {1: 1, 5: 5}
+    from map_tracking.benchmark.mot_benchmark import RunConfig
+    with pytest.raises(ValueError, match='stitch_max_overlap'):
+        RunConfig(stitch_max_overlap=-1.0)
+
+
 def test_tracker_n_init_time_through_the_bindings():
     """The optional tentative life cycle in seconds (TrackerConfig.n_init_time, default 0 = n_init hits)."""
     try:

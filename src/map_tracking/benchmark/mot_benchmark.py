@@ -17,7 +17,8 @@ One sequence in MOTChallenge layout (``img1/``, ``gt/gt.txt``, ``seqinfo.ini``) 
    ``interpolate_max_gap`` (s) fills short gaps of a track linearly (offline only; 0 = off);
    ``coast_output`` (s; online) also outputs a confirmed track missed for at most that long, at its predicted
    position with its last box (0 = off); ``stitch_max_gap`` (s; offline) joins a track that ends to one that
-   starts within that time, near its extrapolation and with a similar mean embedding (``stitch``; 0 = off);
+   starts within that time, near its extrapolation and with a similar mean embedding (``stitch``; 0 = off),
+   and with ``stitch_max_overlap`` (s) also one that started shortly before it ended, near it meanwhile;
    before it, ``cleave_max_cosine`` (offline) cuts a track where its appearance changes (``cleave``; 0 = off);
 7. scores: CLEAR MOT, IDF1 and HOTA in world coordinates (distance <= 1 m, as the 3D MOT 2015 benchmark) and
    the 2D IoU metrics (IoU >= 0.5), by ``evaluation.Evaluator``, the same code for every row.
@@ -58,6 +59,10 @@ class RunConfig:
     stitch_max_gap: float = 0.0      # s; offline: join a track that ends to one that starts within it (0: off)
     stitch_max_distance: float = 1.5  # m, between their constant-velocity extrapolations to the gap's middle
     stitch_max_cosine: float = 0.3   # appearance: cosine distance of their mean embeddings (with appearance)
+    # s; offline: stitching also joins a track to one that started at most this long before it ended -- two
+    # tracks of one person that coexist briefly at a hand-over (a duplicate box fed the second); 0: off
+    stitch_max_overlap: float = 0.0
+    stitch_overlap_distance: float = 1.0  # m, their mean distance over the frames they share
     smooth: bool = False             # offline: each track's positions from a constant-velocity RTS smoother
     # offline, before stitching: a track is cut where the mean embeddings of its cleave_window detections before
     # and after a point differ by more than this cosine distance -- one track that went from one person to
@@ -79,6 +84,9 @@ class RunConfig:
     def __post_init__(self):
         if self.short_boxes not in SHORT_BOXES:
             raise ValueError(f'short_boxes: got {self.short_boxes!r}, allowed: {", ".join(SHORT_BOXES)}')
+        if not (self.stitch_max_overlap >= 0.0 and self.stitch_overlap_distance > 0.0):
+            raise ValueError(f'stitch_max_overlap, stitch_overlap_distance: expected >= 0 and > 0, got '
+                             f'{self.stitch_max_overlap}, {self.stitch_overlap_distance}')
         if not (0.0 <= self.cleave_max_cosine <= 2.0 and self.cleave_window >= 1):
             raise ValueError(f'cleave_max_cosine, cleave_window: expected 0..2 and >= 1, got '
                              f'{self.cleave_max_cosine}, {self.cleave_window}')
@@ -331,7 +339,8 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
     if config.stitch_max_gap > 0:
         rows, root = stitch(rows, fps, config.stitch_max_gap, config.stitch_max_distance,
                             config.stitch_max_cosine if config.appearance else None,
-                            _track_embeddings(frames, fates) if config.appearance else {})
+                            _track_embeddings(frames, fates) if config.appearance else {},
+                            config.stitch_max_overlap, config.stitch_overlap_distance)
         fates = [(f, j, root.get(t, t)) for f, j, t in fates]
     if config.smooth:
         rows = smooth_tracks(rows, fates, frames, fps, _accel_noise_xy(config))
@@ -474,13 +483,20 @@ def cleave(rows, fates, frames: List[FrameDetections], max_cosine: float, window
 
 
 def stitch(rows, fps: float, max_gap: float, max_distance: float, max_cosine: Optional[float] = None,
-           embeddings: Optional[Dict[int, np.ndarray]] = None):
+           embeddings: Optional[Dict[int, np.ndarray]] = None, max_overlap: float = 0.0,
+           overlap_distance: float = 1.0):
     """Offline track stitching: a track that ends is joined to one that starts at most ``max_gap`` s later
     when their constant-velocity extrapolations to the middle of the gap (each track's velocity over its
-    last / first second) are within ``max_distance`` m and, with ``max_cosine`` and embeddings of both, their
-    mean embeddings are within that cosine distance. Closest pairs first; a track gets at most one successor
-    and one predecessor; the joined rows take the first track's id (interpolation may then fill the gap).
-    Returns the rows and the map track id -> id after joining."""
+    last / first second) are within ``max_distance`` m; with ``max_overlap`` > 0 also to one that started at
+    most that many seconds before it ended (and ends after it) when the two are within ``overlap_distance`` m
+    on average over the frames they share. Why the overlap: one person's track often hands over to a second
+    track of the same person that a duplicate box (on part of the person) started a moment before; the two
+    coexist for a few frames, so a join that needs a gap cannot chain them, and the first track is then
+    joined across the second's life to a later piece, whose interpolated gap duplicates the second track.
+    With ``max_cosine`` and embeddings of both, their mean embeddings must be within that cosine distance.
+    Closest pairs first (metres either way); a track gets at most one successor and one predecessor; the
+    joined rows take the first track's id, and in frames the two share the earlier track's row is kept
+    (interpolation may then fill a gap). Returns the rows and the map track id -> id after joining."""
     by_id: Dict[int, list] = {}
     for r in rows:
         by_id.setdefault(r[1], []).append(r)
@@ -492,13 +508,20 @@ def stitch(rows, fps: float, max_gap: float, max_distance: float, max_cosine: Op
                      _velocity(rs[:n], fps), _velocity(rs[-n:], fps))
     embeddings = embeddings or {}
     pairs = []
-    for a, (_, a_end, _, pa, _, va) in ends.items():
-        for b, (b_start, _, pb, _, vb, _) in ends.items():
+    for a, (a_start, a_end, _, pa, _, va) in ends.items():
+        for b, (b_start, b_end, pb, _, vb, _) in ends.items():
             gap = b_start - a_end
-            if a == b or not (0 < gap <= max_gap + 1e-9):
+            if a == b:
                 continue
-            d = float(np.linalg.norm((pa + va * gap / 2) - (pb - vb * gap / 2)))
-            if d > max_distance:
+            if 0 < gap <= max_gap + 1e-9:
+                d = float(np.linalg.norm((pa + va * gap / 2) - (pb - vb * gap / 2)))
+                if d > max_distance:
+                    continue
+            elif max_overlap > 0 and -max_overlap - 1e-9 <= gap <= 0 and a_start < b_start and a_end < b_end:
+                d = _mean_shared_distance(by_id[a], by_id[b])
+                if d is None or d > overlap_distance:
+                    continue
+            else:
                 continue
             if max_cosine is not None and a in embeddings and b in embeddings:
                 if 1.0 - float(embeddings[a] @ embeddings[b]) > max_cosine:
@@ -508,14 +531,28 @@ def stitch(rows, fps: float, max_gap: float, max_distance: float, max_cosine: Op
     for d, a, b in sorted(pairs):
         if a in succ or b in pred:
             continue
-        succ[a], pred[b] = b, a             # gap > 0: time order, so no cycle
+        succ[a], pred[b] = b, a             # a successor starts and ends later: no cycle
     root = {}
     for tid in by_id:
         r = tid
         while r in pred:
             r = pred[r]
         root[tid] = r
-    return [(r[0], root[r[1]], r[2], r[3]) for r in rows], root
+    # one row per frame and joined track: where two joined tracks share frames, the earlier track's row
+    out, taken = [], set()
+    for r in sorted(rows, key=lambda r: (ends[r[1]][0], r[0])):
+        key = (r[0], root[r[1]])
+        if key not in taken:
+            taken.add(key)
+            out.append((r[0], root[r[1]], r[2], r[3]))
+    return out, root
+
+
+def _mean_shared_distance(rs_a, rs_b) -> Optional[float]:
+    """Mean ground distance of two tracks' rows over the frames both have (None: no such frame)."""
+    at = {r[0]: np.asarray(r[3], float) for r in rs_a}
+    d = [float(np.linalg.norm(at[r[0]] - np.asarray(r[3], float))) for r in rs_b if r[0] in at]
+    return float(np.mean(d)) if d else None
 
 
 def _velocity(rs, fps: float) -> np.ndarray:

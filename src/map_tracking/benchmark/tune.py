@@ -54,6 +54,10 @@ RUN_GRID = {
     'stitch_max_gap': [0.0, 1.0, 2.0, 4.0, 8.0],
     'stitch_max_distance': [1.0, 1.5, 2.0, 3.0],
     'stitch_max_cosine': [0.2, 0.3, 0.4, 0.6, 2.0],
+    # joins of two tracks of one person that coexist briefly (protocol 9): how long they may share (s; 0 = off)
+    # and how near they must stay meanwhile (m; the scoring radius and its neighbours)
+    'stitch_max_overlap': [0.0, 0.25, 0.5, 1.0, 2.0, 4.0],
+    'stitch_overlap_distance': [0.5, 0.75, 1.0, 1.5, 2.0],
     'backfill_tentative': [False, True],
     # implied person height gate (m; None: off): reasoned ranges around adult heights (about 1.5-1.95 m) with a
     # margin for the box's own error (the train detections' log-height jitter is about 10 %); then what to do
