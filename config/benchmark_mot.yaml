@@ -99,7 +99,10 @@
 # within 0.2 / 0.3 / 0.5 / 0.75 m (0.806 / 0.805 / 0.790 / 0.776 against 0.807 with torch on 2 threads). Plan:
 # the cnn (from these values) and the histogram (from its protocol-8 end point) each get the two-start tune;
 # the best train objective is kept; the online rows do not stitch, so the online section stays; the held-out
-# benchmark is run once if the configuration changes, and reported as it comes.
+# benchmark is run once if the configuration changes, and reported as it comes. Result (2063 s / 2068 s, two at
+# a time): cnn 0.821 (real 0.798, synthetic 0.892; from its values it took stitch_max_overlap 1 s at 1 m and
+# nothing else; from the defaults 0.801), histogram 0.800 (real 0.787, synthetic 0.839; no move from its values;
+# from the defaults 0.776) -> the CNN with stitch_max_overlap 1.0, stitch_overlap_distance 1.0.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -224,8 +227,8 @@ run:
   # Protocol 9: stitching also joins a track to one that started at most stitch_max_overlap s before it ended
   # (0 = off) when the two stay within stitch_overlap_distance m on average over the frames they share (two
   # tracks of one person at a hand-over; the earlier track's row is kept there). Candidates 0 / 0.25 / 0.5 / 1 /
-  # 2 / 4 s and 0.5 / 0.75 / 1 / 1.5 / 2 m; off until its tune.
-  stitch_max_overlap: 0.0
+  # 2 / 4 s and 0.5 / 0.75 / 1 / 1.5 / 2 m. Tuned (protocol 9; CNN from its values): 1 s, 1 m (0.804 -> 0.821).
+  stitch_max_overlap: 1.0
   stitch_overlap_distance: 1.0
   # Offline cleaving (benchmark.mot_benchmark.cleave; protocol 7), before stitching: a track is cut where the mean
   # embeddings of its cleave_window detections before and after a point are farther apart than cleave_max_cosine
