@@ -103,6 +103,18 @@
 # a time): cnn 0.821 (real 0.798, synthetic 0.892; from its values it took stitch_max_overlap 1 s at 1 m and
 # nothing else; from the defaults 0.801), histogram 0.800 (real 0.787, synthetic 0.839; no move from its values;
 # from the defaults 0.776) -> the CNN with stitch_max_overlap 1.0, stitch_overlap_distance 1.0.
+# Protocol 10 (Dec 20, committed before its tune): a train-only loss breakdown at the protocol-9 values (tools in
+# the README): the synthetic sets' false positives next to a person are still the largest loss (586 rows; 94
+# without interpolation), and most are a stitched track's interpolated gap beside a short track of the same
+# person inside that gap, which the joins could not chain (its velocity over a few rows is noise). New
+# (mot_benchmark.absorb, run keys stitch_absorb_distance / stitch_absorb_slack): such a lone track is relabelled
+# as the stitched track. Train probes at the values below before the commit: 1 m -> 0.824 (+0.0027, not above
+# the margin); 1 m with 0.5 s slack -> 0.826 (real 0.798, synthetic 0.907) against 0.821; 1.5 m 0.824, 2 m
+# 0.824, 1.5 m with 0.5 s 0.824. Also probed and not kept: gaps filled by a cubic Hermite curve through the end
+# velocities instead of a straight line (0.814 / 0.815 with the velocity over 1 / 3 rows against 0.821). Plan:
+# the cnn alone gets the two-start tune (from these values and from the defaults; the histogram, behind since
+# protocol 4, is left out for time, as the fused embedder was in protocol 5); the best end is kept; the online
+# rows do not stitch; the held-out benchmark is run once if the configuration changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -230,6 +242,13 @@ run:
   # 2 / 4 s and 0.5 / 0.75 / 1 / 1.5 / 2 m. Tuned (protocol 9; CNN from its values): 1 s, 1 m (0.804 -> 0.821).
   stitch_max_overlap: 1.0
   stitch_overlap_distance: 1.0
+  # Protocol 10: after stitching, a lone track (nothing joined to it) that lies within a gap of a stitched track
+  # -- strictly inside, or reaching at most stitch_absorb_slack s beyond the gap's ends -- and stays within
+  # stitch_absorb_distance m on average of the straight line across the gap is relabelled as that track
+  # (mot_benchmark.absorb; 0 = off). Candidates 0 / 0.5 / 1 / 1.5 / 2 m and 0 / 0.25 / 0.5 / 1 s; off until its
+  # tune.
+  stitch_absorb_distance: 0.0
+  stitch_absorb_slack: 0.0
   # Offline cleaving (benchmark.mot_benchmark.cleave; protocol 7), before stitching: a track is cut where the mean
   # embeddings of its cleave_window detections before and after a point are farther apart than cleave_max_cosine
   # (cosine distance; 0 = off) -- a track that went on with another person; stitching may join each piece to its

@@ -174,6 +174,40 @@ def test_stitch_joins_tracks_of_one_person_that_overlap_briefly():
         RunConfig(stitch_max_overlap=-1.0)
 
 
+def test_absorb_relabels_a_lone_track_inside_a_stitched_gap():
+    """Protocol 10: a short track of the same person inside the gap of a stitched track becomes part of it
+    (no duplicate beside the interpolated gap, no identity switch to it and back); a neighbour, a track off
+    the path, or one reaching beyond the gap (without slack) stays as it is."""
+    from map_tracking.benchmark.mot_benchmark import RunConfig, absorb
+    fps = 10.0
+    box = np.zeros(4)
+
+    def walk(tid, frames, dy=0.0):
+        return [(f, tid, box, np.array([0.1 * f, dy])) for f in frames]
+
+    # stitched: track 3 (frames 41-60) was joined to track 1 (1-20); inside the gap: track 2 (26-32, 0.2 m
+    # beside the path), track 4 (24-34, a neighbour 3 m away), track 5 (17-23, starts 0.3 s before the gap)
+    rows = (walk(1, range(1, 21)) + walk(1, range(41, 61)) + walk(2, range(26, 33), 0.2)
+            + walk(4, range(24, 35), 3.0) + walk(5, range(17, 24), 0.1))
+    root = {1: 1, 3: 1, 2: 2, 4: 4, 5: 5}
+    out, new_root = absorb(rows, root, fps, max_distance=1.0)
+    assert new_root == {1: 1, 3: 1, 2: 1, 4: 4, 5: 5}
+    assert sorted(r[0] for r in out if r[1] == 1) == list(range(1, 21)) + list(range(26, 33)) + list(range(41, 61))
+    assert len(out) == len(rows)
+    # with slack track 5 joins too; in the frames it shares with track 1 (17-20) track 1's row is kept
+    out, new_root = absorb(rows, root, fps, max_distance=1.0, slack=0.5)
+    assert new_root[5] == 1 and new_root[4] == 4
+    assert all(r[3][1] == 0.0 for r in out if r[1] == 1 and 17 <= r[0] <= 20)
+    assert sorted(r[0] for r in out if r[1] == 1)[:27] == list(range(1, 24)) + list(range(26, 30))
+    assert len(out) == len(rows) - 4
+    # too far from the path: nothing joins; and a lone track is never a host
+    assert absorb(rows, root, fps, max_distance=0.15)[1] == root
+    lone_only = walk(7, range(1, 21)) + walk(7, range(41, 61)) + walk(8, range(26, 33))
+    assert absorb(lone_only, {7: 7, 8: 8}, fps, max_distance=1.0)[1] == {7: 7, 8: 8}
+    with pytest.raises(ValueError, match='stitch_absorb'):
+        RunConfig(stitch_absorb_distance=-1.0)
+
+
 def test_tracker_n_init_time_through_the_bindings():
     """The optional tentative life cycle in seconds (TrackerConfig.n_init_time, default 0 = n_init hits)."""
     try:

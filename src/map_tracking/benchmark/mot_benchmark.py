@@ -63,6 +63,11 @@ class RunConfig:
     # tracks of one person that coexist briefly at a hand-over (a duplicate box fed the second); 0: off
     stitch_max_overlap: float = 0.0
     stitch_overlap_distance: float = 1.0  # m, their mean distance over the frames they share
+    # m; offline, after stitching: a lone track that lies within a gap of a stitched track (give or take
+    # stitch_absorb_slack s at either end) and near the straight path across that gap is relabelled as that
+    # track (mot_benchmark.absorb); 0: off
+    stitch_absorb_distance: float = 0.0
+    stitch_absorb_slack: float = 0.0  # s
     smooth: bool = False             # offline: each track's positions from a constant-velocity RTS smoother
     # offline, before stitching: a track is cut where the mean embeddings of its cleave_window detections before
     # and after a point differ by more than this cosine distance -- one track that went from one person to
@@ -87,6 +92,9 @@ class RunConfig:
         if not (self.stitch_max_overlap >= 0.0 and self.stitch_overlap_distance > 0.0):
             raise ValueError(f'stitch_max_overlap, stitch_overlap_distance: expected >= 0 and > 0, got '
                              f'{self.stitch_max_overlap}, {self.stitch_overlap_distance}')
+        if not (self.stitch_absorb_distance >= 0.0 and self.stitch_absorb_slack >= 0.0):
+            raise ValueError(f'stitch_absorb_distance, stitch_absorb_slack: expected >= 0, got '
+                             f'{self.stitch_absorb_distance}, {self.stitch_absorb_slack}')
         if not (0.0 <= self.cleave_max_cosine <= 2.0 and self.cleave_window >= 1):
             raise ValueError(f'cleave_max_cosine, cleave_window: expected 0..2 and >= 1, got '
                              f'{self.cleave_max_cosine}, {self.cleave_window}')
@@ -341,6 +349,8 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
                             config.stitch_max_cosine if config.appearance else None,
                             _track_embeddings(frames, fates) if config.appearance else {},
                             config.stitch_max_overlap, config.stitch_overlap_distance)
+        if config.stitch_absorb_distance > 0:
+            rows, root = absorb(rows, root, fps, config.stitch_absorb_distance, config.stitch_absorb_slack)
         fates = [(f, j, root.get(t, t)) for f, j, t in fates]
     if config.smooth:
         rows = smooth_tracks(rows, fates, frames, fps, _accel_noise_xy(config))
@@ -546,6 +556,55 @@ def stitch(rows, fps: float, max_gap: float, max_distance: float, max_cosine: Op
             taken.add(key)
             out.append((r[0], root[r[1]], r[2], r[3]))
     return out, root
+
+
+def absorb(rows, root: Dict[int, int], fps: float, max_distance: float, slack: float = 0.0):
+    """Offline, after ``stitch`` (its rows and its map track id -> joined id): a lone track (nothing was joined
+    to it) whose life lies within a gap between two rows of a stitched track -- strictly inside it, or with
+    ``slack`` > 0 starting and ending at most ``slack`` s beyond it -- and whose rows are within
+    ``max_distance`` m on average of the straight line across that gap, is relabelled as the stitched track;
+    in frames the two share the stitched track's row is kept. Why: stitching joins the pieces either side of
+    the gap, so a short track of the same person inside it (one the joins could not chain: its velocity over
+    a few rows is noise) stays beside the gap's interpolation, which duplicates it, and the person's
+    identity switches to it and back. Each lone track joins at most one stitched track, the first (lowest
+    id, earliest gap) that admits it. Returns the rows and the updated map."""
+    by_id: Dict[int, list] = {}
+    for r in rows:
+        by_id.setdefault(r[1], []).append(r)
+    for rs in by_id.values():
+        rs.sort(key=lambda r: r[0])
+    members: Dict[int, int] = {}
+    for v in root.values():
+        members[v] = members.get(v, 0) + 1
+    lone = sorted(t for t in by_id if members.get(t, 1) == 1)
+    stitched = sorted(t for t in by_id if members.get(t, 1) > 1)
+    relabel: Dict[int, int] = {}
+    s = slack * fps
+    for host in stitched:
+        rs = by_id[host]
+        for a, b in zip(rs, rs[1:]):
+            if b[0] - a[0] <= 1:
+                continue
+            for c in lone:
+                cr = by_id[c]
+                if c in relabel or cr[0][0] < a[0] - s - 1e-9 or cr[-1][0] > b[0] + s + 1e-9:
+                    continue
+                if slack == 0 and (cr[0][0] <= a[0] or cr[-1][0] >= b[0]):
+                    continue
+                d = [np.linalg.norm((1 - w) * np.asarray(a[3], float) + w * np.asarray(b[3], float)
+                                    - np.asarray(r[3], float))
+                     for r in cr for w in [min(max((r[0] - a[0]) / (b[0] - a[0]), 0.0), 1.0)]]
+                if float(np.mean(d)) <= max_distance:
+                    relabel[c] = host
+    if not relabel:
+        return rows, root
+    out = [r for r in rows if r[1] not in relabel]
+    taken = {(r[0], r[1]) for r in out}
+    for r in rows:
+        if r[1] in relabel and (r[0], relabel[r[1]]) not in taken:
+            taken.add((r[0], relabel[r[1]]))
+            out.append((r[0], relabel[r[1]], r[2], r[3]))
+    return out, {t: relabel.get(v, v) for t, v in root.items()}
 
 
 def _mean_shared_distance(rs_a, rs_b) -> Optional[float]:

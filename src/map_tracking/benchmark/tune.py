@@ -58,6 +58,10 @@ RUN_GRID = {
     # and how near they must stay meanwhile (m; the scoring radius and its neighbours)
     'stitch_max_overlap': [0.0, 0.25, 0.5, 1.0, 2.0, 4.0],
     'stitch_overlap_distance': [0.5, 0.75, 1.0, 1.5, 2.0],
+    # a lone track inside a stitched track's gap joins it (protocol 10): how near the path across the gap
+    # (m, mean; 0 = off) and how far beyond the gap's ends it may reach (s)
+    'stitch_absorb_distance': [0.0, 0.5, 1.0, 1.5, 2.0],
+    'stitch_absorb_slack': [0.0, 0.25, 0.5, 1.0],
     'backfill_tentative': [False, True],
     # implied person height gate (m; None: off): reasoned ranges around adult heights (about 1.5-1.95 m) with a
     # margin for the box's own error (the train detections' log-height jitter is about 10 %); then what to do
