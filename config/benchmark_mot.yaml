@@ -105,8 +105,9 @@
 # from the defaults 0.776) -> the CNN with stitch_max_overlap 1.0, stitch_overlap_distance 1.0.
 # Protocol 10 (Dec 20, committed before its tune): a train-only loss breakdown at the protocol-9 values (tools in
 # the README): the synthetic sets' false positives next to a person are still the largest loss (586 rows; 94
-# without interpolation), and most are a stitched track's interpolated gap beside a short track of the same
-# person inside that gap, which the joins could not chain (its velocity over a few rows is noise). New
+# without interpolation); many are a stitched track's interpolated gap beside a short track of the same person
+# inside that gap, which the joins could not chain (its velocity over a few rows is noise): with the step below
+# at 1 m / 0.5 s they fall to 314 (synthetic FN 831 -> 846, IDs 39 -> 36; real sets unchanged to within 6). New
 # (mot_benchmark.absorb, run keys stitch_absorb_distance / stitch_absorb_slack): such a lone track is relabelled
 # as the stitched track. Train probes at the values below before the commit: 1 m -> 0.824 (+0.0027, not above
 # the margin); 1 m with 0.5 s slack -> 0.826 (real 0.798, synthetic 0.907) against 0.821; 1.5 m 0.824, 2 m
