@@ -103,8 +103,8 @@
 # a time): cnn 0.821 (real 0.798, synthetic 0.892; from its values it took stitch_max_overlap 1 s at 1 m and
 # nothing else; from the defaults 0.801), histogram 0.800 (real 0.787, synthetic 0.839; no move from its values;
 # from the defaults 0.776) -> the CNN with stitch_max_overlap 1.0, stitch_overlap_distance 1.0.
-# Protocol 10 (Dec 20, committed before its tune): a train-only loss breakdown at the protocol-9 values (tools in
-# the README): the synthetic sets' false positives next to a person are still the largest loss (586 rows; 94
+# Protocol 10 (Dec 20, committed before its tune): a train-only loss breakdown at the protocol-9 values (`tune
+# --score-only --breakdown`): the synthetic sets' false positives next to a person are still the largest loss (586 rows; 94
 # without interpolation); many are a stitched track's interpolated gap beside a short track of the same person
 # inside that gap, which the joins could not chain (its velocity over a few rows is noise): with the step below
 # at 1 m / 0.5 s they fall to 314 (synthetic FN 831 -> 846, IDs 39 -> 36; real sets unchanged to within 6). New

@@ -610,3 +610,22 @@ def test_tune_score_only_online_scores_the_online_values_without_a_search(tmp_pa
     assert len(on['rows']) == 1 and 0.0 < on['rows'][0]['score'] < 1.0
     # the offline steps (backfill, stitching, smoothing, interpolation) are worth something on train
     assert on['rows'][0]['score'] < off['rows'][0]['score']
+
+
+def test_tune_score_only_breakdown_accounts_for_every_train_row(tmp_path):
+    """`tune --score-only --breakdown`: where the configuration loses on train, by the loss breakdown of the
+    benchmark tables; its counts must add up (TP + FN = GT, the FP and FN causes sum to FP and FN)."""
+    _bindings()
+    if not (DATA / 'mot' / 'TUD-Campus').is_dir():
+        pytest.skip(f'no train sequences under {DATA} (set MAP_TRACKING_DATA to the shared data folder)')
+    from map_tracking.benchmark.cli import main
+    out = tmp_path / 'scored.json'
+    assert main(['tune', '--score-only', '--breakdown', '--embedder', 'histogram', '--no-synthetic',
+                 '--data', str(DATA), '--out', str(out)]) == 0
+    row = json.loads(out.read_text())['rows'][0]
+    b = row['breakdown']['real']
+    assert set(row['breakdown']) == {'real'}
+    assert b['TP'] + b['FN'] == b['GT'] > 1000
+    assert b['FN no det'] + b['FN det unconfirmed'] + b['FN det other'] == b['FN']
+    assert b['FP no gt'] + b['FP near gt'] == b['FP']
+    assert b['FN no det, inside a track gap'] <= b['FN no det']

@@ -467,7 +467,7 @@ def cmd_tune(args) -> int:
         scored = online_run_config(configured, cfg) if args.online else configured
         report = {'config': str(args.config), 'rows': score_config(
             data, embedder, scored, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective,
-            synthetic=not args.no_synthetic), 'online': bool(args.online)}
+            synthetic=not args.no_synthetic, breakdown=args.breakdown), 'online': bool(args.online)}
     elif args.online:
         from .tune import tune_online
         start = online_run_config(configured, cfg) if args.from_config else None
@@ -565,6 +565,9 @@ def build_parser() -> argparse.ArgumentParser:
                         "of its online rows' values)")
     t.add_argument('--decimate', type=int, nargs='+', default=[1],
                    help='--score-only: also at 1/K of the frame rate, for each K (default 1)')
+    t.add_argument('--breakdown', action='store_true',
+                   help='--score-only: also where the configuration loses on the train sets (the loss breakdown '
+                        'of the benchmark tables, summed over the real and over the synthetic sets)')
     t.add_argument('--embedder', choices=APPEARANCE,
                    help="appearance the parameters are tuned with (default: the config's embedder)")
     t.add_argument('--cache', default='/tmp', help='folder for our detector\'s train detections')

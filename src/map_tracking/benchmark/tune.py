@@ -299,9 +299,25 @@ def decimated(sets, step: int):
     return out
 
 
+def train_breakdown(sets, config: RunConfig) -> Dict[str, Dict[str, int]]:
+    """oracle.loss_breakdown of one configuration on the train sets (world, 1 m), summed over the real and
+    over the synthetic sets: where the train objective loses, for a diagnosis on train only."""
+    from .oracle import loss_breakdown
+    out: Dict[str, Dict[str, int]] = {}
+    for seq, gt, frames in sets:
+        gated = gate_heights(frames, config.height_range, config.short_boxes)
+        res = run_tracker(gated, seq.fps, config, record=True)
+        total = out.setdefault('synthetic' if seq.synthetic else 'real', {})
+        for k, v in loss_breakdown(gt, gated, res.table, res.record).items():
+            total[k] = total.get(k, 0) + int(v)
+    return out
+
+
 def score_config(data_root, embedder, config: RunConfig, min_score: float, steps: Sequence[int] = (1,),
-                 metric: str = 'world', log=print, synthetic: bool = True) -> List[Dict[str, object]]:
-    """The train objective of one configuration (no search) on the tune's sets at each frame-rate step."""
+                 metric: str = 'world', log=print, synthetic: bool = True,
+                 breakdown: bool = False) -> List[Dict[str, object]]:
+    """The train objective of one configuration (no search) on the tune's sets at each frame-rate step;
+    ``breakdown``: also its train_breakdown at each step."""
     sets = prepare(data_root, 'sort_frcnn', embedder, min_score, EXTRA_TRACKER_SETS, synthetic=synthetic)
     rows = []
     for step in steps:
@@ -309,6 +325,10 @@ def score_config(data_root, embedder, config: RunConfig, min_score: float, steps
         r = {'step': int(step), 'fps': [round(_rate(seq.fps, kept), 2) for seq, _, kept in d],
              **objective(d, config, metric),
              'motion_only': objective(d, replace(config, appearance=False), metric)['score']}
+        if breakdown:
+            r['breakdown'] = train_breakdown(d, config)
+            for part, counts in r['breakdown'].items():
+                log(f'  where it loses, {part} sets: ' + ', '.join(f'{k} {v}' for k, v in counts.items()))
         split = f', real {r["score_real"]:.3f}, synthetic {r["score_synthetic"]:.3f}' if 'score_real' in r else ''
         log(f'every {step}. frame ({", ".join(f"{f:g}" for f in r["fps"])} fps): MOTA {r["MOTA"]:.3f} '
             f'IDF1 {r["IDF1"]:.3f} score {r["score"]:.3f}{split} (motion only {r["motion_only"]:.3f})')
