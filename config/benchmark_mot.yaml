@@ -116,6 +116,9 @@
 # the cnn alone gets the two-start tune (from these values and from the defaults; the histogram, behind since
 # protocol 4, is left out for time, as the fused embedder was in protocol 5); the best end is kept; the online
 # rows do not stitch; the held-out benchmark is run once if the configuration changes, and reported as it comes.
+# Result (1531 s): no move -- from these values 0.821 (the descent varies one key at a time: the distance alone,
+# 1 m at no slack, gains 0.0027, under the 0.003 margin, and the slack alone does nothing with the step off);
+# from the defaults 0.801 (unchanged from protocol 9's). So the configuration, and the held-out figures, stay.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -246,8 +249,8 @@ run:
   # Protocol 10: after stitching, a lone track (nothing joined to it) that lies within a gap of a stitched track
   # -- strictly inside, or reaching at most stitch_absorb_slack s beyond the gap's ends -- and stays within
   # stitch_absorb_distance m on average of the straight line across the gap is relabelled as that track
-  # (mot_benchmark.absorb; 0 = off). Candidates 0 / 0.5 / 1 / 1.5 / 2 m and 0 / 0.25 / 0.5 / 1 s; off until its
-  # tune.
+  # (mot_benchmark.absorb; 0 = off). Candidates 0 / 0.5 / 1 / 1.5 / 2 m and 0 / 0.25 / 0.5 / 1 s. Tuned
+  # (protocol 10): no move from off (1 m alone +0.0027, under the margin).
   stitch_absorb_distance: 0.0
   stitch_absorb_slack: 0.0
   # Offline cleaving (benchmark.mot_benchmark.cleave; protocol 7), before stitching: a track is cut where the mean
