@@ -614,7 +614,9 @@ def test_tune_score_only_online_scores_the_online_values_without_a_search(tmp_pa
 
 def test_tune_score_only_breakdown_accounts_for_every_train_row(tmp_path):
     """`tune --score-only --breakdown`: where the configuration loses on train, by the loss breakdown of the
-    benchmark tables; its counts must add up (TP + FN = GT, the FP and FN causes sum to FP and FN)."""
+    benchmark tables; its counts must add up (TP + FN = GT, the FP and FN causes sum to FP and FN), and its
+    ground truth must be the objective's: the devkit's rows (conf != 0, pedestrians), not MOT16's vehicles or
+    KITTI-17's ignored rows."""
     _bindings()
     if not (DATA / 'mot' / 'TUD-Campus').is_dir():
         pytest.skip(f'no train sequences under {DATA} (set MAP_TRACKING_DATA to the shared data folder)')
@@ -629,3 +631,14 @@ def test_tune_score_only_breakdown_accounts_for_every_train_row(tmp_path):
     assert b['FN no det'] + b['FN det unconfirmed'] + b['FN det other'] == b['FN']
     assert b['FP no gt'] + b['FP near gt'] == b['FP']
     assert b['FN no det, inside a track gap'] <= b['FN no det']
+    from map_tracking.benchmark import mot_benchmark as mb
+    from map_tracking.benchmark.tune import EXTRA_TRACKER_SETS, TRAIN_SETS
+    from map_tracking.evaluation.mot_io import PEDESTRIAN
+    devkit_rows = 0
+    for seq_name in [s[0] for s in TRAIN_SETS['sort_frcnn']] + [s[0] for s in EXTRA_TRACKER_SETS]:
+        gt = mb.read_mot(DATA / 'mot' / seq_name / 'gt' / 'gt.txt')
+        keep = gt.conf != 0
+        if gt.classes is not None:
+            keep &= gt.classes == PEDESTRIAN
+        devkit_rows += int(keep.sum())
+    assert b['GT'] == devkit_rows

@@ -507,12 +507,9 @@ def stitch(rows, fps: float, max_gap: float, max_distance: float, max_cosine: Op
     Closest pairs first (metres either way); a track gets at most one successor and one predecessor; the
     joined rows take the first track's id, and in frames the two share the earlier track's row is kept
     (interpolation may then fill a gap). Returns the rows and the map track id -> id after joining."""
-    by_id: Dict[int, list] = {}
-    for r in rows:
-        by_id.setdefault(r[1], []).append(r)
+    by_id = _rows_by_track(rows)
     ends = {}
     for tid, rs in by_id.items():
-        rs.sort(key=lambda r: r[0])
         n = max(2, int(round(fps)) + 1)        # rows of about one second
         ends[tid] = (rs[0][0] / fps, rs[-1][0] / fps, np.asarray(rs[0][3], float), np.asarray(rs[-1][3], float),
                      _velocity(rs[:n], fps), _velocity(rs[-n:], fps))
@@ -568,11 +565,7 @@ def absorb(rows, root: Dict[int, int], fps: float, max_distance: float, slack: f
     a few rows is noise) stays beside the gap's interpolation, which duplicates it, and the person's
     identity switches to it and back. Each lone track joins at most one stitched track, the first (lowest
     id, earliest gap) that admits it. Returns the rows and the updated map."""
-    by_id: Dict[int, list] = {}
-    for r in rows:
-        by_id.setdefault(r[1], []).append(r)
-    for rs in by_id.values():
-        rs.sort(key=lambda r: r[0])
+    by_id = _rows_by_track(rows)
     members: Dict[int, int] = {}
     for v in root.values():
         members[v] = members.get(v, 0) + 1
@@ -591,10 +584,11 @@ def absorb(rows, root: Dict[int, int], fps: float, max_distance: float, slack: f
                     continue
                 if slack == 0 and (cr[0][0] <= a[0] or cr[-1][0] >= b[0]):
                     continue
-                d = [np.linalg.norm((1 - w) * np.asarray(a[3], float) + w * np.asarray(b[3], float)
-                                    - np.asarray(r[3], float))
-                     for r in cr for w in [min(max((r[0] - a[0]) / (b[0] - a[0]), 0.0), 1.0)]]
-                if float(np.mean(d)) <= max_distance:
+                # each row against the point of the straight path across the gap at its frame (the gap's
+                # ends before and after it)
+                w = np.clip((np.array([r[0] for r in cr], float) - a[0]) / (b[0] - a[0]), 0.0, 1.0)[:, None]
+                path = (1 - w) * np.asarray(a[3], float) + w * np.asarray(b[3], float)
+                if float(np.linalg.norm(path - np.array([r[3] for r in cr], float), axis=1).mean()) <= max_distance:
                     relabel[c] = host
     if not relabel:
         return rows, root
@@ -605,6 +599,16 @@ def absorb(rows, root: Dict[int, int], fps: float, max_distance: float, slack: f
             taken.add((r[0], relabel[r[1]]))
             out.append((r[0], relabel[r[1]], r[2], r[3]))
     return out, {t: relabel.get(v, v) for t, v in root.items()}
+
+
+def _rows_by_track(rows) -> Dict[int, list]:
+    """Output rows (frame, track id, box, position) grouped by track id, each track's in frame order."""
+    by_id: Dict[int, list] = {}
+    for r in rows:
+        by_id.setdefault(r[1], []).append(r)
+    for rs in by_id.values():
+        rs.sort(key=lambda r: r[0])
+    return by_id
 
 
 def _mean_shared_distance(rs_a, rs_b) -> Optional[float]:
@@ -625,12 +629,8 @@ def interpolate(rows, max_gap_frames: int, frames: Optional[List[int]] = None):
     only at the sequence's frames (``frames``; None: every frame number -- wrong for a sequence that keeps
     every 2nd frame, such as MOT16-09-half, whose skipped numbers have no ground truth)."""
     allowed = None if frames is None else set(int(f) for f in frames)
-    by_id: Dict[int, list] = {}
-    for r in rows:
-        by_id.setdefault(r[1], []).append(r)
     out = list(rows)
-    for tid, rs in by_id.items():
-        rs.sort(key=lambda r: r[0])
+    for tid, rs in _rows_by_track(rows).items():
         for a, b in zip(rs, rs[1:]):
             gap = b[0] - a[0] - 1
             if 0 < gap <= max_gap_frames:

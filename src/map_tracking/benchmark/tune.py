@@ -301,14 +301,16 @@ def decimated(sets, step: int):
 
 def train_breakdown(sets, config: RunConfig) -> Dict[str, Dict[str, int]]:
     """oracle.loss_breakdown of one configuration on the train sets (world, 1 m), summed over the real and
-    over the synthetic sets: where the train objective loses, for a diagnosis on train only."""
+    over the synthetic sets: where the train objective loses, for a diagnosis on train only. Its ground truth
+    is the objective's (the devkit's rows: conf != 0, pedestrians -- not MOT16's vehicles, static people and
+    distractors); unlike score_world_train it keeps hypotheses on distractors, as false positives."""
     from .oracle import loss_breakdown
     out: Dict[str, Dict[str, int]] = {}
     for seq, gt, frames in sets:
         gated = gate_heights(frames, config.height_range, config.short_boxes)
         res = run_tracker(gated, seq.fps, config, record=True)
         total = out.setdefault('synthetic' if seq.synthetic else 'real', {})
-        for k, v in loss_breakdown(gt, gated, res.table, res.record).items():
+        for k, v in loss_breakdown(gt, gated, res.table, res.record, world_gt='devkit').items():
             total[k] = total.get(k, 0) + int(v)
     return out
 
