@@ -86,7 +86,7 @@
 # changed the online section (below).
 # Protocol 9 (Dec 18, committed before its tunes): a train-only diagnosis of the synthetic sets' largest loss,
 # false positives next to a person (720 of their 771 at the values below; 586 of those go without
-# interpolation). One person's track A is stitched across a gap to a later piece B, while a second track C of
+# interpolation; re-measured on Dec 20 by `tune --score-only --breakdown`: 734 of 778, 593). One person's track A is stitched across a gap to a later piece B, while a second track C of
 # the same person -- started by a duplicate box a moment before A ended -- covers the gap: C coexists with A
 # and with B for a few frames, so stitching, which needs a gap, cannot chain A -> C -> B, and the interpolated
 # gap duplicates C. New (mot_benchmark.stitch): a track may also be joined to one that started at most
