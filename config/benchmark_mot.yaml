@@ -119,6 +119,17 @@
 # Result (1531 s): no move -- from these values 0.821 (the descent varies one key at a time: the distance alone,
 # 1 m at no slack, gains 0.0027, under the 0.003 margin, and the slack alone does nothing with the step off);
 # from the defaults 0.801 (unchanged from protocol 9's). So the configuration, and the held-out figures, stay.
+# Protocol 11 (Dec 20, committed before its tune): protocol 10's result shows a limit of the search, not of
+# the step: the descent varies one key at a time, and a step switched off by one key (0 / None) whose gain
+# needs a partner value other than the current one cannot be turned on. The descent now also moves, after each
+# pass over the single keys, every pair of tune.COUPLED_KEYS jointly over all pairs of their candidates (same
+# 0.003 margin): each off-switch with the key that acts only while it is on -- stitch gap x distance, overlap
+# x overlap distance, absorb distance x slack, cleave cosine x window, height range x short boxes (declared by
+# that structure, not by their train gains). Grid and margin otherwise unchanged. Plan: the cnn alone gets the
+# two-start tune, the two starts run side by side as two processes (`tune --from-config --no-defaults-start`
+# and `tune`, from the defaults); the better end is kept; the histogram is left out for time (behind since
+# protocol 4); the online rows have no coupled keys; the held-out benchmark is run once if the configuration
+# changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------

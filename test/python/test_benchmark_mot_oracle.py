@@ -393,6 +393,34 @@ def test_coordinate_descent_searches_only_the_given_grid():
     assert end.tracker == {'n_init': 1}
 
 
+def test_coupled_keys_move_together_where_one_at_a_time_cannot(monkeypatch):
+    """Protocol 11: a step that pays only with a partner value other than the current one (here: absorption
+    at 1 m with 0.5 s slack; each key alone changes nothing) is out of reach of single-key moves and found by a
+    joint move; a pair with a key outside the grid is skipped, and a joint gain under the margin moves nothing."""
+    from map_tracking.benchmark import tune as tune_mod
+    from map_tracking.benchmark.mot_benchmark import RunConfig
+    gain = {'value': 0.01}
+
+    def fake_objective(sets, config, metric='world'):
+        on = config.stitch_absorb_distance == 1.0 and config.stitch_absorb_slack == 0.5
+        score = 0.8 + (gain['value'] if on else 0.0)
+        return {'MOTA': score, 'IDF1': score, 'score': score}
+    monkeypatch.setattr(tune_mod, 'objective', fake_objective)
+    grid = {'stitch_absorb_distance': [0.0, 1.0], 'stitch_absorb_slack': [0.0, 0.5]}
+    pair = [('stitch_absorb_distance', 'stitch_absorb_slack')]
+    base = RunConfig()
+    quiet = dict(passes=1, log=lambda *_: None, grid=grid)
+    single = tune_mod.coordinate_descent([], base, **quiet)
+    assert (single.stitch_absorb_distance, single.stitch_absorb_slack) == (0.0, 0.0)
+    joint = tune_mod.coordinate_descent([], base, coupled=pair, **quiet)
+    assert (joint.stitch_absorb_distance, joint.stitch_absorb_slack) == (1.0, 0.5)
+    skipped = tune_mod.coordinate_descent([], base, coupled=[('stitch_absorb_distance', 'cleave_window')], **quiet)
+    assert skipped == base
+    gain['value'] = 0.002                                          # under the 0.003 margin
+    assert tune_mod.coordinate_descent([], base, coupled=pair, **quiet) == base
+    assert all(a in tune_mod.RUN_GRID and b in tune_mod.RUN_GRID for a, b in tune_mod.COUPLED_KEYS)
+
+
 def _embedded_frames(embeddings):
     """One detection per frame (frames 1..n) with the given 2-d embeddings."""
     out = []

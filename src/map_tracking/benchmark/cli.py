@@ -474,8 +474,13 @@ def cmd_tune(args) -> int:
         report = tune_online(data, embedder, float(cfg['min_score']['sort_frcnn']), start=start,
                              metric=args.objective, synthetic=not args.no_synthetic)
     else:
+        if args.no_defaults_start and not args.from_config:
+            print('benchmark_mot tune: --no-defaults-start needs --from-config', file=sys.stderr)
+            return 2
+        from .tune import COUPLED_KEYS
         report = tune(data, embedder, start=configured if args.from_config else None, metric=args.objective,
-                      synthetic=not args.no_synthetic)
+                      synthetic=not args.no_synthetic, coupled=() if args.single_keys else tuple(COUPLED_KEYS),
+                      from_defaults=not args.no_defaults_start)
     report['embedder'] = emb_name
     text = json.dumps(report, indent=1)
     print(text)
@@ -557,6 +562,11 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--config', default=default_cfg)
     t.add_argument('--from-config', action='store_true',
                    help="also start the coordinate descent at --config's run/tracker values; keep the better")
+    t.add_argument('--no-defaults-start', action='store_true',
+                   help='with --from-config: descend from the config\'s values only (half the time)')
+    t.add_argument('--single-keys', action='store_true',
+                   help='the descent moves one key at a time only (protocols 1-10); by default the coupled key '
+                        'pairs of tune.COUPLED_KEYS also move jointly (protocol 11)')
     t.add_argument('--online', action='store_true',
                    help="the online rows' tracker values and coast_output (no offline step), at the config's "
                         "SORT-detection threshold; with --from-config also from the config's online values")

@@ -17,9 +17,10 @@ detections; counted together as one set).
 Coordinate descent: each parameter in turn over its candidate values, the others fixed at the best so far,
 ``passes`` times. Appearance: the given embedder's embeddings of the crops.
 """
+import itertools
 import time
 from dataclasses import replace
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -73,6 +74,14 @@ RUN_GRID = {
     'cleave_max_cosine': [0.0, 0.2, 0.3, 0.4, 0.5, 0.6],
     'cleave_window': [3, 5, 8],
 }
+
+# Protocol 11: pairs of keys where one switches a step off (0 / None) and the other acts only while it is on.
+# The descent varies one key at a time, so it cannot turn on a step that pays only with a partner value other
+# than the current one (protocol 10's absorption: 1 m alone +0.0027, 1 m with 0.5 s slack +0.005). After each
+# pass over the single keys, a joint move tries every pair of the two keys' candidates (same margin).
+COUPLED_KEYS = [('stitch_max_gap', 'stitch_max_distance'), ('stitch_max_overlap', 'stitch_overlap_distance'),
+                ('stitch_absorb_distance', 'stitch_absorb_slack'), ('cleave_max_cosine', 'cleave_window'),
+                ('height_range', 'short_boxes')]
 
 # The online rows (mot_benchmark.online_config: what a live consumer of the tracker node gets) have no offline
 # step; their own tune (``tune_online``) searches the tracker values and coast_output -- the node publishes a
@@ -352,35 +361,56 @@ def _above(fd, v):
     return fd.select(fd.scores >= v)
 
 
+def _with(config: RunConfig, key: str, value) -> RunConfig:
+    """``config`` with one searched key set: a key of TRACKER_GRID goes to the tracker, any other to the
+    RunConfig."""
+    if key in TRACKER_GRID:
+        return replace(config, tracker={**config.tracker, key: value})
+    return replace(config, **{key: value})
+
+
 def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0.003, log=print,
-                       metric: str = 'world', grid: Optional[Dict[str, list]] = None) -> RunConfig:
+                       metric: str = 'world', grid: Optional[Dict[str, list]] = None,
+                       coupled: Sequence[Tuple[str, str]] = ()) -> RunConfig:
     """A candidate replaces the best so far only when it raises the objective by more than ``margin``: on a few
     short train sequences, smaller gains are noise, and the defaults are kept unless the data says otherwise.
-    ``grid``: the keys searched and their candidates (default: TRACKER_GRID and RUN_GRID); a key of
-    TRACKER_GRID goes to the tracker, any other to the RunConfig."""
+    ``grid``: the keys searched and their candidates (default: TRACKER_GRID and RUN_GRID). ``coupled``: pairs
+    of keys (COUPLED_KEYS) that, after each pass over the single keys, also move together over every pair of
+    their candidates; a pair with a key outside the grid is skipped."""
     best = base
     best_score = objective(sets, best, metric)['score']
     grid = {**TRACKER_GRID, **RUN_GRID} if grid is None else grid
+    moves = []
     for _ in range(passes):
-        for key, values in grid.items():
-            for v in values:
-                if key in TRACKER_GRID:
-                    cand = replace(best, tracker={**best.tracker, key: v})
-                else:
-                    cand = replace(best, **{key: v})
-                r = objective(sets, cand, metric)
-                if r['score'] > best_score + margin:
-                    best, best_score = cand, r['score']
-                    log(f'  {key} = {v}: MOTA {r["MOTA"]:.3f} IDF1 {r["IDF1"]:.3f} -> best')
+        moves = [((key,), (v,)) for key, values in grid.items() for v in values]
+        moves += [((a, b), (va, vb)) for a, b in coupled if a in grid and b in grid
+                  for va, vb in itertools.product(grid[a], grid[b])]
+        for keys, values in moves:
+            cand = best
+            for key, v in zip(keys, values):
+                cand = _with(cand, key, v)
+            if cand == best:
+                continue
+            r = objective(sets, cand, metric)
+            if r['score'] > best_score + margin:
+                best, best_score = cand, r['score']
+                log(f'  {" & ".join(f"{k} = {v}" for k, v in zip(keys, values))}: MOTA {r["MOTA"]:.3f} '
+                    f'IDF1 {r["IDF1"]:.3f} -> best')
     return best
 
 
 def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metric: str = 'world',
-         synthetic: bool = True) -> Dict[str, object]:
+         synthetic: bool = True, coupled: Sequence[Tuple[str, str]] = tuple(COUPLED_KEYS),
+         from_defaults: bool = True) -> Dict[str, object]:
     """``start``: a second starting point of the coordinate descent (e.g. a config file's values); the descent
     runs from the defaults and from it, and the better end point on the train objective is kept (coordinate
-    descent is path dependent). ``synthetic``: the descent also scores the synthetic elevated-camera sequences
-    (counted as one set; the score thresholds are swept on the real sets only: synthetic scores mean nothing)."""
+    descent is path dependent). ``from_defaults`` False: from ``start`` only (half the time; two processes can
+    run the two starts side by side). ``synthetic``: the descent also scores the synthetic elevated-camera
+    sequences (counted as one set; the score thresholds are swept on the real sets only: synthetic scores mean
+    nothing). ``coupled``: the key pairs that also move jointly (COUPLED_KEYS; () = single keys only, the
+    descent of protocols 1-10)."""
+    if not from_defaults and start is None:
+        raise ValueError('tune: from_defaults=False needs a start')
     t0 = time.perf_counter()
     report: Dict[str, object] = {}
     base = RunConfig(appearance=True, backfill_tentative=True)
@@ -395,17 +425,20 @@ def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metr
     report['sets'] = [seq.name for seq, _, _ in sets]
     log(f'coordinate descent on sort_frcnn detections (min_score {report["min_score_sort_frcnn"]}):')
     report['objective'] = metric
-    best = coordinate_descent(sets, base, log=log, metric=metric)
-    report['descent_from_defaults'] = {'tracker': dict(best.tracker), **_run_keys(best),
-                                       **objective(sets, best, metric)}
+    report['coupled'] = [list(pair) for pair in coupled]
+    best = None
+    if from_defaults:
+        best = coordinate_descent(sets, base, log=log, metric=metric, coupled=coupled)
+        report['descent_from_defaults'] = {'tracker': dict(best.tracker), **_run_keys(best),
+                                           **objective(sets, best, metric)}
     if start is not None:
         start = replace(start, appearance=True)
         log(f'coordinate descent from the given start {start.tracker} {_run_keys(start)}:')
-        other = coordinate_descent(sets, start, log=log, metric=metric)
+        other = coordinate_descent(sets, start, log=log, metric=metric, coupled=coupled)
         report['descent_from_start'] = {'start': {'tracker': dict(start.tracker), **_run_keys(start)},
                                         'tracker': dict(other.tracker), **_run_keys(other),
                                         **objective(sets, other, metric)}
-        if objective(sets, other, metric)['score'] > objective(sets, best, metric)['score']:
+        if best is None or objective(sets, other, metric)['score'] > objective(sets, best, metric)['score']:
             best = other
     report['tracker'] = dict(best.tracker)
     report.update(_run_keys(best))
