@@ -403,7 +403,8 @@ def test_benchmark_command_end_to_end_on_a_synthetic_data_folder(tmp_path, capsy
     ref.mkdir(parents=True)
     (ref / 'SYN-01.txt').write_text((seq / 'gt' / 'gt.txt').read_text())   # a perfect "SORT"
     cfg = tmp_path / 'bench.yaml'
-    cfg.write_text('sequences:\n  SYN-01: {ground: SYN-01_H.yaml}\nmax_distance: 1.0\nworld_gt: all\n'
+    cfg.write_text('sequences:\n  SYN-01: {ground: SYN-01_H.yaml, tracking_area: [-10, 10, 0, 10]}\n'
+                   'max_distance: 1.0\nworld_gt: all\n'
                    'min_score: {public: 0.5, sort_frcnn: 0.5, ours: 0.5}\nembedder: histogram\n'
                    'run: {backfill_tentative: true}\ntracker: {n_init: 2, max_age: 1.0}\n')
     from map_tracking.benchmark.cli import main
@@ -427,6 +428,36 @@ def test_benchmark_command_end_to_end_on_a_synthetic_data_folder(tmp_path, capsy
     assert rows['SORT']['world']['MOTA'] == pytest.approx(1.0) and rows['SORT']['iou']['MOTA'] == pytest.approx(1.0)
     assert '| ours + public det | 100.0 | 100.0 |' in (out / 'results.md').read_text()
     assert (out / 'SYN-01' / 'ours_with_public_det.txt').is_file()
+    # the tracking area keeps persons 1 and 2 (y = 5 and 9 m) and cuts person 3 (y = 12.5 m)
+    assert res['tracking_area'] == [-10, 10, 0, 10]
+    assert rows['SORT']['area']['GT'] == 2 and rows['SORT']['world']['GT'] == 3
+    assert rows['ours + public det']['area']['MOTA'] == pytest.approx(1.0)
+    assert 'In its tracking area x -10..10 m, y 0..10 m' in (out / 'results.md').read_text()
+
+
+def test_world_scores_in_a_tracking_area_cut_ground_truth_and_tracks_alike(tmp_path):
+    """Person 1 (y = 5 m) and 2 (y = 9 m) walk inside the area y <= 10 m, person 3 (y = 12.5 m) outside it; the
+    tracks are the ground truth plus a false track at y = 15 m. In the full table the false track costs 30
+    false positives; in the area both it and person 3 are cut, and the rest is perfect."""
+    from map_tracking.benchmark import mot_benchmark as mb
+    seq, _ = _synthetic_sequence(tmp_path)
+    gt = mb.read_mot(seq / 'gt' / 'gt.txt')
+    far = mb.MotTable(np.arange(1.0, 31.0), np.full(30, 9), np.tile([[0.0, 0.0, 30.0, 80.0]], (30, 1)),
+                      np.tile([[0.0, 15.0]], (30, 1)), np.ones(30), None, 'mot15')
+    hyp = mb.MotTable(*(np.concatenate([getattr(gt, k), getattr(far, k)]) for k in ('frame', 'ids', 'boxes',
+                                                                                      'world', 'conf')),
+                      None, 'mot15')
+    hyp = hyp.select(np.argsort(hyp.frame, kind='stable'))        # a MotTable is sorted by frame
+    full = mb.score_world(gt, hyp)
+    assert full.clear.fp == 30 and full.clear.fn == 0 and full.mota == pytest.approx(1 - 30 / 90)
+    area = mb.tracking_area([-10, 10, 0, 10])
+    cut = mb.score_world(gt, hyp, area=area)
+    assert cut.mota == pytest.approx(1.0) and cut.clear.fp == 0 and cut.num_gt_ids == 2
+    assert len(mb.in_area(gt, area)) == 60
+    assert mb.tracking_area(None) is None
+    for bad in ([0, 1, 2], [1, 0, 0, 1], 'abc', [0, 1, 0, float('nan')]):
+        with pytest.raises(ValueError, match='tracking_area'):
+            mb.tracking_area(bad)
 
 
 _BENCH_CFG = ('sequences: {}\nmax_distance: 1.0\nworld_gt: all\nmin_score: {public: 0.5, sort_frcnn: 0.5, ours: 0.5}\n'

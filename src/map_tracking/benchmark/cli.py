@@ -74,24 +74,36 @@ def _fmt(key: str, v) -> str:
     return f'{100 * v:.1f}'
 
 
-def markdown_table(rows: List[dict]) -> str:
-    head = ['row', *COLUMNS, 'IoU MOTA', 'IoU IDF1', 'IoU IDs', 'tracker s']
+def markdown_table(rows: List[dict], metrics: str = 'world') -> str:
+    """``metrics``: the rows' world metrics ('world') with the 2D ones and the tracker time, or the world
+    metrics in the sequence's tracking area alone ('area')."""
+    full = metrics == 'world'
+    head = ['row', *COLUMNS, *(('IoU MOTA', 'IoU IDF1', 'IoU IDs', 'tracker s') if full else ())]
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
     for r in rows:
-        cells = [r['name'], *(_fmt(k, r['world'].get(k)) for k in COLUMNS),
-                 *(_fmt(k, r['iou'].get(k)) for k in IOU_COLUMNS),
-                 '-' if r.get('tracker_s') is None else f"{r['tracker_s']:.2f}"]
+        cells = [r['name'], *(_fmt(k, r[metrics].get(k)) for k in COLUMNS)]
+        if full:
+            cells += [*(_fmt(k, r['iou'].get(k)) for k in IOU_COLUMNS),
+                      '-' if r.get('tracker_s') is None else f"{r['tracker_s']:.2f}"]
         lines.append('| ' + ' | '.join(cells) + ' |')
     return '\n'.join(lines)
 
 
-def text_table(rows: List[dict]) -> str:
-    head = ['row', *COLUMNS, 'iMOTA', 'iIDF1', 'iIDs', 'trk s']
-    table = [head] + [[r['name'], *(_fmt(k, r['world'].get(k)) for k in COLUMNS),
-                       *(_fmt(k, r['iou'].get(k)) for k in IOU_COLUMNS),
-                       '-' if r.get('tracker_s') is None else f"{r['tracker_s']:.2f}"] for r in rows]
+def text_table(rows: List[dict], metrics: str = 'world') -> str:
+    full = metrics == 'world'
+    head = ['row', *COLUMNS, *(('iMOTA', 'iIDF1', 'iIDs', 'trk s') if full else ())]
+    table = [head] + [[r['name'], *(_fmt(k, r[metrics].get(k)) for k in COLUMNS),
+                       *((*(_fmt(k, r['iou'].get(k)) for k in IOU_COLUMNS),
+                          '-' if r.get('tracker_s') is None else f"{r['tracker_s']:.2f}") if full else ())]
+                      for r in rows]
     w = [max(len(t[i]) for t in table) for i in range(len(head))]
     return '\n'.join(' '.join(c.ljust(w[i]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(t)) for t in table)
+
+
+def area_label(area) -> str:
+    x0, x1, y0, y1 = area
+    return (f'x {x0:g}..{x1:g} m, y {y0:g}..{y1:g} m (world metrics with ground truth and tracks both cut to '
+            f'it)')
 
 
 def _summary(result) -> dict:
@@ -184,6 +196,10 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
     run_base = mb.RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
     world_gt = cfg.get('world_gt', 'all')
     max_d = float(cfg.get('max_distance', 1.0))
+    try:
+        area = mb.tracking_area(seq_cfg.get('tracking_area'))
+    except ValueError as err:
+        raise ValueError(f'{name}: {err}') from None
     world_source = 'ground truth'
     if gt is None:
         log(f'{name}: no {seq.gt_path}: tracks are written, not scored')
@@ -209,6 +225,8 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         rows.append({'name': row_name, 'world': _summary(mb.score_world(gt, hyp, max_d, world_gt)) if scored else {},
                      'iou': _summary(mb.score_iou(gt, hyp)) if scored else {}, 'tracker_s': tracker_s,
                      'file': None if file is None else str(file)})
+        if scored and area is not None:
+            rows[-1]['area'] = _summary(mb.score_world(gt, hyp, max_d, world_gt, area))
 
     sources = {'public det': seq.det_path,
                'SORT FRCNN det': data / 'public_detections' / 'sort_frcnn' / name / 'det' / 'det.txt'}
@@ -282,7 +300,8 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
     return {'sequence': name, 'folder': str(seq.path), 'ground': str(ground_spec), 'fps': seq.fps,
             'frames': seq.length, 'rows': rows, 'timings': timings, 'world_gt': world_gt,
             'world_gt_source': world_source if gt is not None else None, 'scored': gt is not None,
-            'max_distance': max_d, 'breakdown': breakdown, '_plot': (gt, tracks_for_plot)}
+            'max_distance': max_d, 'tracking_area': None if area is None else list(area), 'breakdown': breakdown,
+            '_plot': (gt, tracks_for_plot)}
 
 
 def _oracle_record(assign) -> list:
@@ -403,6 +422,9 @@ def cmd_run(args) -> int:
         print(f'\nwhere the rows lose (world, gt rows; oracle.py: "no det" = no detection within '
               f'{r["max_distance"]:g} m of the person in that frame)')
         print(breakdown_table(r['breakdown']))
+        if r['tracking_area']:
+            print(f'\n{name} in its tracking area {area_label(r["tracking_area"])}')
+            print(text_table(r['rows'], 'area'))
         results.append(r)
     if not args.no_wildtrack:
         w = run_wildtrack(cfg, data)
@@ -425,6 +447,9 @@ def cmd_run(args) -> int:
         md.append(f'## {r["sequence"]}\n\n{note}' + markdown_table(r['rows']) + '\n')
         if r.get('breakdown'):
             md.append('Where the rows lose:\n\n' + breakdown_table(r['breakdown'], markdown=True) + '\n')
+        if r.get('tracking_area'):
+            md.append(f'In its tracking area {area_label(r["tracking_area"])}:\n\n'
+                      + markdown_table(r['rows'], 'area') + '\n')
     (out / 'results.md').write_text('\n'.join(md))
     (out / 'results.json').write_text(json.dumps({'results': results, 'seconds': total,
                                                   'tracker_seconds': tracker_total, 'config': cfg}, indent=1))

@@ -705,10 +705,39 @@ def detect_sequence(seq: Sequence, weights: str, input_size: int = 384, score_th
 # ------------------------------------------------------------------------------------------------------
 # Scoring
 # ------------------------------------------------------------------------------------------------------
-def score_world(gt: MotTable, hyp: MotTable, max_distance: float = 1.0, world_gt: str = 'all') -> MotResult:
-    """CLEAR MOT / IDF1 / HOTA on the ground plane (hyp.world, gt.world), matching within max_distance m."""
+def tracking_area(value) -> Optional[Tuple[float, float, float, float]]:
+    """A sequence's ``tracking_area`` config value, checked: None, or [x_min, x_max, y_min, y_max] in metres
+    (world frame) with min < max."""
+    if value is None:
+        return None
+    try:
+        area = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise ValueError(f'tracking_area: got {value!r}, expected [x_min, x_max, y_min, y_max] in m') from None
+    if len(area) != 4 or not all(np.isfinite(area)) or not (area[0] < area[1] and area[2] < area[3]):
+        raise ValueError(f'tracking_area: got {value!r}, expected [x_min, x_max, y_min, y_max] in m with '
+                         'min < max')
+    return area
+
+
+def in_area(table: MotTable, area: Tuple[float, float, float, float]) -> MotTable:
+    """The rows whose ground position lies in ``area`` ([x_min, x_max, y_min, y_max], m, bounds included): the
+    cut the PETS 2009 3D evaluations apply to ground truth and tracks alike (motutils' cutGTToTrackingArea /
+    cutStateToTrackingArea). Rows without a ground position are dropped."""
+    x, y = table.world[:, 0], table.world[:, 1]
+    with np.errstate(invalid='ignore'):
+        keep = (x >= area[0]) & (x <= area[1]) & (y >= area[2]) & (y <= area[3])
+    return table.select(keep)
+
+
+def score_world(gt: MotTable, hyp: MotTable, max_distance: float = 1.0, world_gt: str = 'all',
+                area: Optional[Tuple[float, float, float, float]] = None) -> MotResult:
+    """CLEAR MOT / IDF1 / HOTA on the ground plane (hyp.world, gt.world), matching within max_distance m.
+    ``area``: ground truth and tracks are both cut to it first (in_area)."""
     if world_gt not in ('all', 'devkit'):
         raise ValueError(f"world_gt: got {world_gt!r}, allowed: all, devkit")
+    if area is not None:
+        gt, hyp = in_area(gt, area), in_area(hyp, area)
     ev = Evaluator(EvaluatorConfig(matching='distance', max_distance=max_distance))
     for frame, gi, gd, hi, hd in mot_frames(gt, hyp, world=True, preprocess=world_gt == 'devkit'):
         okg = np.isfinite(gd).all(axis=1)
