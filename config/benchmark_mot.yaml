@@ -129,7 +129,10 @@
 # two-start tune, the two starts run side by side as two processes (`tune --from-config --no-defaults-start`
 # and `tune`, from the defaults); the better end is kept; the histogram is left out for time (behind since
 # protocol 4); the online rows have no coupled keys; the held-out benchmark is run once if the configuration
-# changes, and reported as it comes.
+# changes, and reported as it comes. Result (1718 s / 1534 s, side by side): from these values 0.825 (real
+# 0.798, synthetic 0.905; motion only 0.704) -- its one move, in the first pass, the joint absorb distance 1 m
+# with 0.25 s slack (the single keys: nothing); from the defaults 0.801 (real 0.765, synthetic 0.909) -> the
+# absorption on at 1 m, 0.25 s; every other value stays.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -271,9 +274,10 @@ run:
   # -- strictly inside, or reaching at most stitch_absorb_slack s beyond the gap's ends -- and stays within
   # stitch_absorb_distance m on average of the straight line across the gap is relabelled as that track
   # (mot_benchmark.absorb; 0 = off). Candidates 0 / 0.5 / 1 / 1.5 / 2 m and 0 / 0.25 / 0.5 / 1 s. Tuned
-  # (protocol 10): no move from off (1 m alone +0.0027, under the margin).
-  stitch_absorb_distance: 0.0
-  stitch_absorb_slack: 0.0
+  # (protocol 10): no move from off (1 m alone +0.0027, under the margin); protocol 11 (the two keys moved
+  # jointly): 1 m with 0.25 s (0.821 -> 0.825).
+  stitch_absorb_distance: 1.0
+  stitch_absorb_slack: 0.25
   # Offline cleaving (benchmark.mot_benchmark.cleave; protocol 7), before stitching: a track is cut where the mean
   # embeddings of its cleave_window detections before and after a point are farther apart than cleave_max_cosine
   # (cosine distance; 0 = off) -- a track that went on with another person; stitching may join each piece to its
