@@ -132,7 +132,9 @@
 # changes, and reported as it comes. Result (1718 s / 1534 s, side by side): from these values 0.825 (real
 # 0.798, synthetic 0.905; motion only 0.704) -- its one move, in the first pass, the joint absorb distance 1 m
 # with 0.25 s slack (the single keys: nothing); from the defaults 0.801 (real 0.765, synthetic 0.909) -> the
-# absorption on at 1 m, 0.25 s; every other value stays.
+# absorption on at 1 m, 0.25 s; every other value stays. Probed on train and not kept (no tune): a box's position
+# fused from its foot and its head lift (0.808 / 0.822 against 0.821 before protocol 11); joining chains across
+# 4-30 / 4-60 s gaps by appearance alone where the walk is feasible (0.817-0.820 against 0.825).
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------

@@ -380,16 +380,15 @@ def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0
     best = base
     best_score = objective(sets, best, metric)['score']
     grid = {**TRACKER_GRID, **RUN_GRID} if grid is None else grid
-    moves = []
+    moves = [((key,), (v,)) for key, values in grid.items() for v in values]
+    moves += [((a, b), (va, vb)) for a, b in coupled if a in grid and b in grid
+              for va, vb in itertools.product(grid[a], grid[b])]
     for _ in range(passes):
-        moves = [((key,), (v,)) for key, values in grid.items() for v in values]
-        moves += [((a, b), (va, vb)) for a, b in coupled if a in grid and b in grid
-                  for va, vb in itertools.product(grid[a], grid[b])]
         for keys, values in moves:
             cand = best
             for key, v in zip(keys, values):
                 cand = _with(cand, key, v)
-            if cand == best:
+            if cand == best:          # the current values: scoring them again cannot move
                 continue
             r = objective(sets, cand, metric)
             if r['score'] > best_score + margin:
