@@ -585,6 +585,13 @@ def test_benchmark_command_refuses_unknown_sequences_and_missing_files(tmp_path,
     for extra, message in cases:
         assert main(base + extra) == 2, extra
         assert message in capsys.readouterr().err, extra
+    # a bad tracking area is refused before anything runs
+    bad = tmp_path / 'bad_area.yaml'
+    bad.write_text(_BENCH_CFG.replace('sequences: {}', 'sequences: {SYN-01: {tracking_area: [1, 0, 0, 1]}}'))
+    assert main(['--config', str(bad), '--out', str(tmp_path / 'out2'), '--no-detector', '--no-wildtrack',
+                 '--sequences', str(seq), '--ground', str(tmp_path / 'H.yaml')]) == 2
+    assert "sequence 'SYN-01': tracking_area" in capsys.readouterr().err
+    assert not (tmp_path / 'out2' / 'results.md').exists()
 
 
 def test_detection_labels_are_named_by_file_and_unique():

@@ -41,6 +41,7 @@ from ..detection.embedding import EMBEDDERS
 from ..training.data import data_root as default_data_root, repo_root
 from . import oracle
 from .ground_plane import CalibrationError, camera_from_homography, fit_homography_from_gt, load_ground_model
+from .mot_benchmark import tracking_area
 
 APPEARANCE = tuple(e for e in EMBEDDERS if e != 'none')   # --embedder: motion only has its own rows
 
@@ -166,6 +167,10 @@ def resolve_sequences(specs, cfg: dict, data: Path, ground: Optional[str] = None
         if 'ground' not in seq_cfg:
             raise ValueError(f'sequence {name!r} ({folder}): no camera model; give --ground (a Tsai .xml, a '
                              f'homography .yaml/.json of fit-homography, an OpenCV camera .yaml/.json, or fit_gt)')
+        try:                               # checked before any sequence runs, not minutes into the command
+            tracking_area(seq_cfg.get('tracking_area'))
+        except ValueError as err:
+            raise ValueError(f'sequence {name!r}: {err}') from None
         out.append((name, folder, seq_cfg))
     return out
 
@@ -196,10 +201,7 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
     run_base = mb.RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
     world_gt = cfg.get('world_gt', 'all')
     max_d = float(cfg.get('max_distance', 1.0))
-    try:
-        area = mb.tracking_area(seq_cfg.get('tracking_area'))
-    except ValueError as err:
-        raise ValueError(f'{name}: {err}') from None
+    area = tracking_area(seq_cfg.get('tracking_area'))      # checked by resolve_sequences
     world_source = 'ground truth'
     if gt is None:
         log(f'{name}: no {seq.gt_path}: tracks are written, not scored')
