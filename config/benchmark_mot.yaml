@@ -134,7 +134,8 @@
 # with 0.25 s slack (the single keys: nothing); from the defaults 0.801 (real 0.765, synthetic 0.909) -> the
 # absorption on at 1 m, 0.25 s; every other value stays. Probed on train and not kept (no tune): a box's position
 # fused from its foot and its head lift (0.808 / 0.822 against 0.821 before protocol 11); joining chains across
-# 4-30 / 4-60 s gaps by appearance alone where the walk is feasible (0.817-0.820 against 0.825); a cleave only
+# 4-30 / 4-60 s gaps by appearance alone where the walk is feasible (0.817-0.820 against 0.825; 0.823-0.825
+# within 1-1.5 m of where the other ended); a cleave only
 # where another detection is within 1 / 1.5 / 2 / 3 m of the track around the cut (0.822 / 0.825 / 0.825 /
 # 0.825: from 1.5 m on every cut already has such a neighbour).
 # The values marked "reasoned" were set from the geometry, not searched.
