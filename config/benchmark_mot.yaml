@@ -137,7 +137,8 @@
 # 4-30 / 4-60 s gaps by appearance alone where the walk is feasible (0.817-0.820 against 0.825; 0.823-0.825
 # within 1-1.5 m of where the other ended); a cleave only
 # where another detection is within 1 / 1.5 / 2 / 3 m of the track around the cut (0.822 / 0.825 / 0.825 /
-# 0.825: from 1.5 m on every cut already has such a neighbour).
+# 0.825: from 1.5 m on every cut already has such a neighbour); stitching's joins by an optimal assignment
+# instead of closest pairs first (0.825, no change).
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
