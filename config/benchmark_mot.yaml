@@ -139,6 +139,10 @@
 # where another detection is within 1 / 1.5 / 2 / 3 m of the track around the cut (0.822 / 0.825 / 0.825 /
 # 0.825: from 1.5 m on every cut already has such a neighbour); stitching's joins by an optimal assignment
 # instead of closest pairs first (0.825, no change).
+# Protocol 11, amendment (Dec 20, committed before its run, after the CNN's result): time allowed the histogram's
+# tune too -- the same descent with `--embedder histogram`, from these values and from the defaults, side by
+# side; the best train objective of all ends is kept (the CNN's 0.825 included); if that changes the
+# configuration, the held-out benchmark is run once and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
