@@ -142,7 +142,9 @@
 # Protocol 11, amendment (Dec 20, committed before its run, after the CNN's result): time allowed the histogram's
 # tune too -- the same descent with `--embedder histogram`, from these values and from the defaults, side by
 # side; the best train objective of all ends is kept (the CNN's 0.825 included); if that changes the
-# configuration, the held-out benchmark is run once and reported as it comes.
+# configuration, the held-out benchmark is run once and reported as it comes. Result (1706 s / 1565 s): the
+# histogram from these values 0.771 (real 0.740, synthetic 0.861), from the defaults 0.776 (real 0.744,
+# synthetic 0.873; it took the absorption at 0.5 m with 1 s slack jointly) -> the CNN's 0.825 stays: no change.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
