@@ -75,28 +75,28 @@ def _fmt(key: str, v) -> str:
     return f'{100 * v:.1f}'
 
 
+def _cells(r: dict, metrics: str) -> List[str]:
+    """A row's cells: its ``metrics`` ('world' or 'area') columns, and for 'world' the 2D ones and the tracker
+    time too."""
+    cells = [r['name'], *(_fmt(k, r[metrics].get(k)) for k in COLUMNS)]
+    if metrics == 'world':
+        cells += [*(_fmt(k, r['iou'].get(k)) for k in IOU_COLUMNS),
+                  '-' if r.get('tracker_s') is None else f"{r['tracker_s']:.2f}"]
+    return cells
+
+
 def markdown_table(rows: List[dict], metrics: str = 'world') -> str:
     """``metrics``: the rows' world metrics ('world') with the 2D ones and the tracker time, or the world
     metrics in the sequence's tracking area alone ('area')."""
-    full = metrics == 'world'
-    head = ['row', *COLUMNS, *(('IoU MOTA', 'IoU IDF1', 'IoU IDs', 'tracker s') if full else ())]
+    head = ['row', *COLUMNS, *(('IoU MOTA', 'IoU IDF1', 'IoU IDs', 'tracker s') if metrics == 'world' else ())]
     lines = ['| ' + ' | '.join(head) + ' |', '|' + '---|' * len(head)]
-    for r in rows:
-        cells = [r['name'], *(_fmt(k, r[metrics].get(k)) for k in COLUMNS)]
-        if full:
-            cells += [*(_fmt(k, r['iou'].get(k)) for k in IOU_COLUMNS),
-                      '-' if r.get('tracker_s') is None else f"{r['tracker_s']:.2f}"]
-        lines.append('| ' + ' | '.join(cells) + ' |')
+    lines += ['| ' + ' | '.join(_cells(r, metrics)) + ' |' for r in rows]
     return '\n'.join(lines)
 
 
 def text_table(rows: List[dict], metrics: str = 'world') -> str:
-    full = metrics == 'world'
-    head = ['row', *COLUMNS, *(('iMOTA', 'iIDF1', 'iIDs', 'trk s') if full else ())]
-    table = [head] + [[r['name'], *(_fmt(k, r[metrics].get(k)) for k in COLUMNS),
-                       *((*(_fmt(k, r['iou'].get(k)) for k in IOU_COLUMNS),
-                          '-' if r.get('tracker_s') is None else f"{r['tracker_s']:.2f}") if full else ())]
-                      for r in rows]
+    head = ['row', *COLUMNS, *(('iMOTA', 'iIDF1', 'iIDs', 'trk s') if metrics == 'world' else ())]
+    table = [head] + [_cells(r, metrics) for r in rows]
     w = [max(len(t[i]) for t in table) for i in range(len(head))]
     return '\n'.join(' '.join(c.ljust(w[i]) if i == 0 else c.rjust(w[i]) for i, c in enumerate(t)) for t in table)
 
@@ -506,7 +506,7 @@ def cmd_tune(args) -> int:
             return 2
         from .tune import COUPLED_KEYS
         report = tune(data, embedder, start=configured if args.from_config else None, metric=args.objective,
-                      synthetic=not args.no_synthetic, coupled=() if args.single_keys else tuple(COUPLED_KEYS),
+                      synthetic=not args.no_synthetic, coupled=() if args.single_keys else COUPLED_KEYS,
                       from_defaults=not args.no_defaults_start)
     report['embedder'] = emb_name
     text = json.dumps(report, indent=1)

@@ -79,9 +79,9 @@ RUN_GRID = {
 # The descent varies one key at a time, so it cannot turn on a step that pays only with a partner value other
 # than the current one (protocol 10's absorption: 1 m alone +0.0027, 1 m with 0.5 s slack +0.005). After each
 # pass over the single keys, a joint move tries every pair of the two keys' candidates (same margin).
-COUPLED_KEYS = [('stitch_max_gap', 'stitch_max_distance'), ('stitch_max_overlap', 'stitch_overlap_distance'),
+COUPLED_KEYS = (('stitch_max_gap', 'stitch_max_distance'), ('stitch_max_overlap', 'stitch_overlap_distance'),
                 ('stitch_absorb_distance', 'stitch_absorb_slack'), ('cleave_max_cosine', 'cleave_window'),
-                ('height_range', 'short_boxes')]
+                ('height_range', 'short_boxes'))
 
 # The online rows (mot_benchmark.online_config: what a live consumer of the tracker node gets) have no offline
 # step; their own tune (``tune_online``) searches the tracker values and coast_output -- the node publishes a
@@ -399,7 +399,7 @@ def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0
 
 
 def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metric: str = 'world',
-         synthetic: bool = True, coupled: Sequence[Tuple[str, str]] = tuple(COUPLED_KEYS),
+         synthetic: bool = True, coupled: Sequence[Tuple[str, str]] = COUPLED_KEYS,
          from_defaults: bool = True) -> Dict[str, object]:
     """``start``: a second starting point of the coordinate descent (e.g. a config file's values); the descent
     runs from the defaults and from it, and the better end point on the train objective is kept (coordinate
