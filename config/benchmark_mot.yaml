@@ -145,6 +145,25 @@
 # configuration, the held-out benchmark is run once and reported as it comes. Result (1706 s / 1565 s): the
 # histogram from these values 0.771 (real 0.740, synthetic 0.861), from the defaults 0.776 (real 0.744,
 # synthetic 0.873; it took the absorption at 0.5 m with 1 s slack jointly) -> the CNN's 0.825 stays: no change.
+# Protocol 12 (Dec 20, committed before its tune): a train-only diagnosis at the protocol-11 values, each
+# detection given its person by the detection ceiling's assignment at 1 m (`tune --score-only --breakdown`,
+# oracle.identity_breakdown): the tracks seldom change person (20 switches that last 3+ detections on the real
+# sets, 27 on the synthetic ones), but 209 / 936 of a person's detections feed an output track other than the
+# person's main one. The largest group (15 of the 43 pairs of one person's tracks on the synthetic sets, in a
+# side script) is a short track that lives within a longer track of the same person, near it and with the
+# same appearance: a duplicate, output beside the first as a false positive (FP: MOT16-09-half 119, zara02 144).
+# New (mot_benchmark.dedup, run keys dedup_distance 0 = off / 0.5 / 0.75 / 1 / 1.5 / 2 m, dedup_slack 0 / 0.25
+# / 0.5 / 1 / 2 s, dedup_max_cosine 0.05 / 0.1 / 0.15 / 0.2 / 0.3; after stitching, with appearance only): such
+# a track is relabelled as the longer one, whose rows are kept where both have one. Coupled (tune.COUPLED_KEYS):
+# the distance with the slack, the distance with the cosine. Train probes at the values below before the
+# commit: 1 m, 0.5 s, 0.1 -> 0.832 (real 0.805, synthetic 0.911; MOT16-09-half FP 119 -> 50, zara02 144 -> 85,
+# FN unchanged to within 1) against 0.825; 1 m at 0.15 -> 0.823 (KITTI-17 loses 33 true rows to a neighbour);
+# without the appearance test 0.5 / 1 m -> 0.812 / 0.772. Also probed and not kept: two tracks' tails
+# exchanged after an encounter (within 0.75 / 1 / 1.5 m) when their embeddings before and after it say so by
+# more than 0 / 0.1 / 0.2 (0.824-0.826 against 0.825: few swaps to undo, as the diagnosis says). Plan: the cnn
+# gets the two-start tune side by side (`tune --from-config --no-defaults-start` and `tune`); the better end
+# is kept; the histogram is left out for time (behind by 0.05 since protocol 4); the online rows have no
+# offline step; the held-out benchmark is run once if the configuration changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -297,6 +316,13 @@ run:
   # 0.4 with 5 (CNN and histogram alike, from their values; the descents from the defaults left it off).
   cleave_max_cosine: 0.4
   cleave_window: 5
+  # Protocol 12: after stitching, a track whose life lies within a longer track's (give or take dedup_slack s),
+  # whose rows stay within dedup_distance m on average of that track's path and whose mean embedding is within
+  # dedup_max_cosine of its is a duplicate of it and is relabelled as it (mot_benchmark.dedup; the longer
+  # track's rows are kept where both have one; with appearance only; 0 = off). Candidates above (protocol 12).
+  dedup_distance: 0.0
+  dedup_slack: 0.5
+  dedup_max_cosine: 0.1
 
 # ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
 # Before protocol 4 (below), tuned on train: `benchmark_mot tune --from-config --embedder histogram` (world objective; Dec 17, 149 s).

@@ -467,3 +467,67 @@ def test_online_rows_and_validation_of_the_cleave():
         RunConfig(cleave_max_cosine=-0.1)
     with pytest.raises(ValueError, match='cleave_window'):
         RunConfig(cleave_window=0)
+
+
+def test_dedup_relabels_a_short_duplicate_of_a_longer_track():
+    """Protocol 12: a short track on the same person as a longer one (near its path, the same appearance,
+    within its life) becomes part of it -- the longer track's row is kept where both have one, the short
+    one's other rows fill its gaps; a neighbour who looks different, a track off the path, one reaching beyond
+    the host's life (without slack) and a track without a longer host stay as they are."""
+    from map_tracking.benchmark.mot_benchmark import RunConfig, dedup, online_config
+    fps = 10.0
+    box = np.zeros(4)
+    a, b = [1.0, 0.0], [0.0, 1.0]                        # two looks, orthogonal (cosine distance 1)
+    frames = _embedded_frames([a] * 70)                  # one detection per frame, look a ...
+    frames = [fd if fd.frame < 60 else FrameDetections(fd.frame, fd.boxes, fd.scores, fd.positions, fd.covariances,
+                                                         np.array([b])) for fd in frames]   # ... b from frame 60
+
+    def walk(tid, fs, dy=0.0):
+        return [(f, tid, box, np.array([0.1 * f, dy])) for f in fs]
+
+    # host 1: frames 1-40 with a gap 21-25; 2: its duplicate (18-27, 0.3 m beside it); 3: same look, 3 m away;
+    # 4: starts inside 1's life and ends 0.4 s after it; 5: looks different (its detections at frames 60-65)
+    rows = (walk(1, [f for f in range(1, 41) if not 21 <= f <= 25]) + walk(2, range(18, 28), 0.3)
+            + walk(3, range(10, 20), 3.0) + walk(4, range(36, 45), 0.1))
+    fates = [(r[0], 0, r[1]) for r in rows]
+    host_rows = len([r for r in rows if r[1] == 1])
+    out, out_fates = dedup(rows, fates, frames, fps, max_distance=1.0, slack=0.0, max_cosine=0.1)
+    ids = {r[1] for r in out}
+    assert ids == {1, 3, 4}
+    assert sorted(r[0] for r in out if r[1] == 1) == list(range(1, 41))     # the gap filled by track 2's rows
+    assert all(r[3][1] == 0.0 for r in out if r[1] == 1 and not 21 <= r[0] <= 25)   # the host's rows kept
+    assert len([r for r in out if r[1] == 1]) == host_rows + 5
+    assert {t for _, _, t in out_fates} == {1, 3, 4}                       # track 2's detections are now 1's
+    # with slack, track 4 (0.4 s past the host's end) joins too; too far from the path nothing joins
+    out, _ = dedup(rows, fates, frames, fps, max_distance=1.0, slack=0.5, max_cosine=0.1)
+    assert {r[1] for r in out} == {1, 3}
+    assert dedup(rows, fates, frames, fps, max_distance=0.2, slack=0.0, max_cosine=0.1) == (rows, fates)
+    # a different look: no join; and the longer track is the host, never the other way round
+    other = walk(1, range(1, 41)) + walk(5, range(60, 66), 0.2)
+    other = [(f, t, bx, np.array([0.1 * min(f, 40), p[1]])) for f, t, bx, p in other]   # 5 beside 1's end
+    other_fates = [(r[0], 0, r[1]) for r in other]
+    assert dedup(other, other_fates, frames, fps, 1.0, 10.0, 0.1)[0] == other
+    assert {r[1] for r in dedup(other, other_fates, frames, fps, 1.0, 10.0, 2.0)[0]} == {1}
+    # the online rows never deduplicate; bad values are refused
+    assert online_config(RunConfig(dedup_distance=1.0)).dedup_distance == 0.0
+    for bad in ({'dedup_distance': -1.0}, {'dedup_slack': -0.5}, {'dedup_max_cosine': 2.5}):
+        with pytest.raises(ValueError, match='dedup'):
+            RunConfig(**bad)
+
+
+def test_identity_breakdown_counted_by_hand():
+    """Two people, 8 frames, each detection exactly on its person: track 10 follows person 1 for 4 frames and
+    person 2 for 4 (one switch), tracks 11 and 12 hold the other halves (4 detections of each person off their
+    main track); track 13 (2 detections, never output) counts for neither; a change lasting fewer than
+    min_run detections is no switch."""
+    gt = _table([(f, pid, f, y) for f in range(1, 9) for pid, y in ((1, 0.0), (2, 5.0))])
+    frames = [FrameDetections(f, np.tile([0.0, 0.0, 10.0, 20.0], (2, 1)), np.ones(2),
+                              np.array([[f, 0.0, 0.0], [f, 5.0, 0.0]]), np.tile(np.eye(3) * 0.01, (2, 1, 1)))
+              for f in range(1, 9)]
+    record = ([(f, 0, 10) for f in range(1, 5)] + [(f, 1, 10) for f in range(5, 9)] + [(f, 1, 11) for f in range(1, 5)]
+              + [(f, 0, 12) for f in range(5, 9)] + [(f, 0, 13) for f in (1, 2)])
+    hyp = _table([(f, 10, 0.0, 0.0) for f in range(1, 9)] + [(1, 11, 0.0, 0.0), (5, 12, 0.0, 0.0)])
+    assert oracle.identity_breakdown(gt, frames, hyp, record) == {'person switches': 1, 'off the main track': 8}
+    assert oracle.identity_breakdown(gt, frames, hyp, record, min_run=5)['person switches'] == 0
+    single = [(f, 0, 10) for f in range(1, 9)] + [(f, 1, 11) for f in range(1, 9)]
+    assert oracle.identity_breakdown(gt, frames, hyp, single) == {'person switches': 0, 'off the main track': 0}

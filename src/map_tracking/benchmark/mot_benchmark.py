@@ -20,6 +20,7 @@ One sequence in MOTChallenge layout (``img1/``, ``gt/gt.txt``, ``seqinfo.ini``) 
    starts within that time, near its extrapolation and with a similar mean embedding (``stitch``; 0 = off),
    and with ``stitch_max_overlap`` (s) also one that started shortly before it ended, near it meanwhile;
    before it, ``cleave_max_cosine`` (offline) cuts a track where its appearance changes (``cleave``; 0 = off);
+   after it, ``dedup_distance`` (offline) relabels a short track that duplicates a longer one as it (``dedup``);
 7. scores: CLEAR MOT, IDF1 and HOTA in world coordinates (distance <= 1 m, as the 3D MOT 2015 benchmark) and
    the 2D IoU metrics (IoU >= 0.5), by ``evaluation.Evaluator``, the same code for every row.
 
@@ -74,6 +75,12 @@ class RunConfig:
     # another (stitching may then join each piece to its person's other pieces); 0: off
     cleave_max_cosine: float = 0.0
     cleave_window: int = 5
+    # m; offline, after stitching: a track that lies within a longer one's life (give or take dedup_slack s),
+    # near its path (mean distance) and with a similar mean embedding (dedup_max_cosine) is a duplicate of
+    # it and is relabelled as it (mot_benchmark.dedup; with appearance only); 0: off
+    dedup_distance: float = 0.0
+    dedup_slack: float = 0.5          # s
+    dedup_max_cosine: float = 0.1
     # (min, max) m: the implied person height (ground_plane.implied_heights) of a plausible box; a taller one
     # is dropped, a shorter one is handled by short_boxes; None = off; detections without an implied height
     # (no 3D model, box cut by the image edge) are kept as they are
@@ -98,6 +105,9 @@ class RunConfig:
         if not (0.0 <= self.cleave_max_cosine <= 2.0 and self.cleave_window >= 1):
             raise ValueError(f'cleave_max_cosine, cleave_window: expected 0..2 and >= 1, got '
                              f'{self.cleave_max_cosine}, {self.cleave_window}')
+        if not (self.dedup_distance >= 0.0 and self.dedup_slack >= 0.0 and 0.0 <= self.dedup_max_cosine <= 2.0):
+            raise ValueError(f'dedup_distance, dedup_slack, dedup_max_cosine: expected >= 0, >= 0 and 0..2, got '
+                             f'{self.dedup_distance}, {self.dedup_slack}, {self.dedup_max_cosine}')
         if not (self.person_height > 0 and self.person_height_sigma > 0):
             raise ValueError(f'person_height, person_height_sigma: expected > 0, got {self.person_height}, '
                              f'{self.person_height_sigma}')
@@ -277,7 +287,7 @@ def online_config(config: RunConfig) -> RunConfig:
     """What a live node would publish: the same tracker without the offline steps (no backfill of tentative
     frames, no cleaving, no stitching, no smoothing, no interpolation); coasting output is online and stays."""
     return replace(config, backfill_tentative=False, stitch_max_gap=0.0, smooth=False, interpolate_max_gap=0.0,
-                   cleave_max_cosine=0.0)
+                   cleave_max_cosine=0.0, dedup_distance=0.0)
 
 
 def ground_lift(model: GroundModel, config: RunConfig) -> Callable:
@@ -321,7 +331,8 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
         states = tracker.tracks()
         spent += time.perf_counter() - t0
         box_of = {o.track_id: o.index for o in result.detections if o.outcome in matched_outcomes}
-        if record or config.stitch_max_gap > 0 or config.smooth or config.cleave_max_cosine > 0:
+        if record or config.stitch_max_gap > 0 or config.smooth or config.cleave_max_cosine > 0 \
+                or config.dedup_distance > 0:
             fates.extend((fd.frame, int(i), int(t)) for t, i in box_of.items())
         for s in states:
             if s.id not in box_of or s.time_since_update > 1e-9:
@@ -352,6 +363,9 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
         if config.stitch_absorb_distance > 0:
             rows, root = absorb(rows, root, fps, config.stitch_absorb_distance, config.stitch_absorb_slack)
         fates = [(f, j, root.get(t, t)) for f, j, t in fates]
+    if config.dedup_distance > 0 and config.appearance:
+        rows, fates = dedup(rows, fates, frames, fps, config.dedup_distance, config.dedup_slack,
+                            config.dedup_max_cosine)
     if config.smooth:
         rows = smooth_tracks(rows, fates, frames, fps, _accel_noise_xy(config))
     if config.interpolate_max_gap > 0:
@@ -599,6 +613,59 @@ def absorb(rows, root: Dict[int, int], fps: float, max_distance: float, slack: f
             taken.add((r[0], relabel[r[1]]))
             out.append((r[0], relabel[r[1]], r[2], r[3]))
     return out, {t: relabel.get(v, v) for t, v in root.items()}
+
+
+def dedup(rows, fates, frames: List[FrameDetections], fps: float, max_distance: float, slack: float,
+          max_cosine: float):
+    """Offline, after stitching: a track that duplicates a longer one is relabelled as it. A track C is a
+    duplicate of a longer track H (more rows) when C's life lies within H's, give or take ``slack`` s at
+    either end, C's rows are within ``max_distance`` m on average of H's path at their frames (H's own rows
+    there, or the straight line between its rows either side; held at H's first / last position beyond its
+    ends), and their mean embeddings are within ``max_cosine`` (cosine distance). In frames the two share, H's
+    row is kept; C's other rows fill H's gaps. Why: a second track on one person -- started by a second box
+    on the person, or by its detection while its track coasted -- is confirmed beside the first; both are
+    output, so one of them is a false positive in every frame they share and an identity switch if the
+    evaluator's match moves to it. The appearance test keeps two people walking together apart. Shortest
+    tracks are decided first, each against the nearest admissible host; a host is never one already
+    relabelled. Returns (rows, fates) with the relabelled ids."""
+    by_id = _rows_by_track(rows)
+    emb = _track_embeddings(frames, fates)
+    s = slack * fps
+    paths = {t: (np.array([r[0] for r in rs], float), np.array([np.asarray(r[3], float)[:2] for r in rs]))
+             for t, rs in by_id.items()}
+    relabel: Dict[int, int] = {}
+    for c in sorted(by_id, key=lambda t: (len(by_id[t]), t)):
+        if c not in emb:
+            continue
+        cf, cp = paths[c]
+        best = None
+        for h, (hf, hp) in paths.items():
+            if h == c or h in relabel or len(hf) <= len(cf) or h not in emb:
+                continue
+            if cf[0] < hf[0] - s - 1e-9 or cf[-1] > hf[-1] + s + 1e-9:
+                continue
+            if 1.0 - float(emb[c] @ emb[h]) > max_cosine:
+                continue
+            on_path = np.stack([np.interp(cf, hf, hp[:, 0]), np.interp(cf, hf, hp[:, 1])], axis=1)
+            d = float(np.linalg.norm(on_path - cp, axis=1).mean())
+            if d <= max_distance and (best is None or d < best[0]):
+                best = (d, h)
+        if best is not None:
+            relabel[c] = best[1]
+    if not relabel:
+        return rows, fates
+
+    def host(t):
+        while t in relabel:
+            t = relabel[t]
+        return t
+    out = [r for r in rows if r[1] not in relabel]
+    taken = {(r[0], r[1]) for r in out}
+    for r in rows:
+        if r[1] in relabel and (r[0], host(r[1])) not in taken:
+            taken.add((r[0], host(r[1])))
+            out.append((r[0], host(r[1]), r[2], r[3]))
+    return out, [(f, j, host(t)) for f, j, t in fates]
 
 
 def _rows_by_track(rows) -> Dict[int, list]:

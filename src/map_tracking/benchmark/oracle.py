@@ -23,6 +23,12 @@ output row, from the per-detection fate the tracker reports (``run_tracker(..., 
   a position the filter pulled away); ``FP near gt``: output rows near a person but not matched (a second
   track on one person, an identity conflict);
 - ``IDs``, ``FM``: the evaluator's.
+
+``identity_breakdown``: how the tracks carry identity, from the same per-detection fates, each detection given
+its person by the ceiling's assignment: ``person switches`` -- a track's detections change person and stay
+with the new one for at least 3 detections; ``off the main track`` -- detections of a person that fed an output
+track other than the one that holds most of that person's detections (a second track on the person, a
+fragment not joined).
 """
 from typing import Dict, List, Optional
 
@@ -144,4 +150,33 @@ def loss_breakdown(gt: MotTable, frames, hyp: MotTable, record: List[tuple], max
     return counts
 
 
-__all__ = ['assign_detections', 'oracle_assignment', 'oracle_tracks', 'loss_breakdown']
+def identity_breakdown(gt: MotTable, frames, hyp: MotTable, record: List[tuple], max_distance: float = 1.0,
+                       world_gt: str = 'all', min_run: int = 3) -> Dict[str, int]:
+    """Counts (see the module doc); ``record`` as for loss_breakdown, with the output's final track ids."""
+    who = oracle_assignment(gt, frames, max_distance, world_gt)
+    out_ids = set(int(t) for t in hyp.ids)
+    people_of: Dict[int, list] = {}
+    per_person: Dict[int, Dict[int, int]] = {}
+    for f, j, t in sorted(record):
+        p = who.get(int(f), {}).get(int(j))
+        if p is None:
+            continue
+        people_of.setdefault(int(t), []).append(p)
+        if int(t) in out_ids:
+            counts = per_person.setdefault(p, {})
+            counts[int(t)] = counts.get(int(t), 0) + 1
+    switches = 0
+    for people in people_of.values():
+        runs: List[list] = []
+        for p in people:
+            if runs and runs[-1][0] == p:
+                runs[-1][1] += 1
+            else:
+                runs.append([p, 1])
+        kept = [p for p, n in runs if n >= min_run]
+        switches += sum(1 for a, b in zip(kept, kept[1:]) if a != b)
+    off_main = sum(sum(c.values()) - max(c.values()) for c in per_person.values() if c)
+    return {'person switches': int(switches), 'off the main track': int(off_main)}
+
+
+__all__ = ['assign_detections', 'oracle_assignment', 'oracle_tracks', 'loss_breakdown', 'identity_breakdown']

@@ -73,6 +73,12 @@ RUN_GRID = {
     # (same person 0.1-0.2, next person 0.3-0.7 on the train crops), and the detections compared on each side
     'cleave_max_cosine': [0.0, 0.2, 0.3, 0.4, 0.5, 0.6],
     'cleave_window': [3, 5, 8],
+    # a short track that duplicates a longer one joins it (protocol 12): how near its path (m, mean; 0 = off),
+    # how far beyond its life (s), and how alike in appearance (cosine distance: the same person's crops are
+    # 0.1-0.2 apart on the train sets, a neighbour's 0.3-0.7)
+    'dedup_distance': [0.0, 0.5, 0.75, 1.0, 1.5, 2.0],
+    'dedup_slack': [0.0, 0.25, 0.5, 1.0, 2.0],
+    'dedup_max_cosine': [0.05, 0.1, 0.15, 0.2, 0.3],
 }
 
 # Protocol 11: pairs of keys where one switches a step off (0 / None) and the other acts only while it is on.
@@ -81,7 +87,8 @@ RUN_GRID = {
 # pass over the single keys, a joint move tries every pair of the two keys' candidates (same margin).
 COUPLED_KEYS = (('stitch_max_gap', 'stitch_max_distance'), ('stitch_max_overlap', 'stitch_overlap_distance'),
                 ('stitch_absorb_distance', 'stitch_absorb_slack'), ('cleave_max_cosine', 'cleave_window'),
-                ('height_range', 'short_boxes'))
+                ('height_range', 'short_boxes'), ('dedup_distance', 'dedup_slack'),
+                ('dedup_distance', 'dedup_max_cosine'))
 
 # The online rows (mot_benchmark.online_config: what a live consumer of the tracker node gets) have no offline
 # step; their own tune (``tune_online``) searches the tracker values and coast_output -- the node publishes a
@@ -309,17 +316,19 @@ def decimated(sets, step: int):
 
 
 def train_breakdown(sets, config: RunConfig) -> Dict[str, Dict[str, int]]:
-    """oracle.loss_breakdown of one configuration on the train sets (world, 1 m), summed over the real and
-    over the synthetic sets: where the train objective loses, for a diagnosis on train only. Its ground truth
+    """oracle.loss_breakdown and oracle.identity_breakdown of one configuration on the train sets (world, 1 m),
+    summed over the real and over the synthetic sets: where the train objective loses, for a diagnosis on train only. Its ground truth
     is the objective's (the devkit's rows: conf != 0, pedestrians -- not MOT16's vehicles, static people and
     distractors); unlike score_world_train it keeps hypotheses on distractors, as false positives."""
-    from .oracle import loss_breakdown
+    from .oracle import identity_breakdown, loss_breakdown
     out: Dict[str, Dict[str, int]] = {}
     for seq, gt, frames in sets:
         gated = gate_heights(frames, config.height_range, config.short_boxes)
         res = run_tracker(gated, seq.fps, config, record=True)
         total = out.setdefault('synthetic' if seq.synthetic else 'real', {})
-        for k, v in loss_breakdown(gt, gated, res.table, res.record, world_gt='devkit').items():
+        counts = {**loss_breakdown(gt, gated, res.table, res.record, world_gt='devkit'),
+                  **identity_breakdown(gt, gated, res.table, res.record, world_gt='devkit')}
+        for k, v in counts.items():
             total[k] = total.get(k, 0) + int(v)
     return out
 
