@@ -164,6 +164,10 @@
 # gets the two-start tune side by side (`tune --from-config --no-defaults-start` and `tune`); the better end
 # is kept; the histogram is left out for time (behind by 0.05 since protocol 4); the online rows have no
 # offline step; the held-out benchmark is run once if the configuration changes, and reported as it comes.
+# Result (2234 s / 2048 s, side by side): from these values 0.825 -> 0.831 (real 0.805, synthetic 0.910; motion
+# only 0.704), its one move, in the first pass, dedup_distance 0.5 m (at slack 0.5 s, cosine 0.1; 1 m scores
+# 0.0002 more, under the margin); from the defaults 0.814 (real 0.786, synthetic 0.896; it took the dedup at
+# 2 m with 2 s slack jointly) -> the dedup on at 0.5 m, 0.5 s, 0.1; every other value stays.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -320,7 +324,8 @@ run:
   # whose rows stay within dedup_distance m on average of that track's path and whose mean embedding is within
   # dedup_max_cosine of its is a duplicate of it and is relabelled as it (mot_benchmark.dedup; the longer
   # track's rows are kept where both have one; with appearance only; 0 = off). Candidates above (protocol 12).
-  dedup_distance: 0.0
+  # Tuned (protocol 12, CNN from its values): 0.5 m at 0.5 s and 0.1 (0.825 -> 0.831).
+  dedup_distance: 0.5
   dedup_slack: 0.5
   dedup_max_cosine: 0.1
 
