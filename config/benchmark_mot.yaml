@@ -168,6 +168,19 @@
 # only 0.704), its one move, in the first pass, dedup_distance 0.5 m (at slack 0.5 s, cosine 0.1; 1 m scores
 # 0.0002 more, under the margin); from the defaults 0.814 (real 0.786, synthetic 0.896; it took the dedup at
 # 2 m with 2 s slack jointly) -> the dedup on at 0.5 m, 0.5 s, 0.1; every other value stays.
+# Protocol 13 (Dec 20, committed before its tunes): at the protocol-12 values the online rows lose most to false
+# positives next to a person on train (`tune --score-only --online --breakdown`: 153 real, 655 synthetic) and to
+# a person's detections off its main track (332 / 1614): second tracks on one person, which the online rows
+# cannot deduplicate afterwards. New in the tracker (tracker.h rule 7; TrackerConfig.same_source_duplicate_distance,
+# m, 0 = off, the default): an unmatched detection does not start a track when a confirmed track that the same
+# batch updated lies within that distance and, both with appearance, within max_cosine_distance of its gallery
+# (a second box on a person already tracked). Tune candidates 0 / 0.5 / 0.75 / 1 / 1.5 m (TRACKER_GRID, so the
+# online and the offline tunes both search it). Train probes before the commit (one key at a time): online
+# 0.703 -> 0.706 / 0.707 / 0.708 / 0.708 at 0.5 / 0.75 / 1 / 1.5 m (synthetic 0.780 -> 0.799 at 1 m; real
+# unchanged); offline 0.831 -> 0.832 / 0.834 / 0.832 / 0.831 (0.75 m: +0.0028, under the margin). Plan: `tune
+# --online --from-config` (two starts) for the online section, and the offline two-start tune side by side
+# (`tune --from-config --no-defaults-start` and `tune`); the better end of each is kept; the held-out benchmark
+# is run once if the configuration changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------

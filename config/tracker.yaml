@@ -97,6 +97,11 @@ max_age: 2.5
 duplicate_time_window: 0.05
 # duplicate_distance: see duplicate_time_window (m, >= 0). Default 0.75.
 duplicate_distance: 0.75
+# same_source_duplicate_distance: the same rule within one camera and detector: an unmatched detection does
+#   not start a new track when a confirmed track that this very batch updated lies within this distance and
+#   (both with appearance) within max_cosine_distance of its gallery -- a second box on a person already
+#   tracked (m, >= 0; 0 disables, the default: two people this close in one frame would otherwise lose one).
+same_source_duplicate_distance: 0.0
 
 # ---- Input order -----------------------------------------------------------------------------------------
 # reorder_latency: a batch waits until ROS time is this many seconds past its stamp, so batches from other

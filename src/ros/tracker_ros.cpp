@@ -65,6 +65,8 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   // Multiple cameras.
   t.duplicate_time_window = p.getDouble("duplicate_time_window", t.duplicate_time_window, 0.0, 10.0);
   t.duplicate_distance = p.getDouble("duplicate_distance", t.duplicate_distance, 0.0, 100.0);
+  t.same_source_duplicate_distance =
+      p.getDouble("same_source_duplicate_distance", t.same_source_duplicate_distance, 0.0, 100.0);
   // Input order.
   t.reorder_latency = p.getDouble("reorder_latency", t.reorder_latency, 0.0, 10.0);
   t.max_buffered_batches =

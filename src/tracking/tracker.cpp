@@ -71,6 +71,8 @@ std::string TrackerConfig::validate() const
     return bad("duplicate_time_window", duplicate_time_window, "finite, >= 0 s; 0 disables");
   if (!nonNegativeFinite(duplicate_distance))
     return bad("duplicate_distance", duplicate_distance, "finite, >= 0 m");
+  if (!nonNegativeFinite(same_source_duplicate_distance))
+    return bad("same_source_duplicate_distance", same_source_duplicate_distance, "finite, >= 0 m; 0 disables");
   if (!nonNegativeFinite(reorder_latency)) return bad("reorder_latency", reorder_latency, "finite, >= 0 s");
   if (max_buffered_batches < 1) return bad("max_buffered_batches", max_buffered_batches, ">= 1");
   return std::string();
@@ -367,17 +369,26 @@ void Tracker::Impl::processBatch(DetectionBatch& batch, UpdateResult& result)
     const Detection& d = batch.detections[k];
     int duplicate_of = -1;
     double best = inf;
-    if (config.duplicate_time_window > 0.0)
+    if (config.duplicate_time_window > 0.0 || config.same_source_duplicate_distance > 0.0)
     {
       for (int i = 0; i < nt; ++i)
       {
         const Track& track = tracks[i];
-        if (track.isDeleted() || track_label[i] != det_label[k] ||
-            std::abs(t - track.lastUpdateStamp()) > config.duplicate_time_window ||
-            (track.lastCamera() == batch.camera && track.lastDetector() == batch.detector))
+        if (track.isDeleted() || track_label[i] != det_label[k])
           continue;
         const double distance = (d.position - track.mean().head<3>()).norm();
-        if (!(distance <= config.duplicate_distance || gated(i, j) <= config.gating_threshold) || distance >= best)
+        if (track.lastCamera() == batch.camera && track.lastDetector() == batch.detector)
+        {
+          // the same source: only a confirmed track this very batch updated, near the detection
+          if (!(config.same_source_duplicate_distance > 0.0 && track.lastUpdateStamp() == t && track.isConfirmed() &&
+                distance <= config.same_source_duplicate_distance))
+            continue;
+        }
+        else if (config.duplicate_time_window <= 0.0 ||
+                 std::abs(t - track.lastUpdateStamp()) > config.duplicate_time_window ||
+                 !(distance <= config.duplicate_distance || gated(i, j) <= config.gating_threshold))
+          continue;
+        if (distance >= best)
           continue;
         // Appearance veto: a detection that does not look like the track is another object.
         if (!unit[k].empty() && !track.gallery().empty() && track.gallery().dim() == embedding_dim &&

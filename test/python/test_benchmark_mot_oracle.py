@@ -531,3 +531,26 @@ def test_identity_breakdown_counted_by_hand():
     assert oracle.identity_breakdown(gt, frames, hyp, record, min_run=5)['person switches'] == 0
     single = [(f, 0, 10) for f in range(1, 9)] + [(f, 1, 11) for f in range(1, 9)]
     assert oracle.identity_breakdown(gt, frames, hyp, single) == {'person switches': 0, 'off the main track': 0}
+
+
+def test_same_source_duplicate_rule_through_the_bindings():
+    """Protocol 13: a second box near a confirmed track that the same frame updated starts no track (off by
+    default: two tracks)."""
+    try:
+        from map_tracking.tracking import Detection, DetectionBatch, Tracker, TrackerConfig
+    except ImportError as e:
+        pytest.skip(f'map_tracking.tracking bindings not importable ({e}); build the workspace and source '
+                    f'devel/setup.bash')
+    assert TrackerConfig().same_source_duplicate_distance == 0.0
+
+    def tracks_after(**kw):
+        tr = Tracker(TrackerConfig(reorder_latency=0.0, n_init=1, **kw))
+        tr.update(DetectionBatch(0.0, 'cam', 'det', [Detection([2.0, 0.0, 0.0])]))
+        for k in range(1, 5):
+            tr.update(DetectionBatch(k / 7.0, 'cam', 'det', [Detection([2.0, 0.0, 0.0]), Detection([2.0, 0.4, 0.0])]))
+        return len(tr.tracks())
+
+    assert tracks_after() == 2 and tracks_after(same_source_duplicate_distance=0.75) == 1
+    assert tracks_after(same_source_duplicate_distance=0.3) == 2
+    with pytest.raises(ValueError, match='same_source_duplicate_distance'):
+        Tracker(TrackerConfig(same_source_duplicate_distance=-1.0))

@@ -41,7 +41,9 @@
 //     source (other camera or other detector) and lies within duplicate_distance metres of it
 //     (or within the gate), unless both have appearance and it is more than max_cosine_distance
 //     from the track's gallery: it is the same object seen by two cameras whose extrinsics or
-//     depth disagree, and is reported as DetectionOutcome::Duplicate of that track;
+//     depth disagree, and is reported as DetectionOutcome::Duplicate of that track; with
+//     same_source_duplicate_distance > 0 also when a confirmed track was updated by this very batch
+//     and lies within that distance (a second box on one person in one camera);
 //  8. every other unmatched detection starts a tentative track;
 //  9. tracks not updated for more than max_age seconds (stamp time) are deleted; process(now)
 //     also ages them to now - reorder_latency when no batch comes.
@@ -111,6 +113,12 @@ struct TrackerConfig
   // Multiple cameras (rule 7 above).
   double duplicate_time_window = 0.05;  ///< s; 0 disables the rule
   double duplicate_distance = 0.75;     ///< m
+  /// m (>= 0; 0 = off, the default): rule 7 for one source too -- an unmatched detection does not
+  /// start a new track when a confirmed track was updated by the same batch within this distance of
+  /// it (and, where both have appearance, within max_cosine_distance of its gallery): a second box on
+  /// a person already tracked (a part of the person, a missed non-maximum suppression) that would
+  /// otherwise become a second track beside the first.
+  double same_source_duplicate_distance = 0.0;
   // Input order.
   double reorder_latency = 0.1;             ///< s (stamp time) a batch waits for older ones
   std::size_t max_buffered_batches = 1000;  ///< bound of the reorder buffer

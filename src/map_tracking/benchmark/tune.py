@@ -47,6 +47,9 @@ TRACKER_GRID = {
     # reasoned above the cascade's own thresholds; and a cost of this many metres per unit cosine distance
     'second_stage_max_cosine_distance': [2.0, 0.8, 0.6, 0.4, 0.3],
     'second_stage_appearance_weight': [0.0, 0.5, 1.0, 2.0, 4.0],
+    # protocol 13: a second box near a confirmed track this frame updated starts no track (m; 0 = off): about
+    # a person's width and its neighbours
+    'same_source_duplicate_distance': [0.0, 0.5, 0.75, 1.0, 1.5],
 }
 RUN_GRID = {
     'interpolate_max_gap': [0.0, 0.5, 1.0, 2.0, 3.0, 4.0],

@@ -217,6 +217,38 @@ TEST(Tracker, SameCameraNeverSuppressesItsOwnDetections)
   EXPECT_EQ(tracker.numTracks(), 2u);
 }
 
+TEST(Tracker, SameSourceDuplicateRuleSuppressesASecondBoxOnATrackedPerson)
+{
+  // One camera: a confirmed track, and in each later frame its detection plus a second box 0.4 m off
+  // (a part of the person). Off (the default): the second box becomes a track of its own.
+  auto run = [](double distance, int second_appearance) {
+    TrackerConfig c = immediate();
+    c.n_init = 1;
+    c.same_source_duplicate_distance = distance;
+    Tracker tracker(c);
+    tracker.update(batch(0.0, "front", {person(2.0, 0.0, 0)}));
+    for (int k = 1; k < 5; ++k)
+      tracker.update(batch(k / 15.0, "front", {person(2.0, 0.0, 0), person(2.0, 0.4, second_appearance)}));
+    return std::make_pair(tracker.numTracks(), tracker.stats().detections_duplicate);
+  };
+  EXPECT_EQ(run(0.0, 0), std::make_pair(std::size_t(2), uint64_t(0)));
+  EXPECT_EQ(run(0.75, 0), std::make_pair(std::size_t(1), uint64_t(4)));
+  EXPECT_EQ(run(0.3, 0).first, 2u) << "farther than the rule's distance: another person";
+  EXPECT_EQ(run(0.75, 1).first, 2u) << "looks different: another person";
+
+  // A tentative track is no host: two people who appear together both get tracks.
+  TrackerConfig c = immediate();
+  c.same_source_duplicate_distance = 0.75;
+  Tracker fresh(c);
+  fresh.update(batch(0.0, "front", {person(2.0, 0.0, 0)}));
+  fresh.update(batch(1 / 15.0, "front", {person(2.0, 0.0, 0), person(2.0, 0.4, 0)}));
+  EXPECT_EQ(fresh.numTracks(), 2u);
+
+  TrackerConfig bad = immediate();
+  bad.same_source_duplicate_distance = -1.0;
+  EXPECT_NE(bad.validate().find("same_source_duplicate_distance"), std::string::npos);
+}
+
 TEST(Tracker, DetectionsNeverMatchTracksOfAnotherLabel)
 {
   Tracker tracker(immediate());
