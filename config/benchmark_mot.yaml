@@ -180,7 +180,10 @@
 # unchanged); offline 0.831 -> 0.832 / 0.834 / 0.832 / 0.831 (0.75 m: +0.0028, under the margin). Plan: `tune
 # --online --from-config` (two starts) for the online section, and the offline two-start tune side by side
 # (`tune --from-config --no-defaults-start` and `tune`); the better end of each is kept; the held-out benchmark
-# is run once if the configuration changes, and reported as it comes.
+# is run once if the configuration changes, and reported as it comes. Result: the online tune (210 s, below) took
+# same_source_duplicate_distance 0.5 m from either start (0.703 -> 0.706); the offline tune (2618 s / 2193 s,
+# side by side with it) did not move from these values (0.831; the rule's best single move, 0.75 m, +0.0028
+# is under the margin), from the defaults 0.812 -> the offline values stay, the online section takes the rule.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -381,6 +384,9 @@ tracker:
 # defaults the descent ends at 0.702 (MOTA 0.652, IDF1 0.753; real 0.677, synthetic 0.777; motion only 0.630) with
 # acceleration 0.5, cosine 0.1, veto 0.4, 2 m and coasting shown for 0.5 s, n_init 3 hits and max_age 2.5 s (the
 # defaults) -> the values below; the held-out benchmark run once with them.
+# Protocol 13 (`tune --online --from-config`, 210 s): from these values and from the defaults alike the descent's
+# one move is same_source_duplicate_distance 0.5 m: 0.703 -> 0.706 (MOTA 0.656, IDF1 0.755; real 0.677,
+# synthetic 0.790; 0.75 / 1 m score up to 0.002 more, under the margin) -> added below.
 # tracker: the whole tracker configuration of these rows (a key left out takes config/tracker.yaml's default).
 online:
   tracker:
@@ -391,6 +397,7 @@ online:
     max_cosine_distance: 0.1
     max_euclidean_distance: 2.0
     second_stage_max_cosine_distance: 0.4
+    same_source_duplicate_distance: 0.5   # protocol 13
   coast_output: 0.5
 
 # ---- Wildtrack (benchmark.wildtrack.WildtrackConfig) --------------------------------------------------------
