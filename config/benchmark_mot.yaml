@@ -167,7 +167,9 @@
 # Result (2234 s / 2048 s, side by side): from these values 0.825 -> 0.831 (real 0.805, synthetic 0.910; motion
 # only 0.704), its one move, in the first pass, dedup_distance 0.5 m (at slack 0.5 s, cosine 0.1; 1 m scores
 # 0.0002 more, under the margin); from the defaults 0.814 (real 0.786, synthetic 0.896; it took the dedup at
-# 2 m with 2 s slack jointly) -> the dedup on at 0.5 m, 0.5 s, 0.1; every other value stays.
+# 2 m with 2 s slack jointly) -> the dedup on at 0.5 m, 0.5 s, 0.1; every other value stays. Probed after it
+# and not kept (no tune): tentative tracks that ended unconfirmed taking part in stitching, output only where
+# joined (0.834 at exactly 3 rows, +0.003, at the margin; 0.718 / 0.820 at 1 / 2 rows).
 # Protocol 13 (Dec 20, committed before its tunes): at the protocol-12 values the online rows lose most to false
 # positives next to a person on train (`tune --score-only --online --breakdown`: 153 real, 655 synthetic) and to
 # a person's detections off its main track (332 / 1614): second tracks on one person, which the online rows
