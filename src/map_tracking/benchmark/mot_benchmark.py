@@ -606,13 +606,7 @@ def absorb(rows, root: Dict[int, int], fps: float, max_distance: float, slack: f
                     relabel[c] = host
     if not relabel:
         return rows, root
-    out = [r for r in rows if r[1] not in relabel]
-    taken = {(r[0], r[1]) for r in out}
-    for r in rows:
-        if r[1] in relabel and (r[0], relabel[r[1]]) not in taken:
-            taken.add((r[0], relabel[r[1]]))
-            out.append((r[0], relabel[r[1]], r[2], r[3]))
-    return out, {t: relabel.get(v, v) for t, v in root.items()}
+    return _merge_relabelled(rows, relabel), {t: relabel.get(v, v) for t, v in root.items()}
 
 
 def dedup(rows, fates, frames: List[FrameDetections], fps: float, max_distance: float, slack: float,
@@ -659,13 +653,20 @@ def dedup(rows, fates, frames: List[FrameDetections], fps: float, max_distance: 
         while t in relabel:
             t = relabel[t]
         return t
-    out = [r for r in rows if r[1] not in relabel]
+    target = {c: host(c) for c in relabel}
+    return _merge_relabelled(rows, target), [(f, j, target.get(t, t)) for f, j, t in fates]
+
+
+def _merge_relabelled(rows, target: Dict[int, int]):
+    """The rows with each track of ``target`` (id -> id it joins) relabelled; in a frame where the joined track
+    already has a row, that row is kept and the relabelled one dropped."""
+    out = [r for r in rows if r[1] not in target]
     taken = {(r[0], r[1]) for r in out}
     for r in rows:
-        if r[1] in relabel and (r[0], host(r[1])) not in taken:
-            taken.add((r[0], host(r[1])))
-            out.append((r[0], host(r[1]), r[2], r[3]))
-    return out, [(f, j, host(t)) for f, j, t in fates]
+        if r[1] in target and (r[0], target[r[1]]) not in taken:
+            taken.add((r[0], target[r[1]]))
+            out.append((r[0], target[r[1]], r[2], r[3]))
+    return out
 
 
 def _rows_by_track(rows) -> Dict[int, list]:

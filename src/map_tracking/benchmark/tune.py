@@ -320,9 +320,10 @@ def decimated(sets, step: int):
 
 def train_breakdown(sets, config: RunConfig) -> Dict[str, Dict[str, int]]:
     """oracle.loss_breakdown and oracle.identity_breakdown of one configuration on the train sets (world, 1 m),
-    summed over the real and over the synthetic sets: where the train objective loses, for a diagnosis on train only. Its ground truth
-    is the objective's (the devkit's rows: conf != 0, pedestrians -- not MOT16's vehicles, static people and
-    distractors); unlike score_world_train it keeps hypotheses on distractors, as false positives."""
+    summed over the real and over the synthetic sets: where the train objective loses, for a diagnosis on train
+    only. Its ground truth is the objective's (the devkit's rows: conf != 0, pedestrians -- not MOT16's vehicles,
+    static people and distractors); unlike score_world_train it keeps hypotheses on distractors, as false
+    positives."""
     from .oracle import identity_breakdown, loss_breakdown
     out: Dict[str, Dict[str, int]] = {}
     for seq, gt, frames in sets:
