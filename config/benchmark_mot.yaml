@@ -186,6 +186,23 @@
 # same_source_duplicate_distance 0.5 m from either start (0.703 -> 0.706); the offline tune (2618 s / 2193 s,
 # side by side with it) did not move from these values (0.831; the rule's best single move, 0.75 m, +0.0028
 # is under the margin), from the defaults 0.812 -> the offline values stay, the online section takes the rule.
+# Protocol 14 (Dec 20, committed before its tune): at the protocol-13 values the train FP with nobody within 1 m
+# (`tune --score-only --breakdown`: 156 real, 42 synthetic) include tracks confirmed on a false detection that
+# repeats for a few frames, and the FP next to a person (35 / 261) short second tracks that no later step
+# joined; confirmation judges only a track's first frames, offline the whole life is known. New
+# (mot_benchmark.drop_short_tracks, run key min_track_detections 0 = off / 4 / 6 / 8 / 10 / 15 / 20): after
+# stitching and deduplication, an output track fed by fewer detections is dropped. It counts detections, not
+# seconds: a probe by time (tracks shorter than 1 s dropped) lost TUD-Campus's people, whose sequence lasts
+# 2.8 s (real 0.805 -> 0.790). Train probes before the commit (the key alone, against 0.8314): 0.8319 / 0.8335 /
+# 0.8343 / 0.8345 / 0.8343 / 0.8355 / 0.8317 / 0.8310 at 5 / 6 / 7 / 8 / 9 / 10 / 15 / 20 detections (real
+# 0.805 -> 0.810 at 10: KITTI-17 FP 41 -> 35, MOT16-09-half 50 -> 36; synthetic 0.910 -> 0.911).
+# Also probed and not kept: each track's ends extrapolated at constant velocity for 0.15 / 0.3 / 0.5 s
+# (0.824 / 0.807 / 0.788 at 10 detections against 0.836: people leave the image where their tracks end); a
+# mean-detection-score floor per track (0.75-0.9: 0.784-0.808; the train sets' score scales differ); longer
+# interpolation (6 / 8 s: no change; with 8 s stitching 0.829-0.831). Plan: the cnn gets the two-start tune side
+# by side (`tune --from-config --no-defaults-start` and `tune`); the better end is kept; the online rows cannot
+# know a track's length (the key is off there); the held-out benchmark is run once if the configuration
+# changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -346,6 +363,10 @@ run:
   dedup_distance: 0.5
   dedup_slack: 0.5
   dedup_max_cosine: 0.1
+  # Protocol 14: after stitching and deduplication, an output track fed by fewer than this many detections is
+  # dropped (mot_benchmark.drop_short_tracks; counted under the track's final id; 0 = off). Candidates above
+  # (protocol 14).
+  min_track_detections: 0
 
 # ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
 # Before protocol 4 (below), tuned on train: `benchmark_mot tune --from-config --embedder histogram` (world objective; Dec 17, 149 s).

@@ -515,6 +515,40 @@ def test_dedup_relabels_a_short_duplicate_of_a_longer_track():
             RunConfig(**bad)
 
 
+def test_drop_short_tracks_counts_the_detections_of_each_final_track():
+    """Protocol 14: a track fed by fewer than min_track_detections detections is dropped, rows and all; a
+    track's detections count under its final id (a stitched or deduplicated piece adds to its host), coasting
+    rows count for nothing, and a track at the threshold stays."""
+    from map_tracking.benchmark.mot_benchmark import RunConfig, drop_short_tracks, online_config
+    box = np.zeros(4)
+    rows = [(f, t, box, np.zeros(2)) for t, fs in ((1, range(1, 11)), (2, range(1, 4)), (3, range(20, 26)))
+            for f in fs]
+    # track 3 has 6 rows but only 3 detections (3 rows coast); 4 detections of a piece joined to 1 count for 1
+    fates = [(f, 0, 1) for f in range(1, 7)] + [(f, 1, 1) for f in range(7, 11)] + \
+        [(f, 2, 2) for f in range(1, 4)] + [(f, 3, 3) for f in range(20, 23)]
+    assert {r[1] for r in drop_short_tracks(rows, fates, 4)} == {1}
+    assert {r[1] for r in drop_short_tracks(rows, fates, 3)} == {1, 2, 3}         # at the threshold: kept
+    assert {r[1] for r in drop_short_tracks(rows, fates, 11)} == set()
+    assert len(drop_short_tracks(rows, fates, 10)) == 10                          # 1's rows, all of them
+    # through run_tracker: a lone false detection repeated for 5 frames is confirmed, then dropped at 6
+    from map_tracking.benchmark.mot_benchmark import run_tracker
+    frames = []
+    for f in range(1, 31):
+        pos = [[0.1 * f, 0.0, 0.0]] + ([[5.0, 5.0, 0.0]] if f <= 5 else [])
+        frames.append(FrameDetections(f, np.tile([0.0, 0.0, 10.0, 20.0], (len(pos), 1)), np.ones(len(pos)),
+                                      np.array(pos), np.tile(np.eye(3) * 0.01, (len(pos), 1, 1)), None))
+    cfg = dict(appearance=False, tracker={'n_init': 2, 'max_age': 0.2})
+    kept = run_tracker(frames, 10.0, RunConfig(**cfg)).table
+    dropped = run_tracker(frames, 10.0, RunConfig(min_track_detections=6, **cfg)).table
+    assert len(np.unique(kept.ids)) == 2 and len(np.unique(dropped.ids)) == 1
+    assert np.all(dropped.world[:, 0] < 4.0) and len(dropped) == 30
+    # the online rows never drop short tracks (they cannot know a track's length); bad values are refused
+    assert online_config(RunConfig(min_track_detections=8)).min_track_detections == 0
+    for bad in (-1, 2.5):
+        with pytest.raises(ValueError, match='min_track_detections'):
+            RunConfig(min_track_detections=bad)
+
+
 def test_identity_breakdown_counted_by_hand():
     """Two people, 8 frames, each detection exactly on its person: track 10 follows person 1 for 4 frames and
     person 2 for 4 (one switch), tracks 11 and 12 hold the other halves (4 detections of each person off their

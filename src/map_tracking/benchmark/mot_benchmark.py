@@ -81,6 +81,10 @@ class RunConfig:
     dedup_distance: float = 0.0
     dedup_slack: float = 0.5          # s
     dedup_max_cosine: float = 0.1
+    # offline, after stitching and deduplication: an output track fed by fewer than this many detections is
+    # dropped (mot_benchmark.drop_short_tracks) -- the offline counterpart of confirmation, judged on the whole
+    # life of the track instead of its first frames; 0: off
+    min_track_detections: int = 0
     # (min, max) m: the implied person height (ground_plane.implied_heights) of a plausible box; a taller one
     # is dropped, a shorter one is handled by short_boxes; None = off; detections without an implied height
     # (no 3D model, box cut by the image edge) are kept as they are
@@ -108,6 +112,8 @@ class RunConfig:
         if not (self.dedup_distance >= 0.0 and self.dedup_slack >= 0.0 and 0.0 <= self.dedup_max_cosine <= 2.0):
             raise ValueError(f'dedup_distance, dedup_slack, dedup_max_cosine: expected >= 0, >= 0 and 0..2, got '
                              f'{self.dedup_distance}, {self.dedup_slack}, {self.dedup_max_cosine}')
+        if not (isinstance(self.min_track_detections, (int, np.integer)) and self.min_track_detections >= 0):
+            raise ValueError(f'min_track_detections: expected an integer >= 0, got {self.min_track_detections!r}')
         if not (self.person_height > 0 and self.person_height_sigma > 0):
             raise ValueError(f'person_height, person_height_sigma: expected > 0, got {self.person_height}, '
                              f'{self.person_height_sigma}')
@@ -285,9 +291,10 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
 
 def online_config(config: RunConfig) -> RunConfig:
     """What a live node would publish: the same tracker without the offline steps (no backfill of tentative
-    frames, no cleaving, no stitching, no smoothing, no interpolation); coasting output is online and stays."""
+    frames, no cleaving, no stitching, no deduplication, no dropping of short tracks, no smoothing, no
+    interpolation); coasting output is online and stays."""
     return replace(config, backfill_tentative=False, stitch_max_gap=0.0, smooth=False, interpolate_max_gap=0.0,
-                   cleave_max_cosine=0.0, dedup_distance=0.0)
+                   cleave_max_cosine=0.0, dedup_distance=0.0, min_track_detections=0)
 
 
 def ground_lift(model: GroundModel, config: RunConfig) -> Callable:
@@ -332,7 +339,7 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
         spent += time.perf_counter() - t0
         box_of = {o.track_id: o.index for o in result.detections if o.outcome in matched_outcomes}
         if record or config.stitch_max_gap > 0 or config.smooth or config.cleave_max_cosine > 0 \
-                or config.dedup_distance > 0:
+                or config.dedup_distance > 0 or config.min_track_detections > 0:
             fates.extend((fd.frame, int(i), int(t)) for t, i in box_of.items())
         for s in states:
             if s.id not in box_of or s.time_since_update > 1e-9:
@@ -366,6 +373,8 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
     if config.dedup_distance > 0 and config.appearance:
         rows, fates = dedup(rows, fates, frames, fps, config.dedup_distance, config.dedup_slack,
                             config.dedup_max_cosine)
+    if config.min_track_detections > 0:
+        rows = drop_short_tracks(rows, fates, config.min_track_detections)
     if config.smooth:
         rows = smooth_tracks(rows, fates, frames, fps, _accel_noise_xy(config))
     if config.interpolate_max_gap > 0:
@@ -655,6 +664,20 @@ def dedup(rows, fates, frames: List[FrameDetections], fps: float, max_distance: 
         return t
     target = {c: host(c) for c in relabel}
     return _merge_relabelled(rows, target), [(f, j, target.get(t, t)) for f, j, t in fates]
+
+
+def drop_short_tracks(rows, fates, min_detections: int):
+    """Offline, after stitching and deduplication: the rows of every track fed by fewer than
+    ``min_detections`` detections (``fates``, with the final track ids) are dropped. Why: a false detection
+    that repeats for a few frames is confirmed like a person (confirmation sees only a track's first
+    frames), and so is a short second track on a person that no later step joined; both are false positives
+    in every frame they are output. A person seen for a few frames only is lost with them: the threshold
+    weighs the two (it counts detections, not seconds, so a sequence that ends soon after a person appears
+    keeps them as a longer-lived track would). Rows without a fate (coasting) count for nothing."""
+    count: Dict[int, int] = {}
+    for _, _, t in fates:
+        count[t] = count.get(t, 0) + 1
+    return [r for r in rows if count.get(r[1], 0) >= min_detections]
 
 
 def _merge_relabelled(rows, target: Dict[int, int]):

@@ -82,6 +82,9 @@ RUN_GRID = {
     'dedup_distance': [0.0, 0.5, 0.75, 1.0, 1.5, 2.0],
     'dedup_slack': [0.0, 0.25, 0.5, 1.0, 2.0],
     'dedup_max_cosine': [0.05, 0.1, 0.15, 0.2, 0.3],
+    # an output track fed by fewer detections is dropped (protocol 14; 0 = off): from about confirmation's own
+    # count (n_init 4) to a few seconds of a walker at the train sets' 7.5-30 fps
+    'min_track_detections': [0, 4, 6, 8, 10, 15, 20],
 }
 
 # Protocol 11: pairs of keys where one switches a step off (0 / None) and the other acts only while it is on.
