@@ -202,7 +202,10 @@
 # interpolation (6 / 8 s: no change; with 8 s stitching 0.829-0.831). Plan: the cnn gets the two-start tune side
 # by side (`tune --from-config --no-defaults-start` and `tune`); the better end is kept; the online rows cannot
 # know a track's length (the key is off there); the held-out benchmark is run once if the configuration
-# changes, and reported as it comes.
+# changes, and reported as it comes. Result (2795 s / 2491 s, side by side): from these values 0.831 -> 0.839
+# (MOTA 0.805, IDF1 0.872; real 0.812, synthetic 0.917; motion only 0.698) with two moves, in the first pass,
+# min_track_detections 10 (0.836), then the tracker's same_source_duplicate_distance 1 m (0.839); from the
+# defaults 0.812 (real 0.792, synthetic 0.874) -> both moves taken; every other value stays.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -365,8 +368,9 @@ run:
   dedup_max_cosine: 0.1
   # Protocol 14: after stitching and deduplication, an output track fed by fewer than this many detections is
   # dropped (mot_benchmark.drop_short_tracks; counted under the track's final id; 0 = off). Candidates above
-  # (protocol 14).
-  min_track_detections: 0
+  # (protocol 14). Tuned (protocol 14, CNN from its values): 10 (0.831 -> 0.836 alone; 0.839 with the tracker's
+  # same-source rule below).
+  min_track_detections: 10
 
 # ---- Tracker (TrackerConfig keywords; meanings in config/tracker.yaml) ---------------------------------------
 # Before protocol 4 (below), tuned on train: `benchmark_mot tune --from-config --embedder histogram` (world objective; Dec 17, 149 s).
@@ -396,6 +400,9 @@ tracker:
   max_cosine_distance: 0.2
   max_euclidean_distance: 2.0
   second_stage_max_cosine_distance: 0.6
+  # protocol 14's tune, after min_track_detections took 10: the same-source duplicate rule (tracker.h rule 7;
+  # protocol 13 left it off offline, +0.0028 under the margin) at 1 m (0.836 -> 0.839)
+  same_source_duplicate_distance: 1.0
 
 # ---- The online rows (protocol 6, above; cli.online_run_config) ----------------------------------------------
 # `tune --online --from-config` (Dec 17, 249 s): the online objective at the offline values was 0.611 (MOTA 0.559,
