@@ -206,6 +206,19 @@
 # (MOTA 0.805, IDF1 0.872; real 0.812, synthetic 0.917; motion only 0.698) with two moves, in the first pass,
 # min_track_detections 10 (0.836), then the tracker's same_source_duplicate_distance 1 m (0.839); from the
 # defaults 0.812 (real 0.792, synthetic 0.874) -> both moves taken; every other value stays.
+# Protocol 15 (Dec 20, committed before its tune): at the protocol-14 values the real train sets' false positives
+# with nobody within 1 m (126) come with about as many misses of a person whose detection fed an output track
+# (`FN det other` 159): the output row is more than 1 m from a person its detection was near. The offline rows'
+# positions come from the RTS smoother, whose process noise was the tracker's accel_noise_xy -- a value the
+# tracker's gates need (how far a turning person may go before a miss), not the output. New: run key
+# smooth_accel_noise (m/s^2; null = the tracker's; candidates null / 0.1 / 0.15 / 0.25 / 0.5 / 1). Train probes
+# before the commit (the key alone, against 0.839 at the tracker's 0.5): 0.832 / 0.839 / 0.846 / 0.843 / 0.840 /
+# 0.837 / 0.818 / 0.812 at 0.05 / 0.1 / 0.15 / 0.25 / 0.35 / 1 / 2 / 4. The gain is almost all KITTI-17's (MOTA
+# 0.741 -> 0.779, IDF1 0.854 -> 0.880 at 0.15; FP 30 -> 17, FN 146 -> 133), and its curve is not smooth (0.728
+# at 0.1); MOT16-09-half, TUD-Campus and the synthetic sets move by less than 0.004: a small set's response,
+# disclosed as such. Plan: the cnn gets the two-start tune side by side (`tune --from-config
+# --no-defaults-start` and `tune`); the better end is kept; the online rows are not smoothed; the held-out
+# benchmark is run once if the configuration changes, and reported as it comes.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -303,6 +316,9 @@ run:
   # it from either start). No effect on the 2D objective
   # (the boxes are the detections').
   smooth: true
+  # Protocol 15: the smoother's own process noise (m/s^2); null: the tracker's accel_noise_xy (as before).
+  # Candidates above (protocol 15).
+  smooth_accel_noise: null
   # Output a confirmed track that was missed for at most this many seconds at its predicted position (an
   # online gap filling; 0 = off). This is the offline rows' value; the online rows have their own (`online`). Tuned: 0 / 0.25 / 0.5 / 1 -> 0 (every track end then gives false positives
   # while the track waits for max_age).

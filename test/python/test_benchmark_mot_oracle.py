@@ -293,6 +293,29 @@ def test_smooth_tracks_replaces_matched_rows_only():
     assert np.array_equal(smooth_tracks(rows, [], frames, 10.0, 0.5)[3][3], rows[3][3])
 
 
+def test_smoother_process_noise_is_its_own_key_or_the_trackers():
+    """Protocol 15: run.smooth_accel_noise sets the smoother's process noise; None falls back to the tracker's
+    accel_noise_xy; a smaller noise follows the detections less closely; bad values are refused."""
+    from map_tracking.benchmark.mot_benchmark import RunConfig, _accel_noise_xy, run_tracker
+    assert _accel_noise_xy(RunConfig(tracker={'accel_noise_xy': 0.7})) == 0.7
+    assert _accel_noise_xy(RunConfig(smooth_accel_noise=0.15, tracker={'accel_noise_xy': 0.7})) == 0.15
+    t, truth, z, r = _noisy_walk(n=40, fps=10.0, sigma=0.3)
+    frames = [FrameDetections(k + 1, np.zeros((1, 4)), np.ones(1), np.array([[*z[k], 0.0]]),
+                              np.array([np.pad(r[k], (0, 1))])) for k in range(40)]
+    cfg = dict(appearance=False, smooth=True, tracker={'n_init': 1, 'accel_noise_xy': 3.0,
+                                                       'max_euclidean_distance': 3.0})
+    def error(**kw):
+        out = run_tracker(frames, 10.0, RunConfig(**cfg, **kw)).table
+        assert len(np.unique(out.ids)) == 1 and len(out) == 40
+        return np.linalg.norm(out.world[np.argsort(out.frame)] - truth, axis=1).mean()
+    # on a straight walk a smaller process noise smooths more, and so lands nearer the truth
+    assert error(smooth_accel_noise=0.1) < error() - 0.02
+    assert error(smooth_accel_noise=3.0) == pytest.approx(error())
+    for bad in (0.0, -1.0):
+        with pytest.raises(ValueError, match='smooth_accel_noise'):
+            RunConfig(smooth_accel_noise=bad)
+
+
 # --- the tune's world objective on train sequences ------------------------------------------------------------
 def test_train_world_ground_truth_and_distractor_rule():
     from map_tracking.benchmark.ground_plane import HomographyGround

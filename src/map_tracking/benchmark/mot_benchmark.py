@@ -70,6 +70,10 @@ class RunConfig:
     stitch_absorb_distance: float = 0.0
     stitch_absorb_slack: float = 0.0  # s
     smooth: bool = False             # offline: each track's positions from a constant-velocity RTS smoother
+    # m/s^2, the smoother's process noise (protocol 15); None: the tracker's accel_noise_xy. Why a key of its
+    # own: the tracker's value sets how far its gates reach for a person who turns (a miss there breaks a
+    # track), the smoother's only how closely the output follows the detections
+    smooth_accel_noise: Optional[float] = None
     # offline, before stitching: a track is cut where the mean embeddings of its cleave_window detections before
     # and after a point differ by more than this cosine distance -- one track that went from one person to
     # another (stitching may then join each piece to its person's other pieces); 0: off
@@ -112,6 +116,8 @@ class RunConfig:
         if not (self.dedup_distance >= 0.0 and self.dedup_slack >= 0.0 and 0.0 <= self.dedup_max_cosine <= 2.0):
             raise ValueError(f'dedup_distance, dedup_slack, dedup_max_cosine: expected >= 0, >= 0 and 0..2, got '
                              f'{self.dedup_distance}, {self.dedup_slack}, {self.dedup_max_cosine}')
+        if self.smooth_accel_noise is not None and not float(self.smooth_accel_noise) > 0.0:
+            raise ValueError(f'smooth_accel_noise: expected > 0 (m/s^2) or None, got {self.smooth_accel_noise!r}')
         if not (isinstance(self.min_track_detections, (int, np.integer)) and self.min_track_detections >= 0):
             raise ValueError(f'min_track_detections: expected an integer >= 0, got {self.min_track_detections!r}')
         if not (self.person_height > 0 and self.person_height_sigma > 0):
@@ -384,6 +390,9 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
 
 
 def _accel_noise_xy(config: RunConfig) -> float:
+    """The smoother's process noise (m/s^2): smooth_accel_noise, else the tracker's accel_noise_xy."""
+    if config.smooth_accel_noise is not None:
+        return float(config.smooth_accel_noise)
     if 'accel_noise_xy' in config.tracker:
         return float(config.tracker['accel_noise_xy'])
     from ..tracking import TrackerConfig

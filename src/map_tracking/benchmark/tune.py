@@ -54,6 +54,9 @@ TRACKER_GRID = {
 RUN_GRID = {
     'interpolate_max_gap': [0.0, 0.5, 1.0, 2.0, 3.0, 4.0],
     'smooth': [False, True],
+    # the smoother's own process noise (protocol 15; None: the tracker's accel_noise_xy, m/s^2): from a walker's
+    # gentle turns (0.1) to the tracker's grid
+    'smooth_accel_noise': [None, 0.1, 0.15, 0.25, 0.5, 1.0],
     'coast_output': [0.0, 0.25, 0.5, 1.0],
     'stitch_max_gap': [0.0, 1.0, 2.0, 4.0, 8.0],
     'stitch_max_distance': [1.0, 1.5, 2.0, 3.0],
