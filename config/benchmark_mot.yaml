@@ -218,7 +218,9 @@
 # at 0.1); MOT16-09-half, TUD-Campus and the synthetic sets move by less than 0.004: a small set's response,
 # disclosed as such. Plan: the cnn gets the two-start tune side by side (`tune --from-config
 # --no-defaults-start` and `tune`); the better end is kept; the online rows are not smoothed; the held-out
-# benchmark is run once if the configuration changes, and reported as it comes.
+# benchmark is run once if the configuration changes, and reported as it comes. Result (3266 s / 2940 s, side by
+# side): from these values 0.839 -> 0.846 (MOTA 0.813, IDF1 0.878; real 0.822, synthetic 0.918; motion only
+# 0.693) with one move, smooth_accel_noise 0.15; from the defaults 0.812 (it left the key at null) -> 0.15.
 # The values marked "reasoned" were set from the geometry, not searched.
 
 # ---- Sequences: the camera model of each -------------------------------------------------------------------
@@ -317,8 +319,8 @@ run:
   # (the boxes are the detections').
   smooth: true
   # Protocol 15: the smoother's own process noise (m/s^2); null: the tracker's accel_noise_xy (as before).
-  # Candidates above (protocol 15).
-  smooth_accel_noise: null
+  # Candidates above (protocol 15). Tuned (protocol 15, CNN from its values): 0.15 (0.839 -> 0.846).
+  smooth_accel_noise: 0.15
   # Output a confirmed track that was missed for at most this many seconds at its predicted position (an
   # online gap filling; 0 = off). This is the offline rows' value; the online rows have their own (`online`). Tuned: 0 / 0.25 / 0.5 / 1 -> 0 (every track end then gives false positives
   # while the track waits for max_age).
