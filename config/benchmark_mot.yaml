@@ -312,7 +312,8 @@ run:
   # Protocol 7 (CNN): 4.
   interpolate_max_gap: 4.0
   # RTS smoothing (offline): each track's positions re-estimated from all its detections, past and future, by a
-  # constant-velocity Rauch-Tung-Striebel smoother with the tracker's accel_noise_xy and the detections'
+  # constant-velocity Rauch-Tung-Striebel smoother with process noise smooth_accel_noise (below; until protocol
+  # 15 the tracker's accel_noise_xy) and the detections'
   # covariances (benchmark.mot_benchmark.rts_smooth); interpolation then runs between smoothed positions.
   # Tuned (world objective): false / true -> true (CNN tune: +0.012 from either start; the histogram tune kept
   # it from either start). No effect on the 2D objective

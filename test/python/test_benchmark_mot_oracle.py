@@ -296,9 +296,9 @@ def test_smooth_tracks_replaces_matched_rows_only():
 def test_smoother_process_noise_is_its_own_key_or_the_trackers():
     """Protocol 15: run.smooth_accel_noise sets the smoother's process noise; None falls back to the tracker's
     accel_noise_xy; a smaller noise follows the detections less closely; bad values are refused."""
-    from map_tracking.benchmark.mot_benchmark import RunConfig, _accel_noise_xy, run_tracker
-    assert _accel_noise_xy(RunConfig(tracker={'accel_noise_xy': 0.7})) == 0.7
-    assert _accel_noise_xy(RunConfig(smooth_accel_noise=0.15, tracker={'accel_noise_xy': 0.7})) == 0.15
+    from map_tracking.benchmark.mot_benchmark import RunConfig, smoother_accel_noise, run_tracker
+    assert smoother_accel_noise(RunConfig(tracker={'accel_noise_xy': 0.7})) == 0.7
+    assert smoother_accel_noise(RunConfig(smooth_accel_noise=0.15, tracker={'accel_noise_xy': 0.7})) == 0.15
     t, truth, z, r = _noisy_walk(n=40, fps=10.0, sigma=0.3)
     frames = [FrameDetections(k + 1, np.zeros((1, 4)), np.ones(1), np.array([[*z[k], 0.0]]),
                               np.array([np.pad(r[k], (0, 1))])) for k in range(40)]

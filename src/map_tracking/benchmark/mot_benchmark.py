@@ -344,9 +344,7 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
         states = tracker.tracks()
         spent += time.perf_counter() - t0
         box_of = {o.track_id: o.index for o in result.detections if o.outcome in matched_outcomes}
-        if record or config.stitch_max_gap > 0 or config.smooth or config.cleave_max_cosine > 0 \
-                or config.dedup_distance > 0 or config.min_track_detections > 0:
-            fates.extend((fd.frame, int(i), int(t)) for t, i in box_of.items())
+        fates.extend((fd.frame, int(i), int(t)) for t, i in box_of.items())
         for s in states:
             if s.id not in box_of or s.time_since_update > 1e-9:
                 if (config.coast_output > 0 and s.confirmed and s.id in last_box
@@ -382,14 +380,14 @@ def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, re
     if config.min_track_detections > 0:
         rows = drop_short_tracks(rows, fates, config.min_track_detections)
     if config.smooth:
-        rows = smooth_tracks(rows, fates, frames, fps, _accel_noise_xy(config))
+        rows = smooth_tracks(rows, fates, frames, fps, smoother_accel_noise(config))
     if config.interpolate_max_gap > 0:
         rows = interpolate(rows, int(round(config.interpolate_max_gap * fps)), [fd.frame for fd in frames])
     return TrackOutput(rows_to_table(rows), spent, len(frames), fates if record else None)
 
 
 
-def _accel_noise_xy(config: RunConfig) -> float:
+def smoother_accel_noise(config: RunConfig) -> float:
     """The smoother's process noise (m/s^2): smooth_accel_noise, else the tracker's accel_noise_xy."""
     if config.smooth_accel_noise is not None:
         return float(config.smooth_accel_noise)
