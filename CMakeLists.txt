@@ -61,7 +61,9 @@ catkin_package(
 # ---------------------------------------------------------------------------------------------
 find_package(Eigen3 REQUIRED)
 add_library(${PROJECT_NAME}_tracking_core STATIC
+  src/tracking/camera_view.cpp
   src/tracking/detection.cpp
+  src/tracking/gating.cpp
   src/tracking/kalman_filter.cpp
   src/tracking/linear_assignment.cpp
   src/tracking/matching.cpp

@@ -1,5 +1,7 @@
 // pybind11 bindings of the tracker core: `from map_tracking.tracking import Tracker, ...`.
 // Names follow Python conventions (snake_case methods); fields keep their C++ names.
+#include <limits>
+
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -106,6 +108,7 @@ PYBIND11_MODULE(_tracking_core, m)
   py::enum_<TrackStatus>(m, "TrackStatus")
       .value("TENTATIVE", TrackStatus::Tentative)
       .value("CONFIRMED", TrackStatus::Confirmed)
+      .value("COASTING", TrackStatus::Coasting)
       .value("DELETED", TrackStatus::Deleted);
   py::enum_<SecondStageMetric>(m, "SecondStageMetric")
       .value("EUCLIDEAN", SecondStageMetric::Euclidean)
@@ -114,7 +117,44 @@ PYBIND11_MODULE(_tracking_core, m)
       .value("MATCHED", AssociationOutcome::Matched)
       .value("NEW_TRACK", AssociationOutcome::NewTrack)
       .value("DUPLICATE", AssociationOutcome::Duplicate)
-      .value("INVALID", AssociationOutcome::Invalid);
+      .value("INVALID", AssociationOutcome::Invalid)
+      .value("LOW_SCORE", AssociationOutcome::LowScore);
+
+  py::class_<CameraView>(m, "CameraView", "What one camera could see (see camera_view.h).")
+      .def(py::init([](const Eigen::Matrix4d& camera_to_frame, double fx, double fy, double cx, double cy, int width,
+                       int height, double min_range, double max_range) {
+             CameraView v;
+             v.valid = true;
+             v.camera_to_frame.matrix() = camera_to_frame;
+             v.fx = fx;
+             v.fy = fy;
+             v.cx = cx;
+             v.cy = cy;
+             v.width = width;
+             v.height = height;
+             v.min_range = min_range;
+             v.max_range = max_range;
+             return v;
+           }),
+           py::arg("camera_to_frame"), py::arg("fx"), py::arg("fy"), py::arg("cx"), py::arg("cy"), py::arg("width"),
+           py::arg("height"), py::arg("min_range") = 0.1,
+           py::arg("max_range") = std::numeric_limits<double>::infinity(),
+           "camera_to_frame: 4x4 pose of the optical frame (z forward, x right, y down) in the tracking frame.")
+      .def(py::init<>())
+      .def_readwrite("valid", &CameraView::valid)
+      .def_property(
+          "camera_to_frame", [](const CameraView& v) { return Eigen::Matrix4d(v.camera_to_frame.matrix()); },
+          [](CameraView& v, const Eigen::Matrix4d& m) { v.camera_to_frame.matrix() = m; })
+      .def_readwrite("fx", &CameraView::fx)
+      .def_readwrite("fy", &CameraView::fy)
+      .def_readwrite("cx", &CameraView::cx)
+      .def_readwrite("cy", &CameraView::cy)
+      .def_readwrite("width", &CameraView::width)
+      .def_readwrite("height", &CameraView::height)
+      .def_readwrite("min_range", &CameraView::min_range)
+      .def_readwrite("max_range", &CameraView::max_range)
+      .def("validate", &CameraView::validate)
+      .def("sees", &CameraView::sees, py::arg("point"), py::arg("margin_fraction") = 0.05);
 
   py::class_<Detection>(m, "Detection", "One detection in the tracking frame (see detection.h).")
       .def(py::init([](const Eigen::Vector3d& position, const py::object& covariance, const std::string& label,
@@ -156,11 +196,14 @@ PYBIND11_MODULE(_tracking_core, m)
                              "Detections of one detector in one camera frame. `detections` is copied "
                              "on access: assign a whole list, do not append.")
       .def(py::init([](double stamp, const std::string& camera, const std::string& detector,
-                       const std::vector<Detection>& detections) {
-             return DetectionBatch{stamp, camera, detector, detections};
+                       const std::vector<Detection>& detections, const py::object& view) {
+             DetectionBatch b{stamp, camera, detector, detections, CameraView()};
+             if (!view.is_none())
+               b.view = view.cast<CameraView>();
+             return b;
            }),
            py::arg("stamp"), py::arg("camera"), py::arg("detector") = "detector",
-           py::arg("detections") = std::vector<Detection>())
+           py::arg("detections") = std::vector<Detection>(), py::arg("view") = py::none())
       .def_static("from_arrays", &batchFromArrays, py::arg("stamp"), py::arg("camera"), py::arg("detector"),
                   py::arg("labels"), py::arg("positions"), py::arg("covariances") = py::none(),
                   py::arg("embeddings") = py::none(), py::arg("indices") = py::none(),
@@ -170,6 +213,7 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readwrite("camera", &DetectionBatch::camera)
       .def_readwrite("detector", &DetectionBatch::detector)
       .def_readwrite("detections", &DetectionBatch::detections)
+      .def_readwrite("view", &DetectionBatch::view)
       .def("__len__", [](const DetectionBatch& b) { return b.detections.size(); });
 
   py::class_<TrackerConfig>(m, "TrackerConfig", "Tracker parameters (see tracker.h); keyword arguments "
@@ -197,6 +241,13 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readwrite("n_init", &TrackerConfig::n_init)
       .def_readwrite("n_init_time", &TrackerConfig::n_init_time)
       .def_readwrite("max_age", &TrackerConfig::max_age)
+      .def_readwrite("coast_after", &TrackerConfig::coast_after)
+      .def_readwrite("new_track_min_score", &TrackerConfig::new_track_min_score)
+      .def_readwrite("reupdate_min_gap", &TrackerConfig::reupdate_min_gap)
+      .def_readwrite("in_view_miss_aging", &TrackerConfig::in_view_miss_aging)
+      .def_readwrite("reid_max_age", &TrackerConfig::reid_max_age)
+      .def_readwrite("reid_max_cosine_distance", &TrackerConfig::reid_max_cosine_distance)
+      .def_readwrite("reid_max_speed", &TrackerConfig::reid_max_speed)
       .def_readwrite("duplicate_time_window", &TrackerConfig::duplicate_time_window)
       .def_readwrite("duplicate_distance", &TrackerConfig::duplicate_distance)
       .def_readwrite("same_source_duplicate_distance", &TrackerConfig::same_source_duplicate_distance)
@@ -226,7 +277,8 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readonly("history_stamps", &TrackState::history_stamps)
       .def("__repr__", [](const TrackState& s) {
         return "<TrackState id=" + std::to_string(s.id) + " " + s.label + " " +
-               (s.status == TrackStatus::Confirmed ? "confirmed" : "tentative") + " at (" +
+               (s.status == TrackStatus::Confirmed ? "confirmed"
+                : s.status == TrackStatus::Coasting ? "coasting" : "tentative") + " at (" +
                std::to_string(s.position.x()) + ", " + std::to_string(s.position.y()) + ", " +
                std::to_string(s.position.z()) + ")>";
       });
@@ -244,7 +296,8 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readonly("batches_processed", &UpdateResult::batches_processed)
       .def_readonly("detections", &UpdateResult::detections)
       .def_readonly("deleted_track_ids", &UpdateResult::deleted_track_ids)
-      .def_readonly("created_track_ids", &UpdateResult::created_track_ids);
+      .def_readonly("created_track_ids", &UpdateResult::created_track_ids)
+      .def_readonly("reidentified", &UpdateResult::reidentified);
 
   py::class_<TrackerStats>(m, "TrackerStats")
       .def_readonly("batches_received", &TrackerStats::batches_received)
@@ -257,6 +310,8 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readonly("tracks_created", &TrackerStats::tracks_created)
       .def_readonly("tracks_confirmed", &TrackerStats::tracks_confirmed)
       .def_readonly("tracks_deleted", &TrackerStats::tracks_deleted)
+      .def_readonly("tracks_reidentified", &TrackerStats::tracks_reidentified)
+      .def_readonly("detections_low_score_dropped", &TrackerStats::detections_low_score_dropped)
       .def_readonly("resets", &TrackerStats::resets);
 
   py::class_<Tracker>(m, "Tracker", "The global tracker (see tracker.h for the algorithm).")

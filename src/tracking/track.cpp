@@ -1,5 +1,6 @@
 #include <map_tracking/tracking/track.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace map_tracking
@@ -14,7 +15,9 @@ Track::Track(uint64_t id, const Detection& detection, const Eigen::Matrix3d& R,
     first_stamp_(detection.stamp), last_update_(detection.stamp), last_camera_(detection.camera),
     last_detector_(detection.detector)
 {
+  first_position_ = detection.position;
   kf.initiate(detection.position, R, mean_, covariance_);
+  rememberUpdate(detection.position);
   if (params_.n_init <= 1 && !(params_.n_init_time > 0.0))
     status_ = TrackStatus::Confirmed;
   if (!unit_embedding.empty())
@@ -37,10 +40,14 @@ void Track::predict(const KalmanFilter& kf, double t)
   stamp_ = t;
 }
 
-void Track::update(const Detection& detection, const Eigen::Matrix3d& R,
+void Track::update(const KalmanFilter& kf, const Detection& detection, const Eigen::Matrix3d& R,
                    const std::vector<float>& unit_embedding, double yaw_variance)
 {
+  if (params_.reupdate_min_gap > 0.0 && detection.stamp - last_update_ >= params_.reupdate_min_gap - 1e-9)
+    reupdateAlongGap(kf, detection.position, R);
   KalmanFilter::update(mean_, covariance_, detection.position, R);
+  rememberUpdate(detection.position);
+  miss_penalty_ = 0.0;
   ++hits_;
   last_update_ = std::max(last_update_, detection.stamp);
   last_camera_ = detection.camera;
@@ -63,6 +70,45 @@ void Track::update(const Detection& detection, const Eigen::Matrix3d& R,
   if (detection.has_yaw)
     yaw_.update(detection.yaw, yaw_variance);
   addToHistory();
+}
+
+void Track::rememberUpdate(const Eigen::Vector3d& detection)
+{
+  update_mean_ = mean_;
+  update_covariance_ = covariance_;
+  last_detection_ = detection;
+  last_update_position_ = mean_.head<3>();
+}
+
+void Track::reupdateAlongGap(const KalmanFilter& kf, const Eigen::Vector3d& z, const Eigen::Matrix3d& R)
+{
+  // Virtual detections every kStep seconds on the straight line from the last detection to z,
+  // filtered from the state after the last update: the coasted prediction (a velocity that went
+  // on while the object turned or stopped) is replaced by one that follows what was observed.
+  constexpr double kStep = 0.1;
+  constexpr int kMaxSteps = 100;
+  const double t0 = last_update_;
+  const double t1 = stamp_;
+  const double gap = t1 - t0;
+  if (!(gap > 0.0))
+    return;
+  const int n = std::min(kMaxSteps, std::max(1, static_cast<int>(std::ceil(gap / kStep - 1e-9))));
+  mean_ = update_mean_;
+  covariance_ = update_covariance_;
+  for (int k = 1; k < n; ++k)
+  {
+    const double w = static_cast<double>(k) / n;
+    kf.predict(mean_, covariance_, gap / n);
+    KalmanFilter::update(mean_, covariance_, last_detection_ + w * (z - last_detection_), R);
+  }
+  kf.predict(mean_, covariance_, t1 - (t0 + gap * (n - 1) / n));
+}
+
+void Track::continueIdentityOf(uint64_t id, double first_stamp, uint32_t hits)
+{
+  id_ = id;
+  first_stamp_ = std::min(first_stamp_, first_stamp);
+  hits_ += hits;
 }
 
 void Track::markMissed()
@@ -109,6 +155,8 @@ TrackState Track::stateAt(const KalmanFilter& kf, double t) const
   s.hits = hits_;
   s.age = stamp - first_stamp_;
   s.time_since_update = stamp - last_update_;
+  if (status_ == TrackStatus::Confirmed && s.time_since_update > params_.coast_after)
+    s.status = TrackStatus::Coasting;
   s.last_camera = last_camera_;
   s.last_detector = last_detector_;
   s.history.reserve(history_.size());

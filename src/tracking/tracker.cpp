@@ -6,8 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-#include <Eigen/Cholesky>
-
+#include <map_tracking/tracking/gating.h>
 #include <map_tracking/tracking/matching.h>
 #include <map_tracking/tracking/reorder_buffer.h>
 
@@ -73,11 +72,41 @@ std::string TrackerConfig::validate() const
     return bad("duplicate_distance", duplicate_distance, "finite, >= 0 m");
   if (!nonNegativeFinite(same_source_duplicate_distance))
     return bad("same_source_duplicate_distance", same_source_duplicate_distance, "finite, >= 0 m; 0 disables");
+  if (!(coast_after >= 0.0)) return bad("coast_after", coast_after, ">= 0 s; >= max_age: never coasting");
+  if (!(new_track_min_score >= 0.0 && new_track_min_score <= 1.0))
+    return bad("new_track_min_score", new_track_min_score, "0 .. 1; 0: every detection may start a track");
+  if (!nonNegativeFinite(reupdate_min_gap))
+    return bad("reupdate_min_gap", reupdate_min_gap, "finite, >= 0 s; 0 disables");
+  if (!(std::isfinite(in_view_miss_aging) && in_view_miss_aging >= 1.0))
+    return bad("in_view_miss_aging", in_view_miss_aging, "finite, >= 1; 1 disables");
+  if (!nonNegativeFinite(reid_max_age)) return bad("reid_max_age", reid_max_age, "finite, >= 0 s; 0 disables");
+  if (!(reid_max_cosine_distance >= 0.0 && reid_max_cosine_distance <= 2.0))
+    return bad("reid_max_cosine_distance", reid_max_cosine_distance, "0 .. 2");
+  if (!positiveFinite(reid_max_speed)) return bad("reid_max_speed", reid_max_speed, "finite, > 0 m/s");
   if (!nonNegativeFinite(reorder_latency)) return bad("reorder_latency", reorder_latency, "finite, >= 0 s");
   if (max_buffered_batches < 1) return bad("max_buffered_batches", max_buffered_batches, ">= 1");
   return std::string();
 }
 
+namespace
+{
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+/// Mean over the samples of `query` of their smallest cosine distance to `gallery`.
+double meanCosineDistance(const AppearanceGallery& query, const AppearanceGallery& gallery)
+{
+  if (query.empty() || gallery.empty() || query.dim() != gallery.dim())
+    return kInf;
+  double sum = 0.0;
+  for (int s = 0; s < query.size(); ++s)
+    sum += gallery.minCosineDistance(query.sample(s));
+  return sum / query.size();
+}
+}  // namespace
+
+// One batch is processed by the steps of tracker.h, one method each, in that order
+// (processBatch). Per-batch work buffers are members, kept between batches, so that the steady
+// state allocates nothing. Indices: i into `tracks`, j into the batch's valid detections.
 class Tracker::Impl
 {
 public:
@@ -91,6 +120,8 @@ public:
     params.history_length = c.history_length;
     params.yaw_process_noise = c.yaw_process_noise;
     params.max_yaw_std = c.max_yaw_std;
+    params.coast_after = c.coast_after;
+    params.reupdate_min_gap = c.reupdate_min_gap;
   }
 
   static KalmanFilterConfig kalmanConfig(const TrackerConfig& c)
@@ -105,7 +136,6 @@ public:
 
   void processBatch(DetectionBatch& batch, UpdateResult& result);
   void deleteOld(double t, UpdateResult& result);
-  void collectDeleted(UpdateResult& result);
   std::vector<TrackState> states(double t, bool confirmed_only) const;
 
   TrackerConfig config;
@@ -115,25 +145,83 @@ public:
   std::vector<Track> tracks;
   uint64_t next_id = 1;
   TrackerStats stats;
-  double last_stamp = -std::numeric_limits<double>::infinity();
+  double last_stamp = -kInf;
   int embedding_dim;
-  Matcher matcher;
-
-  // Per-batch work buffers, kept between batches (no allocation in steady state).
   std::vector<DetectionBatch> ready;
-  std::vector<int> valid;  // indices into batch.detections
-  std::vector<Eigen::Matrix3d> R;
-  std::vector<double> trace_R;
-  std::vector<std::vector<float>> unit;
-  std::vector<double> yaw_variance;
-  std::vector<int> det_label, track_label;
-  std::vector<std::string> labels;
-  std::vector<int> det_by_x, cand_begin, cand_det;  // admissible pairs per track (CSR)
-  std::vector<double> det_x, cand_d2;
+
+  /// A confirmed track deleted by age, kept for re-identification (step 8b).
+  struct LostTrack
+  {
+    uint64_t id;
+    std::string label;
+    double first_stamp, last_update;
+    uint32_t hits;
+    Eigen::Vector3d position;  ///< filtered, right after its last update
+    AppearanceGallery gallery;
+  };
+  std::vector<LostTrack> lost;
+  /// Last batch stamp of each source (camera + '\n' + detector): the in-view aging step.
+  std::vector<std::pair<std::string, double>> source_stamps;
+
+private:
+  /// One valid detection of the batch, prepared (step 1).
+  struct Prepared
+  {
+    int k = 0;                  ///< index into batch.detections
+    int label = 0;              ///< index into labels
+    Eigen::Matrix3d R;          ///< floored measurement covariance
+    std::vector<float> unit;    ///< unit embedding, empty without one
+    double yaw_variance = 0.0;
+    bool low_score = false;
+  };
+
+  void prepareDetections(DetectionBatch& batch, UpdateResult& result);  // 1
+  void predictTracks(double t);                                         // 2
+  void gateTracks(const DetectionBatch& batch);                         // 3
+  void matchByAppearance(double t);                                     // 4
+  void matchByMotion(const DetectionBatch& batch, double t);            // 5
+  void matchLowScore(const DetectionBatch& batch, double t);            // 5b
+  void updateMatched(DetectionBatch& batch, UpdateResult& result);      // 6
+  void handleMisses(const DetectionBatch& batch);                       // 6
+  int duplicateOf(const DetectionBatch& batch, int j) const;            // 7
+  void handleUnmatched(DetectionBatch& batch, UpdateResult& result);    // 7, 8
+  void reidentify(double t, UpdateResult& result);                      // 8b
+  void collectDeleted(UpdateResult& result);
+
+  /// Cost of the metric stages (5, 5b): kInfeasibleCost outside the squared-Mahalanobis bound
+  /// `gate_bound` or the metric's own bound; plus the optional appearance term.
+  double metricCost(const DetectionBatch& batch, int i, int j, double gate_bound) const;
+  /// Bound handed to the matcher by the metric stages: pairs beyond the metric's bound are
+  /// already infeasible; it only has to admit the largest appearance term on top of it.
+  double metricMatcherBound() const;
+  /// One matching cascade (level by level, tracker.h step 4) of the tracks not matched yet
+  /// (confirmed ones only if confirmed_only) against `dets`; the matches are recorded.
+  void matchCascade(const CostFunction& cost, double max_cost, bool confirmed_only, double t);
+  void record(const MatchResult& stage_result);
+  int cascadeLevel(const Track& track, double t) const
+  {
+    return static_cast<int>(std::floor((t - track.lastUpdateStamp()) / config.cascade_step));
+  }
+  bool hasAppearance(const Track& track) const
+  {
+    return !track.gallery().empty() && track.gallery().dim() == embedding_dim;
+  }
+
+  Matcher matcher;
+  Gate gate;
+  std::vector<Prepared> prepared;        // j -> valid detection
+  std::vector<std::string> labels;       // the batch's labels
+  std::vector<int> track_label;          // i -> index into labels, -1: none in the batch
+  std::vector<GateTrack> gate_tracks;
+  std::vector<GateDetection> gate_dets;
   std::vector<int> stage_tracks, stage_levels, stage_dets;
   std::vector<char> track_matched, det_done;
-  std::vector<std::pair<int, int>> matches;
-  MatchResult first, second;
+  std::vector<std::pair<int, int>> matches;  // (i, j) of every stage, in stage order
+  std::vector<Eigen::Vector3d> occluders;
+  std::vector<int> newly_confirmed;
+  std::vector<uint64_t> retired;             // ids continued by a re-identified track
+  MatchResult stage;
+  CandidateFunction candidates = [this](int i, std::vector<int>& out) { gate.candidates(i, out); };
 };
 
 void Tracker::Impl::processBatch(DetectionBatch& batch, UpdateResult& result)
@@ -142,26 +230,42 @@ void Tracker::Impl::processBatch(DetectionBatch& batch, UpdateResult& result)
   last_stamp = std::max(last_stamp, t);
   ++stats.batches_processed;
   ++result.batches_processed;
+  prepareDetections(batch, result);
+  predictTracks(t);
+  gateTracks(batch);
+  matches.clear();
+  track_matched.assign(tracks.size(), 0);
+  det_done.assign(prepared.size(), 0);
+  matchByAppearance(t);
+  matchByMotion(batch, t);
+  matchLowScore(batch, t);
+  updateMatched(batch, result);
+  handleMisses(batch);
+  handleUnmatched(batch, result);
+  reidentify(t, result);
+  deleteOld(t, result);
+}
 
-  // 1. Validation and per-detection preparation.
+// 1. Validation and per-detection preparation.
+void Tracker::Impl::prepareDetections(DetectionBatch& batch, UpdateResult& result)
+{
+  const double t = batch.stamp;
   labels.clear();
-  valid.clear();
   const std::size_t n_in = batch.detections.size();
   result.detections.reserve(result.detections.size() + n_in);
-  if (unit.size() < n_in) unit.resize(n_in);
-  if (R.size() < n_in) R.resize(n_in);
-  trace_R.resize(n_in);
-  yaw_variance.resize(n_in);
-  det_label.resize(n_in);
+  if (prepared.size() < n_in)
+    prepared.resize(n_in);
   const double default_yaw_var = config.yaw_measurement_std * config.yaw_measurement_std;
+  std::size_t nd = 0;
   for (std::size_t k = 0; k < n_in; ++k)
   {
     Detection& d = batch.detections[k];
     d.stamp = t;
     d.camera = batch.camera;
     d.detector = batch.detector;
+    Prepared& p = prepared[nd];
     std::string reason = validateDetection(d, embedding_dim);
-    if (reason.empty() && !d.embedding.empty() && !normalizeEmbedding(d.embedding, unit[k]))
+    if (reason.empty() && !d.embedding.empty() && !normalizeEmbedding(d.embedding, p.unit))
       reason = "embedding cannot be normalised";
     if (!reason.empty())
     {
@@ -171,233 +275,288 @@ void Tracker::Impl::processBatch(DetectionBatch& batch, UpdateResult& result)
       continue;
     }
     if (d.embedding.empty())
-      unit[k].clear();
+      p.unit.clear();
     else if (embedding_dim == 0)
       embedding_dim = static_cast<int>(d.embedding.size());
-    R[k] = measurementCovariance(d.covariance, config.measurement_noise_floor, config.unknown_variance);
-    trace_R[k] = R[k].trace();
-    yaw_variance[k] = d.yaw_variance > 0.0 ? d.yaw_variance : default_yaw_var;
+    p.k = static_cast<int>(k);
+    p.R = measurementCovariance(d.covariance, config.measurement_noise_floor, config.unknown_variance);
+    p.yaw_variance = d.yaw_variance > 0.0 ? d.yaw_variance : default_yaw_var;
+    p.low_score = d.score < config.new_track_min_score;
     auto it = std::find(labels.begin(), labels.end(), d.label);
-    det_label[k] = static_cast<int>(it - labels.begin());
+    p.label = static_cast<int>(it - labels.begin());
     if (it == labels.end())
       labels.push_back(d.label);
-    valid.push_back(static_cast<int>(k));
+    ++nd;
   }
-  const int nd = static_cast<int>(valid.size());
+  prepared.resize(nd);
   stats.detections_processed += nd;
+}
 
-  // 2. Predict every track to t.
+// 2. Predict every track to t.
+void Tracker::Impl::predictTracks(double t)
+{
   for (Track& track : tracks)
     track.predict(kf, t);
+}
+
+// 3. Gate within the wider (second-stage) quantile; the cascade applies the narrower one to the
+//    stored distance.
+void Tracker::Impl::gateTracks(const DetectionBatch& batch)
+{
   const int nt = static_cast<int>(tracks.size());
-
-  // 3. Gate: labels equal and squared Mahalanobis distance within the wider (second-stage)
-  //    chi-square quantile; the cascade applies the narrower one on the stored value.
-  //    |y|^2 / lambda_max(S) <= d^2 and lambda_max(S) <= trace(S) give a cheap rejection first.
-  //    Detections are swept in x order, so each track only visits those within reach.
-  //    The admissible pairs are kept per track (compressed rows): cand_det / cand_d2.
-  const double wide_gate = config.second_stage_gating_threshold;
-  const double inf = std::numeric_limits<double>::infinity();
-  det_by_x.resize(nd);
-  det_x.resize(nd);
-  for (int j = 0; j < nd; ++j)
-    det_by_x[j] = j;
-  std::sort(det_by_x.begin(), det_by_x.end(), [&](int a, int b) {
-    return batch.detections[valid[a]].position.x() < batch.detections[valid[b]].position.x();
-  });
-  double max_trace_R = 0.0;
-  for (int j = 0; j < nd; ++j)
-  {
-    det_x[j] = batch.detections[valid[det_by_x[j]]].position.x();
-    max_trace_R = std::max(max_trace_R, trace_R[valid[j]]);
-  }
   track_label.resize(nt);
-  cand_begin.assign(nt + 1, 0);
-  cand_det.clear();
-  cand_d2.clear();
+  gate_tracks.resize(nt);
   for (int i = 0; i < nt; ++i)
   {
-    const Track& track = tracks[i];
-    cand_begin[i] = static_cast<int>(cand_det.size());
-    auto it = std::find(labels.begin(), labels.end(), track.label());
+    auto it = std::find(labels.begin(), labels.end(), tracks[i].label());
     track_label[i] = it == labels.end() ? -1 : static_cast<int>(it - labels.begin());
-    if (track_label[i] < 0)
-      continue;
-    const Eigen::Matrix3d P = track.covariance().topLeftCorner<3, 3>();
-    const Eigen::Vector3d x = track.mean().head<3>();
-    const double trace_P = P.trace();
-    const double reach = std::sqrt(wide_gate * (trace_P + max_trace_R));
-    for (auto p = std::lower_bound(det_x.begin(), det_x.end(), x.x() - reach);
-         p != det_x.end() && *p <= x.x() + reach; ++p)
-    {
-      const int j = det_by_x[p - det_x.begin()];
-      const int k = valid[j];
-      if (det_label[k] != track_label[i])
-        continue;
-      const Eigen::Vector3d y = batch.detections[k].position - x;
-      if (y.squaredNorm() > wide_gate * (trace_P + trace_R[k]))
-        continue;
-      const Eigen::LLT<Eigen::Matrix3d> llt(P + R[k]);
-      if (llt.info() != Eigen::Success)
-        continue;
-      const double d2 = y.dot(llt.solve(y));
-      if (d2 <= wide_gate)
-      {
-        cand_det.push_back(j);
-        cand_d2.push_back(d2);
-      }
-    }
+    gate_tracks[i] = {tracks[i].mean().head<3>(), tracks[i].covariance().topLeftCorner<3, 3>(), track_label[i]};
   }
-  cand_begin[nt] = static_cast<int>(cand_det.size());
-  auto gated = [&](int i, int j) {
-    for (int c = cand_begin[i]; c < cand_begin[i + 1]; ++c)
-      if (cand_det[c] == j)
-        return cand_d2[c];
-    return inf;
-  };
-  const CandidateFunction candidates = [&](int i, std::vector<int>& out) {
-    out.insert(out.end(), cand_det.begin() + cand_begin[i], cand_det.begin() + cand_begin[i + 1]);
-  };
+  gate_dets.resize(prepared.size());
+  for (std::size_t j = 0; j < prepared.size(); ++j)
+    gate_dets[j] = {batch.detections[prepared[j].k].position, prepared[j].R, prepared[j].label};
+  gate.build(gate_tracks, gate_dets, config.second_stage_gating_threshold);
+}
 
-  // 4. Matching cascade on appearance over confirmed tracks with a gallery (indices: i into
-  //    tracks, j into valid).
-  stage_tracks.clear();
-  stage_levels.clear();
-  stage_dets.clear();
-  for (int i = 0; i < nt; ++i)
-  {
-    const Track& track = tracks[i];
-    if (track.isConfirmed() && !track.gallery().empty() && track.gallery().dim() == embedding_dim)
-    {
-      stage_tracks.push_back(i);
-      stage_levels.push_back(static_cast<int>(std::floor((t - track.lastUpdateStamp()) / config.cascade_step)));
-    }
-  }
-  for (int j = 0; j < nd; ++j)
-    if (!unit[valid[j]].empty())
-      stage_dets.push_back(j);
-  const CostFunction appearance = [&](int i, int j) -> double {
-    if (!(gated(i, j) <= config.gating_threshold))
-      return kInfeasibleCost;
-    return tracks[i].gallery().minCosineDistance(unit[valid[j]].data());
-  };
-  matcher.matchingCascade(appearance, config.max_cosine_distance, stage_tracks, stage_levels, stage_dets,
-                          first, &candidates);
-
-  // 5. Second stage on metric distance over everything left.
-  track_matched.assign(nt, 0);
-  matches.swap(first.matches);
-  stage_tracks.clear();
-  stage_dets.clear();
-  det_done.assign(nd, 0);
-  for (const auto& m : matches)
+void Tracker::Impl::record(const MatchResult& stage_result)
+{
+  for (const auto& m : stage_result.matches)
   {
     track_matched[m.first] = 1;
     det_done[m.second] = 1;
+    matches.push_back(m);
   }
+}
+
+void Tracker::Impl::matchCascade(const CostFunction& cost, double max_cost, bool confirmed_only, double t)
+{
+  stage_tracks.clear();
   stage_levels.clear();
-  for (int i = 0; i < nt; ++i)
-    if (!track_matched[i])
+  for (int i = 0; i < static_cast<int>(tracks.size()); ++i)
+    if (!track_matched[i] && (!confirmed_only || tracks[i].isConfirmed()))
     {
       stage_tracks.push_back(i);
-      stage_levels.push_back(
-          static_cast<int>(std::floor((t - tracks[i].lastUpdateStamp()) / config.cascade_step)));
+      stage_levels.push_back(cascadeLevel(tracks[i], t));
     }
-  for (int j = 0; j < nd; ++j)
-    if (!det_done[j])
-      stage_dets.push_back(j);
-  const bool euclidean = config.second_stage_metric == SecondStageMetric::Euclidean;
-  const double metric_bound = euclidean ? config.max_euclidean_distance : config.second_stage_gating_threshold;
-  const double weight = config.second_stage_appearance_weight;
-  const bool use_appearance = weight > 0.0 || config.second_stage_max_cosine_distance < 2.0;
-  const CostFunction metric = [&](int i, int j) -> double {
-    const double d2 = gated(i, j);
-    if (!std::isfinite(d2))
-      return kInfeasibleCost;
-    const double cost =
-        euclidean ? (batch.detections[valid[j]].position - tracks[i].mean().head<3>()).norm() : d2;
-    if (cost > metric_bound)
-      return kInfeasibleCost;  // admissibility is the metric's alone, whatever the appearance term
-    if (!use_appearance)
-      return cost;
-    const Track& track = tracks[i];
-    const std::vector<float>& e = unit[valid[j]];
-    if (e.empty() || track.gallery().empty() || track.gallery().dim() != embedding_dim)
-      return cost;
-    const double cosine = track.gallery().minCosineDistance(e.data());
-    if (cosine > config.second_stage_max_cosine_distance)
-      return kInfeasibleCost;
-    return cost + weight * cosine;
-  };
-  // Pairs beyond the metric bound are already infeasible above; the bound handed to the matcher
-  // only has to admit the largest appearance term on top of it.
-  matcher.matchingCascade(metric, metric_bound + weight * config.second_stage_max_cosine_distance, stage_tracks,
-                          stage_levels, stage_dets, second, &candidates);
-  matches.insert(matches.end(), second.matches.begin(), second.matches.end());
-  matches.swap(first.matches);  // keep the buffer for the next batch
+  matcher.matchingCascade(cost, max_cost, stage_tracks, stage_levels, stage_dets, stage, &candidates);
+  record(stage);
+}
 
-  // 6. Updates and misses.
-  for (const auto& m : first.matches)
+// 4. Matching cascade on appearance over confirmed tracks with a gallery.
+void Tracker::Impl::matchByAppearance(double t)
+{
+  stage_tracks.clear();
+  stage_levels.clear();
+  stage_dets.clear();
+  for (int i = 0; i < static_cast<int>(tracks.size()); ++i)
+    if (tracks[i].isConfirmed() && hasAppearance(tracks[i]))
+    {
+      stage_tracks.push_back(i);
+      stage_levels.push_back(cascadeLevel(tracks[i], t));
+    }
+  for (int j = 0; j < static_cast<int>(prepared.size()); ++j)
+    if (!prepared[j].unit.empty() && !prepared[j].low_score)
+      stage_dets.push_back(j);
+  const CostFunction appearance = [&](int i, int j) -> double {
+    if (!(gate.squaredDistance(i, j) <= config.gating_threshold))
+      return kInfeasibleCost;
+    return tracks[i].gallery().minCosineDistance(prepared[j].unit.data());
+  };
+  matcher.matchingCascade(appearance, config.max_cosine_distance, stage_tracks, stage_levels, stage_dets, stage,
+                          &candidates);
+  record(stage);
+}
+
+double Tracker::Impl::metricCost(const DetectionBatch& batch, int i, int j, double gate_bound) const
+{
+  const double d2 = gate.squaredDistance(i, j);
+  if (!(d2 <= gate_bound))
+    return kInfeasibleCost;
+  const bool euclidean = config.second_stage_metric == SecondStageMetric::Euclidean;
+  const double cost =
+      euclidean ? (batch.detections[prepared[j].k].position - tracks[i].mean().head<3>()).norm() : d2;
+  if (cost > (euclidean ? config.max_euclidean_distance : config.second_stage_gating_threshold))
+    return kInfeasibleCost;  // admissibility is the metric's alone, whatever the appearance term
+  const double weight = config.second_stage_appearance_weight;
+  if (!(weight > 0.0 || config.second_stage_max_cosine_distance < 2.0))
+    return cost;
+  const std::vector<float>& e = prepared[j].unit;
+  if (e.empty() || !hasAppearance(tracks[i]))
+    return cost;
+  const double cosine = tracks[i].gallery().minCosineDistance(e.data());
+  if (cosine > config.second_stage_max_cosine_distance)
+    return kInfeasibleCost;
+  return cost + weight * cosine;
+}
+
+double Tracker::Impl::metricMatcherBound() const
+{
+  const bool euclidean = config.second_stage_metric == SecondStageMetric::Euclidean;
+  return (euclidean ? config.max_euclidean_distance : config.second_stage_gating_threshold) +
+         config.second_stage_appearance_weight * config.second_stage_max_cosine_distance;
+}
+
+// 5. Second stage on metric distance over every track and high-score detection left.
+void Tracker::Impl::matchByMotion(const DetectionBatch& batch, double t)
+{
+  stage_dets.clear();
+  for (int j = 0; j < static_cast<int>(prepared.size()); ++j)
+    if (!det_done[j] && !prepared[j].low_score)
+      stage_dets.push_back(j);
+  const CostFunction metric = [&](int i, int j) {
+    return metricCost(batch, i, j, config.second_stage_gating_threshold);
+  };
+  matchCascade(metric, metricMatcherBound(), false, t);
+}
+
+// 5b. Low-score detections continue the confirmed tracks left over, within the narrow gate.
+void Tracker::Impl::matchLowScore(const DetectionBatch& batch, double t)
+{
+  stage_dets.clear();
+  for (int j = 0; j < static_cast<int>(prepared.size()); ++j)
+    if (prepared[j].low_score)
+      stage_dets.push_back(j);
+  if (stage_dets.empty())
+    return;
+  const CostFunction metric = [&](int i, int j) { return metricCost(batch, i, j, config.gating_threshold); };
+  matchCascade(metric, metricMatcherBound(), true, t);
+}
+
+// 6. Updates of the matched tracks.
+void Tracker::Impl::updateMatched(DetectionBatch& batch, UpdateResult& result)
+{
+  static const std::vector<float> kNoEmbedding;
+  const double t = batch.stamp;
+  newly_confirmed.clear();
+  for (const auto& m : matches)
   {
     Track& track = tracks[m.first];
-    const int k = valid[m.second];
+    const Prepared& p = prepared[m.second];
+    const Detection& d = batch.detections[p.k];
     const bool was_confirmed = track.isConfirmed();
-    track.update(batch.detections[k], R[k], unit[k], yaw_variance[k]);
+    // A low-score box is often a partly hidden person: its position continues the track, its
+    // crop would blur the gallery.
+    track.update(kf, d, p.R, p.low_score ? kNoEmbedding : p.unit, p.yaw_variance);
     if (!was_confirmed && track.isConfirmed())
+    {
       ++stats.tracks_confirmed;
-    result.detections.push_back({t, batch.camera, batch.detector, batch.detections[k].index,
-                                 AssociationOutcome::Matched, track.id(), std::string()});
+      newly_confirmed.push_back(m.first);
+    }
+    result.detections.push_back({t, batch.camera, batch.detector, d.index, AssociationOutcome::Matched, track.id(),
+                                 std::string()});
   }
-  for (const auto& m : first.matches)
+  for (const auto& m : matches)
   {
     // Numerical safety net: a filter that went non-finite is dropped, never published.
     Track& track = tracks[m.first];
     if (!track.mean().allFinite() || !track.covariance().allFinite())
       track.markDeleted();
   }
-  for (int i : second.unmatched_tracks)
+}
+
+// 6. Misses: by the batch's own source, or (with a view) by the camera that saw the track.
+void Tracker::Impl::handleMisses(const DetectionBatch& batch)
+{
+  const double t = batch.stamp;
+  const bool view = batch.view.valid && batch.view.validate().empty();
+  double dt_source = 0.0;  // since this source's previous batch, at most 1 s
+  const std::string key = batch.camera + '\n' + batch.detector;
+  auto it = std::find_if(source_stamps.begin(), source_stamps.end(),
+                         [&](const std::pair<std::string, double>& s) { return s.first == key; });
+  if (it == source_stamps.end())
+    source_stamps.emplace_back(key, t);
+  else
+  {
+    dt_source = std::min(1.0, std::max(0.0, t - it->second));
+    it->second = t;
+  }
+  if (view)
+  {
+    occluders.clear();
+    for (const Prepared& p : prepared)
+      occluders.push_back(batch.detections[p.k].position);
+  }
+  for (int i = 0; i < static_cast<int>(tracks.size()); ++i)
   {
     Track& track = tracks[i];
-    if (track.lastCamera() == batch.camera && track.lastDetector() == batch.detector)
-      track.markMissed();
-  }
-
-  // 7./8. Unmatched detections: duplicates of another camera's simultaneous view, or new tracks.
-  for (int j : second.unmatched_detections)
-  {
-    const int k = valid[j];
-    const Detection& d = batch.detections[k];
-    int duplicate_of = -1;
-    double best = inf;
-    if (config.duplicate_time_window > 0.0 || config.same_source_duplicate_distance > 0.0)
+    if (track_matched[i] || track.isDeleted())
+      continue;
+    const bool own_source = track.lastCamera() == batch.camera && track.lastDetector() == batch.detector;
+    bool seen = false;
+    if (view)
     {
-      for (int i = 0; i < nt; ++i)
-      {
-        const Track& track = tracks[i];
-        if (track.isDeleted() || track_label[i] != det_label[k])
-          continue;
-        const double distance = (d.position - track.mean().head<3>()).norm();
-        if (track.lastCamera() == batch.camera && track.lastDetector() == batch.detector)
-        {
-          // the same source: only a confirmed track this very batch updated, near the detection
-          if (!(config.same_source_duplicate_distance > 0.0 && track.lastUpdateStamp() == t && track.isConfirmed() &&
-                distance <= config.same_source_duplicate_distance))
-            continue;
-        }
-        else if (config.duplicate_time_window <= 0.0 ||
-                 std::abs(t - track.lastUpdateStamp()) > config.duplicate_time_window ||
-                 !(distance <= config.duplicate_distance || gated(i, j) <= config.gating_threshold))
-          continue;
-        if (distance >= best)
-          continue;
-        // Appearance veto: a detection that does not look like the track is another object.
-        if (!unit[k].empty() && !track.gallery().empty() && track.gallery().dim() == embedding_dim &&
-            track.gallery().minCosineDistance(unit[k].data()) > config.max_cosine_distance)
-          continue;
-        best = distance;
-        duplicate_of = i;
-      }
+      const Eigen::Vector3d p = track.mean().head<3>();
+      seen = batch.view.sees(p) && !occluded(batch.view, p, occluders);
     }
+    if (track.isTentative())
+    {
+      if (own_source || seen)
+        track.markMissed();
+    }
+    else if (seen && config.in_view_miss_aging > 1.0)
+      track.addMissPenalty((config.in_view_miss_aging - 1.0) * dt_source);
+  }
+}
+
+// 7. Duplicate rule: the track an unmatched detection j duplicates, or -1.
+int Tracker::Impl::duplicateOf(const DetectionBatch& batch, int j) const
+{
+  if (!(config.duplicate_time_window > 0.0 || config.same_source_duplicate_distance > 0.0))
+    return -1;
+  const double t = batch.stamp;
+  const Prepared& p = prepared[j];
+  const Detection& d = batch.detections[p.k];
+  int duplicate_of = -1;
+  double best = kInf;
+  // The tracks of the gate (step 3), not those this batch creates.
+  for (int i = 0; i < static_cast<int>(track_label.size()); ++i)
+  {
+    const Track& track = tracks[i];
+    if (track.isDeleted() || track_label[i] != p.label)
+      continue;
+    const double distance = (d.position - track.mean().head<3>()).norm();
+    if (track.lastCamera() == batch.camera && track.lastDetector() == batch.detector)
+    {
+      // the same source: only a confirmed track this very batch updated, near the detection
+      if (!(config.same_source_duplicate_distance > 0.0 && track.lastUpdateStamp() == t && track.isConfirmed() &&
+            distance <= config.same_source_duplicate_distance))
+        continue;
+    }
+    else if (config.duplicate_time_window <= 0.0 ||
+             std::abs(t - track.lastUpdateStamp()) > config.duplicate_time_window ||
+             !(distance <= config.duplicate_distance || gate.squaredDistance(i, j) <= config.gating_threshold))
+      continue;
+    if (distance >= best)
+      continue;
+    // Appearance veto: a detection that does not look like the track is another object.
+    if (!p.unit.empty() && hasAppearance(track) &&
+        track.gallery().minCosineDistance(p.unit.data()) > config.max_cosine_distance)
+      continue;
+    best = distance;
+    duplicate_of = i;
+  }
+  return duplicate_of;
+}
+
+// 7./8. Unmatched detections: low-score ones are dropped, duplicates suppressed, the others start
+//       tentative tracks.
+void Tracker::Impl::handleUnmatched(DetectionBatch& batch, UpdateResult& result)
+{
+  const double t = batch.stamp;
+  for (int j = 0; j < static_cast<int>(prepared.size()); ++j)
+  {
+    if (det_done[j])
+      continue;
+    const Prepared& p = prepared[j];
+    const Detection& d = batch.detections[p.k];
+    if (p.low_score)
+    {
+      ++stats.detections_low_score_dropped;
+      result.detections.push_back({t, batch.camera, batch.detector, d.index, AssociationOutcome::LowScore, 0,
+                                   std::string()});
+      continue;
+    }
+    const int duplicate_of = duplicateOf(batch, j);
     if (duplicate_of >= 0)
     {
       ++stats.detections_duplicate;
@@ -405,24 +564,108 @@ void Tracker::Impl::processBatch(DetectionBatch& batch, UpdateResult& result)
                                    tracks[duplicate_of].id(), std::string()});
       continue;
     }
-    tracks.emplace_back(next_id++, d, R[k], unit[k], yaw_variance[k], kf, params);
+    tracks.emplace_back(next_id++, d, p.R, p.unit, p.yaw_variance, kf, params);
     ++stats.tracks_created;
     if (tracks.back().isConfirmed())
+    {
       ++stats.tracks_confirmed;
+      newly_confirmed.push_back(static_cast<int>(tracks.size()) - 1);
+    }
     result.created_track_ids.push_back(tracks.back().id());
     result.detections.push_back({t, batch.camera, batch.detector, d.index, AssociationOutcome::NewTrack,
                                  tracks.back().id(), std::string()});
   }
-
-  // 9. Age.
-  deleteOld(t, result);
 }
 
+// 8b. A track confirmed in this batch that is a coasting or lost track seen again takes its id.
+void Tracker::Impl::reidentify(double t, UpdateResult& result)
+{
+  if (!(config.reid_max_age > 0.0) || newly_confirmed.empty())
+    return;
+  for (int n : newly_confirmed)
+  {
+    Track& fresh = tracks[n];
+    if (fresh.isDeleted() || !hasAppearance(fresh))
+      continue;
+    // Reachable: last seen before the new track's first detection, not too long ago, and near
+    // enough to have walked there.
+    auto reachable = [&](const Eigen::Vector3d& last_position, double last_update) {
+      const double gap = fresh.firstStamp() - last_update;
+      return gap >= 0.0 && last_update >= t - config.reid_max_age &&
+             (fresh.firstPosition() - last_position).norm() <=
+                 config.reid_max_speed * gap + config.max_euclidean_distance;
+    };
+    double best = config.reid_max_cosine_distance;
+    int best_track = -1, best_lost = -1;
+    for (int i = 0; i < static_cast<int>(tracks.size()); ++i)
+    {
+      const Track& old = tracks[i];
+      if (i == n || !old.isConfirmed() || old.label() != fresh.label() || !hasAppearance(old) ||
+          !(t - old.lastUpdateStamp() > config.coast_after) || !reachable(old.lastUpdatePosition(), old.lastUpdateStamp()))
+        continue;
+      const double d = meanCosineDistance(fresh.gallery(), old.gallery());
+      if (d <= best)
+      {
+        best = d;
+        best_track = i;
+        best_lost = -1;
+      }
+    }
+    for (int l = 0; l < static_cast<int>(lost.size()); ++l)
+    {
+      const LostTrack& old = lost[l];
+      if (old.label != fresh.label() || old.gallery.dim() != embedding_dim || !reachable(old.position, old.last_update))
+        continue;
+      const double d = meanCosineDistance(fresh.gallery(), old.gallery);
+      if (d <= best)
+      {
+        best = d;
+        best_track = -1;
+        best_lost = l;
+      }
+    }
+    if (best_track < 0 && best_lost < 0)
+      continue;
+    const uint64_t fresh_id = fresh.id();
+    uint64_t old_id;
+    if (best_track >= 0)
+    {
+      Track& old = tracks[best_track];
+      old_id = old.id();
+      fresh.continueIdentityOf(old.id(), old.firstStamp(), old.hits());
+      old.markDeleted();
+      retired.push_back(old_id);  // continued by `fresh`: not reported as deleted
+    }
+    else
+    {
+      const LostTrack& old = lost[best_lost];
+      old_id = old.id;
+      fresh.continueIdentityOf(old.id, old.first_stamp, old.hits);
+      lost.erase(lost.begin() + best_lost);
+    }
+    ++stats.tracks_reidentified;
+    result.reidentified.emplace_back(fresh_id, old_id);
+    result.deleted_track_ids.push_back(fresh_id);
+    for (DetectionOutcome& o : result.detections)
+      if (o.track_id == fresh_id && o.stamp == t)
+        o.track_id = old_id;
+  }
+}
+
+// 9. Age: confirmed tracks older than max_age (with their in-view miss penalty) are deleted.
 void Tracker::Impl::deleteOld(double t, UpdateResult& result)
 {
   for (Track& track : tracks)
-    if (t - track.lastUpdateStamp() > config.max_age)
+    if (!track.isDeleted() && track.ageWithoutUpdate(t) > config.max_age)
+    {
+      if (config.reid_max_age > 0.0 && track.isConfirmed() && hasAppearance(track))
+        lost.push_back({track.id(), track.label(), track.firstStamp(), track.lastUpdateStamp(), track.hits(),
+                        track.lastUpdatePosition(), track.gallery()});
       track.markDeleted();
+    }
+  lost.erase(std::remove_if(lost.begin(), lost.end(),
+                            [&](const LostTrack& l) { return l.last_update < t - config.reid_max_age; }),
+             lost.end());
   collectDeleted(result);
 }
 
@@ -431,8 +674,14 @@ void Tracker::Impl::collectDeleted(UpdateResult& result)
   auto it = std::remove_if(tracks.begin(), tracks.end(), [&](const Track& track) {
     if (!track.isDeleted())
       return false;
-    result.deleted_track_ids.push_back(track.id());
-    ++stats.tracks_deleted;
+    auto r = std::find(retired.begin(), retired.end(), track.id());
+    if (r != retired.end())
+      retired.erase(r);
+    else
+    {
+      result.deleted_track_ids.push_back(track.id());
+      ++stats.tracks_deleted;
+    }
     return true;
   });
   tracks.erase(it, tracks.end());
@@ -443,8 +692,13 @@ std::vector<TrackState> Tracker::Impl::states(double t, bool confirmed_only) con
   std::vector<TrackState> out;
   out.reserve(tracks.size());
   for (const Track& track : tracks)
-    if (!confirmed_only || track.isConfirmed())
-      out.push_back(track.stateAt(kf, t));
+  {
+    if (confirmed_only && !track.isConfirmed())
+      continue;
+    TrackState s = track.stateAt(kf, t);
+    if (!confirmed_only || s.status == TrackStatus::Confirmed)
+      out.push_back(std::move(s));
+  }
   return out;
 }
 
@@ -522,6 +776,8 @@ void Tracker::reset()
 {
   Impl& m = *impl_;
   m.tracks.clear();
+  m.lost.clear();
+  m.source_stamps.clear();
   m.buffer.clear();
   m.last_stamp = -std::numeric_limits<double>::infinity();
   m.embedding_dim = m.config.embedding_dim;

@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 
+#include <map_tracking/tracking/camera_view.h>
+
 namespace map_tracking
 {
 namespace tracking
@@ -25,7 +27,8 @@ struct Detection
   std::string detector;
   /// Class name, e.g. "person". Detections never match tracks of another label.
   std::string label;
-  /// Detector confidence 0..1 (informative; not used for association).
+  /// Detector confidence 0..1; below TrackerConfig::new_track_min_score the detection only
+  /// continues confirmed tracks (ByteTrack's low-score association).
   float score = 1.0f;
   /// Position in the tracking frame (m).
   Eigen::Vector3d position = Eigen::Vector3d::Zero();
@@ -55,6 +58,8 @@ struct DetectionBatch
   std::string camera;     ///< camera name
   std::string detector;   ///< detector name
   std::vector<Detection> detections;
+  /// What the camera could see (optional: invalid by default; see camera_view.h).
+  CameraView view;
 };
 
 /// Sanity bounds of validateDetection(): larger values are garbage, not measurements.

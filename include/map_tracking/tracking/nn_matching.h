@@ -31,6 +31,9 @@ public:
   /// Smallest cosine distance from a unit-norm query to the samples; 2 when empty.
   float minCosineDistance(const float* unit_query) const;
 
+  /// Sample s (0 <= s < size()), unit norm, dim() floats.
+  const float* sample(int s) const { return samples_.data() + static_cast<long>(s) * dim_; }
+
   int size() const { return count_; }
   bool empty() const { return count_ == 0; }
   int dim() const { return dim_; }

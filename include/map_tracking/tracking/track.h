@@ -4,6 +4,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <deque>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -18,12 +19,14 @@ namespace map_tracking
 namespace tracking
 {
 
-/// DeepSORT life cycle. Values of Tentative and Confirmed equal map_tracking/Track's constants.
+/// DeepSORT life cycle. Tentative, Confirmed and Coasting equal map_tracking/Track's constants.
 enum class TrackStatus : uint8_t
 {
   Tentative = 0,  ///< fewer than n_init hits (or hits spanning < n_init_time s); deleted at its first miss
   Confirmed = 1,  ///< at least n_init hits; deleted after max_age seconds without an update
-  Deleted = 2,    ///< removed at the end of the update (never reported by the tracker)
+  /// Reported only (TrackState): a confirmed track not updated for more than coast_after seconds.
+  Coasting = 2,
+  Deleted = 3,    ///< removed at the end of the update (never reported by the tracker)
 };
 
 /// What the tracker reports about one track, at one time (all that map_tracking/Track needs).
@@ -61,6 +64,11 @@ struct TrackParams
   std::size_t history_length = 50;
   double yaw_process_noise = 0.5;  ///< rad/sqrt(s)
   double max_yaw_std = 0.8;        ///< rad
+  /// s; a confirmed track not updated for longer is reported Coasting.
+  double coast_after = std::numeric_limits<double>::infinity();
+  /// s; > 0: an update after at least this long without one re-filters along the straight path
+  /// from the last detection (OC-SORT's observation-centric re-update).
+  double reupdate_min_gap = 0.0;
 };
 
 class Track
@@ -75,10 +83,12 @@ public:
   /// Advances the state to time t (no-op when t <= stamp()).
   void predict(const KalmanFilter& kf, double t);
 
-  /// Fuses a detection at the current stamp (predict() to its stamp first): Kalman update,
-  /// hit count, Tentative -> Confirmed after n_init hits (or, with n_init_time > 0, once the
-  /// detections span n_init_time seconds), gallery, heading and history.
-  void update(const Detection& detection, const Eigen::Matrix3d& R,
+  /// Fuses a detection at the current stamp (predict() to its stamp first): Kalman update (after a
+  /// gap of at least reupdate_min_gap, re-filtered from the last update along virtual detections
+  /// on the straight path to this one), hit count, Tentative -> Confirmed after n_init hits (or,
+  /// with n_init_time > 0, once the detections span n_init_time seconds), gallery (when
+  /// unit_embedding is not empty), heading and history.
+  void update(const KalmanFilter& kf, const Detection& detection, const Eigen::Matrix3d& R,
               const std::vector<float>& unit_embedding, double yaw_variance);
 
   /// A batch from the source (camera and detector) that last updated this track did not
@@ -87,6 +97,16 @@ public:
 
   /// Marks the track deleted.
   void markDeleted() { status_ = TrackStatus::Deleted; }
+
+  /// A camera saw the track and missed it: it ages `seconds` more towards max_age.
+  void addMissPenalty(double seconds) { miss_penalty_ += seconds; }
+  /// Seconds of evidence against the track at time t: time since its last update plus the
+  /// in-view miss penalty collected since then.
+  double ageWithoutUpdate(double t) const { return t - last_update_ + miss_penalty_; }
+
+  /// Re-identification: this track continues `other` (same object, seen again): it takes its
+  /// id, its first stamp and its hits.
+  void continueIdentityOf(uint64_t id, double first_stamp, uint32_t hits);
 
   /// The state at time t, predicted without changing the track (t may also be earlier than
   /// stamp(): the current state is then returned as is, with its own stamp).
@@ -103,6 +123,9 @@ public:
   double stamp() const { return stamp_; }              ///< time of mean()/covariance()
   double lastUpdateStamp() const { return last_update_; }
   double firstStamp() const { return first_stamp_; }
+  /// Filtered position right after the last update, and the first detection's position.
+  const Eigen::Vector3d& lastUpdatePosition() const { return last_update_position_; }
+  const Eigen::Vector3d& firstPosition() const { return first_position_; }
   uint32_t hits() const { return hits_; }
   const std::string& lastCamera() const { return last_camera_; }
   const std::string& lastDetector() const { return last_detector_; }
@@ -111,6 +134,8 @@ public:
 
 private:
   void addToHistory();
+  void rememberUpdate(const Eigen::Vector3d& detection);
+  void reupdateAlongGap(const KalmanFilter& kf, const Eigen::Vector3d& z, const Eigen::Matrix3d& R);
 
   uint64_t id_;
   std::string label_;
@@ -122,6 +147,13 @@ private:
   double stamp_;
   double first_stamp_;
   double last_update_;
+  double miss_penalty_ = 0.0;
+  // At the last update: the filter state (for the re-update after a gap) and the detection.
+  StateVector update_mean_;
+  StateCovariance update_covariance_;
+  Eigen::Vector3d last_detection_;
+  Eigen::Vector3d last_update_position_;
+  Eigen::Vector3d first_position_;
   uint32_t hits_ = 1;
   std::string last_camera_;
   std::string last_detector_;

@@ -14,10 +14,11 @@
 // Or, without a reorder latency, tracker.update(batch) == addBatch + process(newest stamp seen).
 //
 // One update (one batch at stamp t from camera c, detector k):
-//  1. invalid detections are rejected and counted (validateDetection());
+//  1. invalid detections are rejected and counted (validateDetection()); a valid one scoring below
+//     new_track_min_score is a low-score detection (ByteTrack): it only takes part in stage 5b;
 //  2. every track is predicted to t;
-//  3. gate: a pair (track, detection) is admissible when the labels are equal and the squared
-//     Mahalanobis distance of the detection under S = HPH' + R is <= gating_threshold
+//  3. gate (gating.h): a pair (track, detection) is admissible when the labels are equal and the
+//     squared Mahalanobis distance of the detection under S = HPH' + R is <= gating_threshold
 //     (chi-square 0.95 quantile, 3 dof: a true match falls outside 5% of the time);
 //  4. matching cascade over confirmed tracks, level = floor(time_since_update / cascade_step),
 //     on appearance cost (smallest cosine distance to the track's gallery) <= max_cosine_distance,
@@ -33,9 +34,19 @@
 //     second_stage_appearance_weight x cosine distance is added to the cost -- so that of two
 //     people walking side by side, each keeps the detection that looks like it when the motion
 //     alone cannot tell them apart (the cascade's tight appearance gate leaves such pairs here);
-//  6. matched tracks are updated; a tentative track whose last source (camera c and detector k)
-//     produced this batch without it is deleted (a miss is only counted by the source that saw
-//     it: another camera not seeing it says nothing, it may be outside that camera's view);
+//  5b. low-score stage (ByteTrack's second association): the confirmed tracks still unmatched and
+//     the low-score detections, on the same metric cost within the narrow gate (a low score is
+//     weaker evidence); a low-score detection that matches nothing is dropped
+//     (AssociationOutcome::LowScore): it never starts a track;
+//  6. matched tracks are updated (a track re-found after at least reupdate_min_gap seconds is
+//     first re-filtered along a straight path from its last detection to this one: OC-SORT's
+//     observation-centric re-update, so its velocity follows the observations, not the coasted
+//     prediction). Misses: a tentative track is deleted when the source that last updated it
+//     (camera c and detector k) produced this batch without it, or, when the batch carries a
+//     valid CameraView, when the camera saw its position (CameraView::sees) and no nearer
+//     detection hides it: another camera not seeing it says nothing. A confirmed track the camera
+//     saw and missed that way ages in_view_miss_aging times faster towards max_age; one out of
+//     every view (a blind spot) ages at the normal rate;
 //  7. multi-camera duplicate rule: an unmatched detection does NOT start a new track when a
 //     track of the same label was updated within duplicate_time_window seconds of t by another
 //     source (other camera or other detector) and lies within duplicate_distance metres of it
@@ -45,16 +56,28 @@
 //     same_source_duplicate_distance > 0 also when a confirmed track was updated by this very batch
 //     and lies within that distance (a second box on one person in one camera);
 //  8. every other unmatched detection starts a tentative track;
-//  9. tracks not updated for more than max_age seconds (stamp time) are deleted; process(now)
-//     also ages them to now - reorder_latency when no batch comes.
+//  8b. re-identification (reid_max_age > 0): a track confirmed in this batch whose appearance is
+//     within reid_max_cosine_distance of a confirmed track that is coasting or was deleted at most
+//     reid_max_age seconds after its last update, and which it could have reached walking at
+//     reid_max_speed, takes that track's id (BoT-SORT / StrongSORT); its own id is retired;
+//  9. confirmed tracks whose age without an update (plus the in-view miss penalty of step 6)
+//     exceeds max_age seconds (stamp time) are deleted; process(now) also ages them to
+//     now - reorder_latency when no batch comes.
+//
+// What a consumer should take for "this object is here now" (the published output rule): a
+// track reported Confirmed, i.e. confirmed and updated within coast_after seconds. A confirmed
+// track not updated for longer is reported Coasting until it is re-found or deleted.
 #pragma once
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include <map_tracking/tracking/camera_view.h>
 #include <map_tracking/tracking/detection.h>
 #include <map_tracking/tracking/kalman_filter.h>
 #include <map_tracking/tracking/track.h>
@@ -110,6 +133,22 @@ struct TrackerConfig
   /// 0 (default): n_init hits.
   double n_init_time = 0.0;
   double max_age = 2.5;   ///< s without an update before a confirmed track is deleted
+  /// s (>= 0; a value >= max_age never coasts): a confirmed track not updated for longer than this
+  /// is reported TrackStatus::Coasting -- held and predicted, not seen now (the output rule).
+  double coast_after = std::numeric_limits<double>::infinity();
+  /// 0..1 (0 = off, every detection may start a track): detections scoring below this only
+  /// continue confirmed tracks, in stage 5b (ByteTrack), and never start one.
+  double new_track_min_score = 0.0;
+  /// s (>= 0; 0 = off): a track re-found after at least this long without an update is
+  /// re-filtered along the straight path between its last detection and the new one (OC-SORT).
+  double reupdate_min_gap = 0.0;
+  /// >= 1 (1 = off): a confirmed track that a camera saw and missed (batches with a valid
+  /// CameraView) ages this many times faster towards max_age (step 6).
+  double in_view_miss_aging = 1.0;
+  // Re-identification (step 8b).
+  double reid_max_age = 0.0;               ///< s after a track's last update (>= 0; 0 = off)
+  double reid_max_cosine_distance = 0.2;   ///< 0..2, mean over the new track's gallery
+  double reid_max_speed = 2.0;             ///< m/s (> 0), plus max_euclidean_distance of slack
   // Multiple cameras (rule 7 above).
   double duplicate_time_window = 0.05;  ///< s; 0 disables the rule
   double duplicate_distance = 0.75;     ///< m
@@ -136,6 +175,7 @@ enum class AssociationOutcome : uint8_t
   NewTrack = 1,   ///< started a new (tentative) track
   Duplicate = 2,  ///< suppressed as a second view of a track (multi-camera rule)
   Invalid = 3,    ///< rejected (see reason); tracks untouched
+  LowScore = 4,   ///< below new_track_min_score and matched to no confirmed track: dropped
 };
 
 struct DetectionOutcome
@@ -156,6 +196,9 @@ struct UpdateResult
   std::vector<DetectionOutcome> detections;  ///< in processing order
   std::vector<uint64_t> deleted_track_ids;   ///< tracks deleted during this call
   std::vector<uint64_t> created_track_ids;   ///< tracks created during this call
+  /// (retired id, id taken back) of every re-identification during this call (step 8b); the
+  /// retired id is also in deleted_track_ids.
+  std::vector<std::pair<uint64_t, uint64_t>> reidentified;
 };
 
 /// Counters since construction (reset() does not clear them).
@@ -171,6 +214,8 @@ struct TrackerStats
   uint64_t tracks_created = 0;
   uint64_t tracks_confirmed = 0;
   uint64_t tracks_deleted = 0;
+  uint64_t tracks_reidentified = 0;
+  uint64_t detections_low_score_dropped = 0;
   uint64_t resets = 0;
 };
 
@@ -197,11 +242,13 @@ public:
   /// Processes everything queued, whatever its stamp.
   UpdateResult flush();
 
-  /// Live tracks at the last processed stamp (tentative ones unless confirmed_only).
+  /// Live tracks at the last processed stamp. confirmed_only: only those reported Confirmed
+  /// (the output rule: not tentative, not coasting).
   std::vector<TrackState> tracks(bool confirmed_only = false) const;
 
-  /// Live tracks predicted to time t, without changing any filter. t earlier than a track's
-  /// state is not rolled back: that track is reported at its own stamp.
+  /// Live tracks predicted to time t, without changing any filter (their status, Confirmed or
+  /// Coasting, is the one at t). t earlier than a track's state is not rolled back: that track
+  /// is reported at its own stamp.
   std::vector<TrackState> predict(double t, bool confirmed_only = false) const;
 
   /// Drops every track and queued batch and forgets the last stamp (a sim-time jump back,

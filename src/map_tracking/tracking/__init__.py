@@ -9,6 +9,7 @@ The compiled module is ``map_tracking._tracking_core`` (built by catkin into the
 """
 from map_tracking._tracking_core import (  # noqa: F401
     AssociationOutcome,
+    CameraView,
     Detection,
     DetectionBatch,
     DetectionOutcome,
@@ -22,6 +23,6 @@ from map_tracking._tracking_core import (  # noqa: F401
     solve_assignment,
 )
 
-__all__ = ['AssociationOutcome', 'Detection', 'DetectionBatch', 'DetectionOutcome', 'SecondStageMetric',
+__all__ = ['AssociationOutcome', 'CameraView', 'Detection', 'DetectionBatch', 'DetectionOutcome', 'SecondStageMetric',
            'Tracker', 'TrackerConfig', 'TrackerStats', 'TrackState', 'TrackStatus', 'UpdateResult',
            'solve_assignment']

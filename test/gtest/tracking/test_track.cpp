@@ -30,10 +30,10 @@ TEST(Track, TentativeUntilNInitHitsThenConfirmed)
   EXPECT_TRUE(track.isTentative());
   EXPECT_EQ(track.hits(), 1u);
   track.predict(kf, 0.1);
-  track.update(at(0.1, 0.1), R, {}, 0.0);
+  track.update(kf, at(0.1, 0.1), R, {}, 0.0);
   EXPECT_TRUE(track.isTentative());
   track.predict(kf, 0.2);
-  track.update(at(0.2, 0.2), R, {}, 0.0);
+  track.update(kf, at(0.2, 0.2), R, {}, 0.0);
   EXPECT_TRUE(track.isConfirmed());
   EXPECT_EQ(track.hits(), 3u);
   track.markMissed();
@@ -69,7 +69,7 @@ TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsNotTheirCount)
     for (int k = 1; track.isTentative() && k < 1000; ++k)
     {
       track.predict(kf, k / rate);
-      track.update(at(k / rate, 0.7 * k / rate), R, {}, 0.0);
+      track.update(kf, at(k / rate, 0.7 * k / rate), R, {}, 0.0);
     }
     EXPECT_TRUE(track.isConfirmed());
     return track.hits();
@@ -82,10 +82,10 @@ TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsNotTheirCount)
   params.n_init_time = 0.2;
   Track exact(3, at(0.0, 0.0), R, {}, 0.0, kf, params);
   exact.predict(kf, 0.1);
-  exact.update(at(0.1, 0.1), R, {}, 0.0);
+  exact.update(kf, at(0.1, 0.1), R, {}, 0.0);
   EXPECT_TRUE(exact.isTentative());
   exact.predict(kf, 0.1 + 0.1);
-  exact.update(at(0.1 + 0.1, 0.2), R, {}, 0.0);
+  exact.update(kf, at(0.1 + 0.1, 0.2), R, {}, 0.0);
   EXPECT_TRUE(exact.isConfirmed());
   // Still deleted at its first miss while tentative.
   Track missed(4, at(0.0, 0.0), R, {}, 0.0, kf, params);
@@ -102,7 +102,7 @@ TEST(Track, NInitTimeNeedsTwoHitsEvenWithNInitOne)
   Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, params);
   EXPECT_TRUE(track.isTentative()) << "one detection spans 0 s";
   track.predict(kf, 0.1);
-  track.update(at(0.1, 0.1), R, {}, 0.0);
+  track.update(kf, at(0.1, 0.1), R, {}, 0.0);
   EXPECT_TRUE(track.isConfirmed());
 }
 
@@ -113,7 +113,7 @@ TEST(Track, StateAtPredictsWithoutChangingTheTrack)
   for (int k = 1; k <= 30; ++k)
   {
     track.predict(kf, k * 0.1);
-    track.update(at(k * 0.1, k * 0.1), R, {}, 0.0);  // 1 m/s along x
+    track.update(kf, at(k * 0.1, k * 0.1), R, {}, 0.0);  // 1 m/s along x
   }
   const StateVector mean = track.mean();
   const TrackState later = track.stateAt(kf, 4.0);
@@ -137,7 +137,7 @@ TEST(Track, HistoryIsBoundedAndOrdered)
   for (int k = 1; k <= 9; ++k)
   {
     track.predict(kf, k * 0.1);
-    track.update(at(k * 0.1, k * 0.1), R, {}, 0.0);
+    track.update(kf, at(k * 0.1, k * 0.1), R, {}, 0.0);
   }
   const TrackState s = track.stateAt(kf, track.stamp());
   ASSERT_EQ(s.history.size(), 5u);
