@@ -154,7 +154,26 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readwrite("min_range", &CameraView::min_range)
       .def_readwrite("max_range", &CameraView::max_range)
       .def("validate", &CameraView::validate)
-      .def("sees", &CameraView::sees, py::arg("point"), py::arg("margin_fraction") = 0.05);
+      .def("sees", &CameraView::sees, py::arg("point"), py::arg("margin_fraction") = 0.05)
+      .def(py::pickle(
+          [](const CameraView& v) {
+            return py::make_tuple(v.valid, Eigen::Matrix4d(v.camera_to_frame.matrix()), v.fx, v.fy, v.cx, v.cy,
+                                  v.width, v.height, v.min_range, v.max_range);
+          },
+          [](const py::tuple& t) {
+            CameraView v;
+            v.valid = t[0].cast<bool>();
+            v.camera_to_frame.matrix() = t[1].cast<Eigen::Matrix4d>();
+            v.fx = t[2].cast<double>();
+            v.fy = t[3].cast<double>();
+            v.cx = t[4].cast<double>();
+            v.cy = t[5].cast<double>();
+            v.width = t[6].cast<int>();
+            v.height = t[7].cast<int>();
+            v.min_range = t[8].cast<double>();
+            v.max_range = t[9].cast<double>();
+            return v;
+          }));
 
   py::class_<Detection>(m, "Detection", "One detection in the tracking frame (see detection.h).")
       .def(py::init([](const Eigen::Vector3d& position, const py::object& covariance, const std::string& label,

@@ -54,10 +54,11 @@ void Track::update(const KalmanFilter& kf, const Detection& detection, const Eig
   last_detector_ = detection.detector;
   if (status_ == TrackStatus::Tentative)
   {
-    // In seconds: the same evidence at any frame rate (1e-6 s: stamps such as frame / fps round).
-    const bool enough = params_.n_init_time > 0.0
-                            ? hits_ >= 2 && last_update_ - first_stamp_ >= params_.n_init_time - 1e-6
-                            : static_cast<int>(hits_) >= params_.n_init;
+    // Both: n_init hits (no confirmation from a few frames of clutter however many cameras run) and, in
+    // seconds, the same evidence at any frame rate (1e-6 s: stamps such as frame / fps round).
+    const bool enough = static_cast<int>(hits_) >= params_.n_init &&
+                        (!(params_.n_init_time > 0.0) ||
+                         (hits_ >= 2 && last_update_ - first_stamp_ >= params_.n_init_time - 1e-6));
     if (enough)
       status_ = TrackStatus::Confirmed;
   }

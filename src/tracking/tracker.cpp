@@ -577,7 +577,8 @@ void Tracker::Impl::handleUnmatched(DetectionBatch& batch, UpdateResult& result)
   }
 }
 
-// 8b. A track confirmed in this batch that is a coasting or lost track seen again takes its id.
+// 8b. A track confirmed in this batch that continues a confirmed track (one not updated since the new
+//     one's first detection: the two were never seen together) or a lost one takes its id.
 void Tracker::Impl::reidentify(double t, UpdateResult& result)
 {
   if (!(config.reid_max_age > 0.0) || newly_confirmed.empty())
@@ -601,7 +602,7 @@ void Tracker::Impl::reidentify(double t, UpdateResult& result)
     {
       const Track& old = tracks[i];
       if (i == n || !old.isConfirmed() || old.label() != fresh.label() || !hasAppearance(old) ||
-          !(t - old.lastUpdateStamp() > config.coast_after) || !reachable(old.lastUpdatePosition(), old.lastUpdateStamp()))
+          !reachable(old.lastUpdatePosition(), old.lastUpdateStamp()))
         continue;
       const double d = meanCosineDistance(fresh.gallery(), old.gallery());
       if (d <= best)

@@ -231,10 +231,10 @@ def _synthetic_sequence(tmp_path, remove=None):
     return seq, g
 
 
-def _run(seq_dir, g, **kw):
+def _run(seq_dir, g, tracker=None):
     from map_tracking.benchmark import mot_benchmark as mb
     seq = mb.Sequence.load(seq_dir)
-    cfg = mb.RunConfig(appearance=False, tracker={'n_init': 2, 'max_age': 1.0}, **kw)
+    cfg = mb.RunConfig(appearance=False, tracker={'n_init': 2, 'n_init_time': 0.0, 'max_age': 1.0, **(tracker or {})})
     frames = mb.prepare_detections(seq, mb.read_mot(seq.det_path), mb.ground_lift(g, cfg), 0.5, None)
     out = mb.run_tracker(frames, seq.fps, cfg)
     gt = mb.read_mot(seq.gt_path)
@@ -244,30 +244,25 @@ def _run(seq_dir, g, **kw):
 def test_runner_perfect_detections_give_mota_1(tmp_path):
     _bindings()
     seq, g = _synthetic_sequence(tmp_path)
-    world, iou, out = _run(seq, g, backfill_tentative=True)
+    world, iou, out = _run(seq, g, {'n_init': 1})
     assert world.mota == pytest.approx(1.0) and world.idf1 == pytest.approx(1.0)
     assert iou.mota == pytest.approx(1.0)
     assert len(np.unique(out.table.ids)) == 3
-    # without the backfill, the first frame of each track (tentative, n_init = 2) is missing
-    world_nb, _, _ = _run(seq, g, backfill_tentative=False)
-    assert world_nb.clear.fn == 3 and world_nb.mota < 1.0
+    # as the node publishes it: the first frame of each track (tentative, n_init = 2) is not there
+    world_2, _, _ = _run(seq, g)
+    assert world_2.clear.fn == 3 and world_2.mota < 1.0
 
 
 def test_runner_loses_points_with_a_removed_detection(tmp_path):
     _bindings()
     seq, g = _synthetic_sequence(tmp_path, remove=(15, 2))
-    world, iou, _ = _run(seq, g, backfill_tentative=True)
+    world, iou, _ = _run(seq, g, {'n_init': 1, 'coast_after': 0.05})
     assert world.clear.fn == 1 and world.mota < 1.0 and iou.mota < 1.0
-    # the offline interpolation fills the one-frame gap again
-    world_i, _, _ = _run(seq, g, backfill_tentative=True, interpolate_max_gap=0.2)
-    assert world_i.mota == pytest.approx(1.0)
-    # online: coasting output of the confirmed track (its predicted position) fills it too
-    world_c, _, out_c = _run(seq, g, backfill_tentative=True, coast_output=0.15)
+    # the confirmed track missed for one frame (0.1 s) is still published CONFIRMED, at its predicted position,
+    # while coast_after allows it
+    world_c, _, out_c = _run(seq, g, {'n_init': 1, 'coast_after': 0.15})
     assert world_c.clear.fn == 0 and world_c.mota == pytest.approx(1.0)
     assert len(out_c.table) == 90
-    # ... but only for coast_output seconds: 0.05 s is less than the 0.1 s frame interval
-    world_s, _, _ = _run(seq, g, backfill_tentative=True, coast_output=0.05)
-    assert world_s.clear.fn == 1
 
 
 def test_reference_output_scored_through_the_camera_model(tmp_path):
@@ -405,8 +400,7 @@ def test_benchmark_command_end_to_end_on_a_synthetic_data_folder(tmp_path, capsy
     cfg = tmp_path / 'bench.yaml'
     cfg.write_text('sequences:\n  SYN-01: {ground: SYN-01_H.yaml, tracking_area: [-10, 10, 0, 10]}\n'
                    'max_distance: 1.0\nworld_gt: all\n'
-                   'min_score: {public: 0.5, sort_frcnn: 0.5, ours: 0.5}\nembedder: histogram\n'
-                   'run: {backfill_tentative: true}\ntracker: {n_init: 2, max_age: 1.0}\n')
+                   'min_score: {public: 0.5, sort_frcnn: 0.5, ours: 0.5}\nembedder: histogram\nrun: {}\n')
     from map_tracking.benchmark.cli import main
     out = tmp_path / 'out'
     assert main(['--data', str(data), '--config', str(cfg), '--out', str(out), '--no-detector',
@@ -415,23 +409,29 @@ def test_benchmark_command_end_to_end_on_a_synthetic_data_folder(tmp_path, capsy
     assert '## SYN-01' in printed and 'no SORT FRCNN det' in printed and 'row skipped' in printed
     res = json.loads((out / 'results.json').read_text())['results'][0]
     rows = {r['name']: r for r in res['rows']}
-    assert set(rows) == {'ours + public det', 'ours motion-only + public det', 'ours online + public det',
+    assert set(rows) == {'ours online + public det', 'ours online motion-only + public det',
                          'detection ceiling, public det', 'detection ceiling + ideal gap filling, public det',
                          'SORT'}
-    assert rows['ours + public det']['world']['MOTA'] == pytest.approx(1.0)
-    # perfect detections: the ceiling is 1; online (no backfill) the tentative first frames are missed
+    # perfect detections: the ceiling is 1; the row is what the node publishes with config/tracker.yaml's values
+    # (run_tracker on the same detections), which misses only the first frames of each track, before confirmation
     assert rows['detection ceiling, public det']['world']['MOTA'] == pytest.approx(1.0)
-    assert rows['ours online + public det']['world']['FN'] == 3
+    from map_tracking.benchmark import mot_benchmark as mb
+    sq = mb.Sequence.load(seq)
+    direct = mb.run_tracker(mb.prepare_detections(sq, mb.read_mot(sq.det_path), mb.ground_lift(g, mb.RunConfig()),
+                                                  0.5, None), sq.fps, mb.RunConfig(appearance=False))
+    online = rows['ours online + public det']['world']
+    assert online['MOTA'] == pytest.approx(mb.score_world(mb.read_mot(sq.gt_path), direct.table).mota)
+    assert online['FP'] == 0 and online['IDs'] == 0 and 0 < online['FN'] <= 9
     bd = {b['name']: b for b in res['breakdown']}
-    assert bd['ours online + public det']['FN det unconfirmed'] == 3 and bd['ours + public det']['FN'] == 0
+    assert bd['ours online + public det']['FN det unconfirmed'] == online['FN']
     assert 'where the rows lose' in printed and 'Where the rows lose' in (out / 'results.md').read_text()
     assert rows['SORT']['world']['MOTA'] == pytest.approx(1.0) and rows['SORT']['iou']['MOTA'] == pytest.approx(1.0)
-    assert '| ours + public det | 100.0 | 100.0 |' in (out / 'results.md').read_text()
-    assert (out / 'SYN-01' / 'ours_with_public_det.txt').is_file()
+    assert '| ours online + public det |' in (out / 'results.md').read_text()
+    assert (out / 'SYN-01' / 'ours_online_with_public_det.txt').is_file()
     # the tracking area keeps persons 1 and 2 (y = 5 and 9 m) and cuts person 3 (y = 12.5 m)
     assert res['tracking_area'] == [-10, 10, 0, 10]
     assert rows['SORT']['area']['GT'] == 2 and rows['SORT']['world']['GT'] == 3
-    assert rows['ours + public det']['area']['MOTA'] == pytest.approx(1.0)
+    assert rows['SORT']['area']['MOTA'] == pytest.approx(1.0)
     assert 'In its tracking area x -10..10 m, y 0..10 m' in (out / 'results.md').read_text()
 
 
@@ -461,7 +461,7 @@ def test_world_scores_in_a_tracking_area_cut_ground_truth_and_tracks_alike(tmp_p
 
 
 _BENCH_CFG = ('sequences: {}\nmax_distance: 1.0\nworld_gt: all\nmin_score: {public: 0.5, sort_frcnn: 0.5, ours: 0.5}\n'
-              'embedder: histogram\nrun: {backfill_tentative: true}\ntracker: {n_init: 2, max_age: 1.0}\n')
+              'embedder: histogram\nrun: {}\n')
 
 
 def _any_sequence(tmp_path):
@@ -503,15 +503,18 @@ def test_benchmark_command_on_any_sequence_folder_with_any_detection_and_tracker
     assert 'every weak det detection scores below its min_score 0.5 (scores 0.2..0.2)' in printed
     rows = {r['name']: r for r in json.loads((out / 'results.json').read_text())['results'][0]['rows']}
     for label in ('mydetector det', 'lossy det'):
-        assert {f'ours + {label}', f'ours motion-only + {label}', f'ours online + {label}',
-                f'detection ceiling, {label}'} <= set(rows)
-    assert rows['ours + mydetector det']['world']['MOTA'] == pytest.approx(1.0)
-    assert rows['ours + public det']['world']['MOTA'] == pytest.approx(1.0)      # the folder's det/det.txt
-    # the lost person costs misses; the 0.2-score false positives are below --detections-min-score
-    lossy_row = rows['ours + lossy det']['world']
-    assert lossy_row['FN'] == 20 and lossy_row['FP'] == 0 and lossy_row['MOTA'] < 1.0
+        assert {f'ours online + {label}', f'ours online motion-only + {label}', f'detection ceiling, {label}'} \
+            <= set(rows)
+    # perfect detections: only the frames before each track's confirmation are missed
+    mine = rows['ours online + mydetector det']['world']
+    assert mine['FP'] == 0 and mine['IDs'] == 0 and mine['MOTA'] > 0.9
+    assert rows['ours online + public det']['world'] == mine          # the folder's det/det.txt: the same boxes
+    # the lost person's 20 frames are misses (but the few its coasting track still covers); the 0.2-score false
+    # positives are below --detections-min-score
+    lossy_row = rows['ours online + lossy det']['world']
+    assert mine['FN'] + 10 <= lossy_row['FN'] <= mine['FN'] + 20 and lossy_row['FP'] == 0
     assert rows['mytracker']['world']['MOTA'] == pytest.approx(1.0)
-    assert (out / 'SYN-01' / 'ours_with_mydetector_det.txt').is_file()
+    assert (out / 'SYN-01' / 'ours_online_with_mydetector_det.txt').is_file()
 
 
 def test_benchmark_command_world_truth_from_boxes_without_world_columns(tmp_path, capsys):
@@ -534,9 +537,9 @@ def test_benchmark_command_world_truth_from_boxes_without_world_columns(tmp_path
     assert 'world gt: annotated boxes through the camera model' in printed and 'gt rows: devkit' in printed
     res = json.loads((tmp_path / 'a' / 'results.json').read_text())['results'][0]
     rows = {r['name']: r for r in res['rows']}
-    assert rows['ours + public det']['world']['MOTA'] == pytest.approx(1.0)
-    assert rows['ours + public det']['world']['GT'] == 3             # people; the 3 cars are not counted
-    assert rows['ours + public det']['iou']['MOTA'] == pytest.approx(1.0)
+    ours = rows['ours online + public det']
+    assert ours['world']['GT'] == 3                                  # people; the 3 cars are not counted
+    assert ours['world']['FP'] == 0 and ours['world']['MOTA'] > 0.9 and ours['iou']['MOTA'] > 0.9
     assert 'World ground truth: annotated boxes' in (tmp_path / 'a' / 'results.md').read_text()
     shifted = []
     for ln in (seq / 'det' / 'det.txt').read_text().split():
@@ -545,7 +548,7 @@ def test_benchmark_command_world_truth_from_boxes_without_world_columns(tmp_path
     (seq / 'det' / 'det.txt').write_text('\n'.join(shifted) + '\n')
     assert main(args + ['--out', str(tmp_path / 'b'), '--ground', str(tmp_path / 'H.yaml')]) == 0
     off = {r['name']: r for r in json.loads((tmp_path / 'b' / 'results.json').read_text())['results'][0]['rows']}
-    assert off['ours + public det']['world']['FN'] == 90 and off['ours + public det']['world']['MOTA'] < 0
+    assert off['ours online + public det']['world']['FN'] == 90 and off['ours online + public det']['world']['MOTA'] < 0
 
 
 def test_benchmark_command_without_ground_truth_writes_tracks_unscored(tmp_path, capsys):
@@ -558,8 +561,8 @@ def test_benchmark_command_without_ground_truth_writes_tracks_unscored(tmp_path,
                  str(tmp_path / 'H.yaml'), '--no-detector', '--no-wildtrack']) == 0
     printed = capsys.readouterr().out
     assert 'not scored' in printed
-    tracks = (out / 'SYN-01' / 'ours_with_public_det.txt').read_text().split()
-    assert len(tracks) == 90 and len({t.split(',')[1] for t in tracks}) == 3
+    tracks = (out / 'SYN-01' / 'ours_online_with_public_det.txt').read_text().split()
+    assert 80 <= len(tracks) < 90 and len({t.split(',')[1] for t in tracks}) == 3   # but the unconfirmed starts
     assert 'not scored' in (out / 'results.md').read_text()
     # fit_gt needs the ground truth it fits to
     assert main(['--config', str(cfg), '--out', str(out), '--sequences', str(seq), '--ground', 'fit_gt',
@@ -599,55 +602,6 @@ def test_detection_labels_are_named_by_file_and_unique():
     assert detection_label('/x/y/frcnn.txt') == 'frcnn det'
     assert detection_label('/data/MOT17-04/det/det.txt') == 'MOT17-04 det'
     assert detection_label('/a/frcnn.txt', ['frcnn det']) == 'frcnn det (2)'
-
-
-def test_runner_smoothing_brings_noisy_foot_points_closer_to_the_people(tmp_path):
-    """`smooth`: the offline RTS smoother re-estimates every output row from the track's detections; with
-    noisy foot points the rows get closer to the true positions (negative control: smooth off)."""
-    _bindings()
-    from map_tracking.benchmark import mot_benchmark as mb
-    seq_dir, g = _synthetic_sequence(tmp_path)
-    rng = np.random.default_rng(2)
-    lines = (seq_dir / 'det' / 'det.txt').read_text().split()
-    noisy = []
-    for ln in lines:
-        f, i, x, y, w, h, *rest = ln.split(',')
-        dy = rng.normal(0.0, 4.0)                                  # 4 px on the foot row = 0.2 m
-        noisy.append(','.join([f, i, x, str(float(y) + dy), w, h, *rest]))
-    (seq_dir / 'det' / 'det.txt').write_text('\n'.join(noisy) + '\n')
-    seq = mb.Sequence.load(seq_dir)
-    gt = mb.read_mot(seq.gt_path)
-    errors = {}
-    for smooth in (False, True):
-        cfg = mb.RunConfig(appearance=False, smooth=smooth, pixel_sigma=4.0, pixel_sigma_rel=0.0,
-                           tracker={'n_init': 2, 'max_age': 1.0})
-        frames = mb.prepare_detections(seq, mb.read_mot(seq.det_path), mb.ground_lift(g, cfg), 0.5, None)
-        out = mb.run_tracker(frames, seq.fps, cfg)
-        assert len(np.unique(out.table.ids)) == 3 and len(out.table) == 90
-        d = []
-        for k in range(len(out.table)):
-            m = gt.frame == out.table.frame[k]
-            d.append(np.min(np.linalg.norm(gt.world[m] - out.table.world[k], axis=1)))
-        errors[smooth] = float(np.mean(d))
-    assert errors[True] < 0.8 * errors[False]                      # 0.092 -> 0.060 m
-
-
-def test_tune_score_only_online_scores_the_online_values_without_a_search(tmp_path):
-    """`tune --score-only --online`: the train objective of the config's online rows (their tracker values and
-    coasting, no offline step) -- a score, not a search (it used to start the online tune)."""
-    _bindings()
-    if not (DATA / 'mot' / 'TUD-Campus').is_dir():
-        pytest.skip(f'no train sequences under {DATA} (set MAP_TRACKING_DATA to the shared data folder)')
-    from map_tracking.benchmark.cli import main
-    common = ['tune', '--score-only', '--embedder', 'histogram', '--no-synthetic', '--data', str(DATA)]
-    assert main(common + ['--out', str(tmp_path / 'offline.json')]) == 0
-    assert main(common + ['--online', '--out', str(tmp_path / 'online.json')]) == 0
-    off = json.loads((tmp_path / 'offline.json').read_text())
-    on = json.loads((tmp_path / 'online.json').read_text())
-    assert 'descent_from_defaults' not in on and on['online'] is True and off['online'] is False
-    assert len(on['rows']) == 1 and 0.0 < on['rows'][0]['score'] < 1.0
-    # the offline steps (backfill, stitching, smoothing, interpolation) are worth something on train
-    assert on['rows'][0]['score'] < off['rows'][0]['score']
 
 
 def test_tune_score_only_breakdown_accounts_for_every_train_row(tmp_path):

@@ -89,7 +89,10 @@ def test_core_agrees_with_the_numpy_reference_implementation():
     independently; on 40 moving objects over 60 frames both give every detection the same id."""
     pytest.importorskip('scipy.optimize', reason='scipy is needed for the reference')
     from map_tracking.tracking.bench import run_size
-    figures = run_size(40, seed=5, frames=(20, 40))
+    from map_tracking.tracking import TrackerConfig
+    # the scenario's objects turn harder than walkers: the acceleration noise of a random-motion model
+    figures = run_size(40, seed=5, frames=(20, 40), config=TrackerConfig(
+        reorder_latency=0.0, same_source_duplicate_distance=0.0, n_init_time=0.0, accel_noise_xy=1.5))
     assert figures['agreement'] == 1.0
     assert figures['tracks'] == 40
 

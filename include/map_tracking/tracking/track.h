@@ -22,7 +22,7 @@ namespace tracking
 /// DeepSORT life cycle. Tentative, Confirmed and Coasting equal map_tracking/Track's constants.
 enum class TrackStatus : uint8_t
 {
-  Tentative = 0,  ///< fewer than n_init hits (or hits spanning < n_init_time s); deleted at its first miss
+  Tentative = 0,  ///< fewer than n_init hits, or hits spanning < n_init_time s; deleted at its first miss
   Confirmed = 1,  ///< at least n_init hits; deleted after max_age seconds without an update
   /// Reported only (TrackState): a confirmed track not updated for more than coast_after seconds.
   Coasting = 2,
@@ -58,7 +58,7 @@ struct TrackState
 struct TrackParams
 {
   int n_init = 3;
-  /// s; > 0: confirmed once its hits span n_init_time seconds (at least 2 hits), n_init unused.
+  /// s; > 0: confirmed only once its hits (n_init of them, at least 2) span n_init_time seconds.
   double n_init_time = 0.0;
   int nn_budget = 100;
   std::size_t history_length = 50;
@@ -85,8 +85,8 @@ public:
 
   /// Fuses a detection at the current stamp (predict() to its stamp first): Kalman update (after a
   /// gap of at least reupdate_min_gap, re-filtered from the last update along virtual detections
-  /// on the straight path to this one), hit count, Tentative -> Confirmed after n_init hits (or,
-  /// with n_init_time > 0, once the detections span n_init_time seconds), gallery (when
+  /// on the straight path to this one), hit count, Tentative -> Confirmed after n_init hits that
+  /// (with n_init_time > 0) span n_init_time seconds, gallery (when
   /// unit_embedding is not empty), heading and history.
   void update(const KalmanFilter& kf, const Detection& detection, const Eigen::Matrix3d& R,
               const std::vector<float>& unit_embedding, double yaw_variance);

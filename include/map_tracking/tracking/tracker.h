@@ -57,9 +57,11 @@
 //     and lies within that distance (a second box on one person in one camera);
 //  8. every other unmatched detection starts a tentative track;
 //  8b. re-identification (reid_max_age > 0): a track confirmed in this batch whose appearance is
-//     within reid_max_cosine_distance of a confirmed track that is coasting or was deleted at most
-//     reid_max_age seconds after its last update, and which it could have reached walking at
-//     reid_max_speed, takes that track's id (BoT-SORT / StrongSORT); its own id is retired;
+//     within reid_max_cosine_distance of another confirmed track -- one not updated since the new
+//     track's first detection (the two were never seen at once: the old one lost its detections,
+//     e.g. when the object turned out of its gate), or one deleted at most reid_max_age seconds
+//     after its last update -- and which it could have reached walking at reid_max_speed, takes
+//     that track's id (BoT-SORT / StrongSORT); its own id is retired;
 //  9. confirmed tracks whose age without an update (plus the in-view miss penalty of step 6)
 //     exceeds max_age seconds (stamp time) are deleted; process(now) also ages them to
 //     now - reorder_latency when no batch comes.
@@ -93,11 +95,11 @@ enum class SecondStageMetric : uint8_t
   Mahalanobis = 1,  ///< cost = squared Mahalanobis distance, up to second_stage_gating_threshold
 };
 
-/// All parameters, physical units. Defaults suit people seen at ~15 Hz, in metres.
+/// All parameters, physical units. The defaults are config/tracker.yaml's values (a test checks).
 struct TrackerConfig
 {
   // Motion model (copied into KalmanFilterConfig, whose defaults and documentation these are).
-  double accel_noise_xy = KalmanFilterConfig().accel_noise_xy;                    ///< m/s^2, x and y
+  double accel_noise_xy = 0.5;                                                    ///< m/s^2, x and y
   double accel_noise_z = KalmanFilterConfig().accel_noise_z;                      ///< m/s^2, z
   double initial_velocity_std_xy = KalmanFilterConfig().initial_velocity_std_xy;  ///< m/s, new track
   double initial_velocity_std_z = KalmanFilterConfig().initial_velocity_std_z;    ///< m/s, new track
@@ -109,33 +111,33 @@ struct TrackerConfig
   double max_yaw_std = 0.8;               ///< rad, heading reported while its std is below
   // Association.
   double gating_threshold = 7.8147;     ///< chi-square 0.95, 3 dof (squared Mahalanobis)
-  double max_cosine_distance = 0.25;    ///< appearance cost above which no match (0..2)
+  double max_cosine_distance = 0.1;     ///< appearance cost above which no match (0..2)
   int nn_budget = 100;                  ///< embeddings kept per track (>= 1)
   int embedding_dim = 0;                ///< expected embedding length; 0: the first one seen
   double cascade_step = 0.1;            ///< s, time-since-update bin of one cascade level
   SecondStageMetric second_stage_metric = SecondStageMetric::Euclidean;
-  double max_euclidean_distance = 1.5;  ///< m, second stage (Euclidean)
+  double max_euclidean_distance = 2.0;  ///< m, second stage (Euclidean)
   /// Squared Mahalanobis gate of the second stage (and its cost bound when Mahalanobis):
   /// chi-square 0.999, 3 dof. Must be >= gating_threshold.
   double second_stage_gating_threshold = 16.2662;
   /// Second stage, pairs with appearance on both sides: largest cosine distance to the track's
-  /// gallery (0..2; 2, the default, vetoes nothing).
-  double second_stage_max_cosine_distance = 2.0;
+  /// gallery (0..2; 2 vetoes nothing).
+  double second_stage_max_cosine_distance = 0.4;
   /// Second stage, pairs with appearance on both sides: cost added per unit of cosine distance
   /// (>= 0; in m for the Euclidean metric, squared-Mahalanobis units otherwise; 0 = motion only,
   /// the default). Admissibility is still decided by the metric bound (and the veto above).
   double second_stage_appearance_weight = 0.0;
   // Life cycle.
   int n_init = 3;         ///< hits to confirm a track (>= 1)
-  /// s (>= 0); > 0: a tentative track is confirmed once its detections span n_init_time seconds
-  /// (first to latest hit, at least 2 hits) and n_init is not used: the same evidence at any frame
-  /// rate (n_init hits are 0.1 s at 30 Hz but 0.4 s at 7 Hz). It is still deleted at its first miss.
-  /// 0 (default): n_init hits.
+  /// s (>= 0); > 0: a tentative track is confirmed only once its n_init (and at least 2) hits also
+  /// span n_init_time seconds (first to latest hit): three hits of two cameras at 30 Hz are 0.03 s,
+  /// and a few frames of clutter seen by both must not become a person. It is still deleted at its
+  /// first miss. 0: n_init hits alone.
   double n_init_time = 0.0;
   double max_age = 2.5;   ///< s without an update before a confirmed track is deleted
   /// s (>= 0; a value >= max_age never coasts): a confirmed track not updated for longer than this
   /// is reported TrackStatus::Coasting -- held and predicted, not seen now (the output rule).
-  double coast_after = std::numeric_limits<double>::infinity();
+  double coast_after = 0.5;
   /// 0..1 (0 = off, every detection may start a track): detections scoring below this only
   /// continue confirmed tracks, in stage 5b (ByteTrack), and never start one.
   double new_track_min_score = 0.0;
@@ -152,12 +154,12 @@ struct TrackerConfig
   // Multiple cameras (rule 7 above).
   double duplicate_time_window = 0.05;  ///< s; 0 disables the rule
   double duplicate_distance = 0.75;     ///< m
-  /// m (>= 0; 0 = off, the default): rule 7 for one source too -- an unmatched detection does not
+  /// m (>= 0; 0 = off): rule 7 for one source too -- an unmatched detection does not
   /// start a new track when a confirmed track was updated by the same batch within this distance of
   /// it (and, where both have appearance, within max_cosine_distance of its gallery): a second box on
   /// a person already tracked (a part of the person, a missed non-maximum suppression) that would
   /// otherwise become a second track beside the first.
-  double same_source_duplicate_distance = 0.0;
+  double same_source_duplicate_distance = 0.5;
   // Input order.
   double reorder_latency = 0.1;             ///< s (stamp time) a batch waits for older ones
   std::size_t max_buffered_batches = 1000;  ///< bound of the reorder buffer

@@ -5,16 +5,17 @@
                   [--detections DET.txt ...] [--detections-min-score S] [--references TRACKER.txt ...]
                   [--no-detector] [--no-wildtrack]
     benchmark_mot fit-homography --gt SEQ/gt/gt.txt --out H.yaml [--ransac 0.5]
-    benchmark_mot tune [--data DIR] [--out tune.json] [--from-config] [--objective world|iou|both]
-                  # choose the parameters on the TRAIN sequences
+    benchmark_mot tune [--data DIR] [--out tune.json] [--write] [--objective world|iou|both]
+                  # propose config/tracker.yaml's values from the TRAIN sequences (--write: put them there)
     benchmark_mot noise [--data DIR] [--out noise.json]   # the synthetic sets' detection noise, measured on TRAIN
     benchmark_mot wildtrack [--data DIR] [--out DIR]
 
 ``run`` prints one table per sequence (world metrics at 1 m, plus the 2D IoU MOTA / IDF1 / IDs) with the rows
-ours + public det, ours + SORT's Faster R-CNN det, ours + our detector, ours motion-only, ours online (no
-backfill, stitching, smoothing or interpolation: what a live node publishes), the detection ceiling of each
-detection source (oracle.py: a perfect tracker on the same detections, without and with ideal gap filling),
-SORT and DeepSORT (where its output exists); then a loss breakdown of each row (misses without a detection,
+ours online + public det, ours online + SORT FRCNN det, ours online + our detector (what the tracker node
+publishes, with config/tracker.yaml's values: mot_benchmark.run_tracker), the same motion-only, the detection
+ceiling of each detection source (oracle.py: a perfect tracker on the same detections, without and with ideal
+gap filling), SORT and DeepSORT (where their output exists) and, with --peers, the trackers of peers.py on the
+same detections; then a loss breakdown of each row (misses without a detection,
 inside a track gap, from unconfirmed tracks, other; false positives away from / near a person; IDs); the
 Wildtrack table (global tracker vs per-camera trackers merged afterwards); and writes ``results.md``,
 ``results.json``, the MOT files of every row, the homography it fitted and ``pets_trajectories.png`` to the
@@ -40,7 +41,8 @@ import numpy as np
 from ..detection.embedding import EMBEDDERS
 from ..training.data import data_root as default_data_root, repo_root
 from . import oracle
-from .ground_plane import CalibrationError, camera_from_homography, fit_homography_from_gt, load_ground_model
+from .ground_plane import CalibrationError, camera_from_homography, camera_view, fit_homography_from_gt, \
+    load_ground_model
 from .mot_benchmark import tracking_area
 
 APPEARANCE = tuple(e for e in EMBEDDERS if e != 'none')   # --embedder: motion only has its own rows
@@ -54,9 +56,12 @@ def load_config(path) -> dict:
     import yaml
     with open(path) as f:
         cfg = yaml.safe_load(f) or {}
-    for key in ('run', 'tracker', 'min_score', 'sequences'):
+    for key in ('run', 'min_score', 'sequences'):
         if key not in cfg:
             raise ValueError(f'{path}: missing key {key!r}')
+    if 'tracker' in cfg or 'online' in cfg:
+        raise ValueError(f'{path}: the tracker\'s values live in config/tracker.yaml only (found a '
+                         f'{"tracker" if "tracker" in cfg else "online"} section here)')
     return cfg
 
 
@@ -109,22 +114,6 @@ def area_label(area) -> str:
 
 def _summary(result) -> dict:
     return {k: (float(v) if isinstance(v, (float, np.floating)) else int(v)) for k, v in result.summary().items()}
-
-
-def online_run_config(run_base, cfg: dict):
-    """The "ours online" rows' RunConfig: ``online_config`` of the offline values; with an ``online`` section in
-    the config (``tune --online``), its ``tracker`` values -- the whole tracker configuration of these rows (a key
-    it lacks takes config/tracker.yaml's default, not the offline value) -- and its ``coast_output``."""
-    from . import mot_benchmark as mb
-    online = mb.online_config(run_base)
-    section = cfg.get('online')
-    if not section:
-        return online
-    unknown = set(section) - {'tracker', 'coast_output'}
-    if unknown:
-        raise ValueError(f'online: unknown key(s) {", ".join(sorted(unknown))} (allowed: tracker, coast_output)')
-    return replace(online, tracker=dict(section.get('tracker') or {}),
-                   coast_output=float(section.get('coast_output', online.coast_output)))
 
 
 def detection_label(path, taken=()) -> str:
@@ -198,7 +187,8 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
             log(f'{name}: {err}: no implied heights, the height gate keeps every detection')
     else:
         model = load_ground_model(_resolve(ground_spec, data))
-    run_base = mb.RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
+    run_base = mb.RunConfig(**cfg['run'])
+    view = camera_view(model, seq.width, seq.height)
     world_gt = cfg.get('world_gt', 'all')
     max_d = float(cfg.get('max_distance', 1.0))
     area = tracking_area(seq_cfg.get('tracking_area'))      # checked by resolve_sequences
@@ -234,8 +224,11 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
                'SORT FRCNN det': data / 'public_detections' / 'sort_frcnn' / name / 'det' / 'det.txt'}
     min_scores = {'public det': cfg['min_score']['public'], 'SORT FRCNN det': cfg['min_score']['sort_frcnn'],
                   'our detector': cfg['min_score']['ours']}
+    scales = {'public det': float(cfg.get('score_scale', {}).get('public', 1.0)),
+              'SORT FRCNN det': float(cfg.get('score_scale', {}).get('sort_frcnn', 1.0)),
+              'our detector': float(cfg.get('score_scale', {}).get('ours', 1.0))}
     for label, path, min_score in detections:
-        sources[label], min_scores[label] = Path(path), min_score
+        sources[label], min_scores[label], scales[label] = Path(path), min_score, 1.0
     if detector_cfg is not None and not (seq.path / 'img1').is_dir():
         log(f'{name}: no images ({seq.path / "img1"}); "our detector" rows skipped')
         detector_cfg = None
@@ -251,7 +244,6 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         log(f'{name}: our detector on {seq.length} images in {time.perf_counter() - t0:.1f} s -> {cache}')
         sources['our detector'] = cache
     tracks_for_plot = None
-    online = online_run_config(run_base, cfg)
     for label, path in sources.items():
         if not Path(path).is_file():
             log(f'{name}: no {label} ({path}); row skipped')
@@ -267,17 +259,16 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
                                                        cues=mb.height_cues(model, run_base)),
                                  run_base.height_range, run_base.short_boxes)
         timings[f'prepare {label} s'] = time.perf_counter() - t0
-        variants = [('ours + ' + label, run_base)]
+        scaled = replace(run_base, score_scale=scales[label])
+        variants = [(f'ours online + {label}', scaled)]
         if label != 'our detector':
-            variants.append((f'ours motion-only + {label}', replace(run_base, appearance=False)))
-        if online != run_base:
-            variants.append((f'ours online + {label}', online))
+            variants.append((f'ours online motion-only + {label}', replace(scaled, appearance=False)))
         for row_name, rc in variants:
-            res = mb.run_tracker(frames, seq.fps, rc, record=True)
+            res = mb.run_tracker(frames, seq.fps, rc, record=True, view=view)
             f = out / name / (row_name.replace(' ', '_').replace('+', 'with') + '.txt')
             mb.write_mot(res.table, f)
             add(row_name, res.table, res.tracker_seconds, f)
-            if row_name == 'ours + SORT FRCNN det':
+            if row_name == 'ours online + SORT FRCNN det':
                 tracks_for_plot = res.table
             if gt is None:
                 continue
@@ -412,7 +403,7 @@ def cmd_run(args) -> int:
         gt, tracks = r.pop('_plot')
         if name.startswith('PETS') and gt is not None:
             plot_trajectories(gt, tracks, out / 'pets_trajectories.png',
-                              f'{name}: ours + SORT FRCNN det (colour = track), ground truth grey')
+                              f'{name}: ours online + SORT FRCNN det (colour = track), ground truth grey')
         if not r['scored']:
             print(f'\n## {name}: no ground truth, not scored; tracks written to {out / name}')
             results.append(r)
@@ -475,13 +466,13 @@ def cmd_tune(args) -> int:
     import torch
     torch.set_num_threads(args.threads)
     from ..detection.embedding import make_embedder
-    from .tune import tune
+    from .mot_benchmark import RunConfig
     data = Path(args.data) if args.data else default_data_root()
     cfg = load_config(args.config)
     emb_name = args.embedder or cfg.get('embedder', 'cnn')   # the embedder the tuned values will run with
     embedder = make_embedder(emb_name, str(_resolve(cfg.get('reid_weights', 'models/reid_mot.pt'), repo_root())))
-    from .mot_benchmark import RunConfig
-    configured = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))   # the config file's run/tracker values
+    configured = RunConfig(**cfg['run'])
+    min_scores, scales = cfg['min_score'], cfg.get('score_scale', {})
     if args.detector:
         from .tune import detector_sweep
         sweep = detector_sweep(data, str(_resolve(cfg['detector']['weights'], repo_root())),
@@ -489,25 +480,20 @@ def cmd_tune(args) -> int:
                                int(cfg['detector'].get('input_size', 384)), metric=args.objective)
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
-    elif args.score_only:          # with --online: the online rows' values, run as the online rows run
+    elif args.score_only:
         from .tune import score_config
-        scored = online_run_config(configured, cfg) if args.online else configured
         report = {'config': str(args.config), 'rows': score_config(
-            data, embedder, scored, float(cfg['min_score']['sort_frcnn']), args.decimate, args.objective,
-            synthetic=not args.no_synthetic, breakdown=args.breakdown), 'online': bool(args.online)}
-    elif args.online:
-        from .tune import tune_online
-        start = online_run_config(configured, cfg) if args.from_config else None
-        report = tune_online(data, embedder, float(cfg['min_score']['sort_frcnn']), start=start,
-                             metric=args.objective, synthetic=not args.no_synthetic)
+            data, embedder, configured, min_scores, scales, args.decimate, args.objective,
+            synthetic=not args.no_synthetic, breakdown=args.breakdown, trials=not args.no_trials)}
     else:
-        if args.no_defaults_start and not args.from_config:
-            print('benchmark_mot tune: --no-defaults-start needs --from-config', file=sys.stderr)
-            return 2
-        from .tune import COUPLED_KEYS
-        report = tune(data, embedder, start=configured if args.from_config else None, metric=args.objective,
-                      synthetic=not args.no_synthetic, coupled=() if args.single_keys else COUPLED_KEYS,
-                      from_defaults=not args.no_defaults_start)
+        from .tune import COUPLED_KEYS, tune, write_tracker_yaml
+        report = tune(data, embedder, min_scores, scales, metric=args.objective, synthetic=not args.no_synthetic,
+                      coupled=() if args.single_keys else COUPLED_KEYS, trials=not args.no_trials)
+        if args.write and report['changed']:
+            written = write_tracker_yaml(report['changed'])
+            print(f'wrote {", ".join(written)} to config/tracker.yaml (train objective '
+                  f'{report["train_objective_start"]["score"]:.4f} -> {report["train_objective"]["score"]:.4f}); '
+                  f'the C++ defaults of TrackerConfig must follow (test_tracker_config.py checks)', file=sys.stderr)
     report['embedder'] = emb_name
     text = json.dumps(report, indent=1)
     print(text)
@@ -567,7 +553,7 @@ def build_parser() -> argparse.ArgumentParser:
                                     'dist, rvec or R, tvec, unit), or fit_gt (fitted to the ground truth\'s world '
                                     'columns); overrides the config')
     r.add_argument('--detections', nargs='+', metavar='DET', help='MOT-format detection files: rows '
-                   '"ours + <name> det" (with motion-only, online and the detection ceiling) for each sequence')
+                   '"ours online + <name> det" (with motion-only and the detection ceiling) for each sequence')
     r.add_argument('--detections-min-score', type=float, default=0.0,
                    help='score threshold of the --detections files (default 0: all)')
     r.add_argument('--references', nargs='+', metavar='TRACKS', help="other trackers' MOT outputs, scored "
@@ -587,19 +573,13 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--detector', action='store_true',
                    help="only the min_score of our detector, with the config's tracker parameters")
     t.add_argument('--config', default=default_cfg)
-    t.add_argument('--from-config', action='store_true',
-                   help="also start the coordinate descent at --config's run/tracker values; keep the better")
-    t.add_argument('--no-defaults-start', action='store_true',
-                   help='with --from-config: descend from the config\'s values only (half the time)')
+    t.add_argument('--write', action='store_true',
+                   help='put the proposed values into config/tracker.yaml (comments kept)')
     t.add_argument('--single-keys', action='store_true',
-                   help='the descent moves one key at a time only (protocols 1-10); by default the coupled key '
-                        'pairs of tune.COUPLED_KEYS also move jointly (protocol 11)')
-    t.add_argument('--online', action='store_true',
-                   help="the online rows' tracker values and coast_output (no offline step), at the config's "
-                        "SORT-detection threshold; with --from-config also from the config's online values")
+                   help='the descent moves one key at a time only; by default the coupled key pairs of '
+                        'tune.COUPLED_KEYS also move jointly')
     t.add_argument('--score-only', action='store_true',
-                   help="no search: the train objective of --config's values (with --decimate; with --online, "
-                        "of its online rows' values)")
+                   help="no search: the train objective of config/tracker.yaml's values (with --decimate)")
     t.add_argument('--decimate', type=int, nargs='+', default=[1],
                    help='--score-only: also at 1/K of the frame rate, for each K (default 1)')
     t.add_argument('--breakdown', action='store_true',
@@ -611,6 +591,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--no-synthetic', action='store_true',
                    help='leave out the synthetic elevated-camera train sequences (benchmark.synthetic): the '
                         'objective of the tunes before they existed')
+    t.add_argument('--no-trials', action='store_true',
+                   help='leave out the simulated trials (tune.train_trials) of the objective')
     t.add_argument('--objective', choices=('world', 'iou', 'both'), default='world',
                    help='world: ground-plane MOTA/IDF1 at 1 m against the pseudo world ground truth (default); '
                         'iou: the 2D IoU metrics; both: their mean')

@@ -622,6 +622,44 @@ def head_positions(model: GroundModel, boxes_xywh, person_height: float = 1.7, s
     return pos, cov, valid
 
 
-__all__ = ['CalibrationError', 'GroundModel', 'TsaiCamera', 'HomographyGround', 'HomographyFit', 'OpenCvCamera',
+def pinhole(model: GroundModel) -> Optional[Tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """(K (3, 3) px, R (3, 3) world -> camera, camera centre (3,) m) of a model's camera, lens distortion left out
+    (what a visibility test needs); None for a ground-only homography."""
+    if isinstance(model, TsaiCamera):
+        K = np.array([[model.focal * model.sx / model.dpx, 0.0, model.cx], [0.0, model.focal / model.dpy, model.cy],
+                      [0.0, 0.0, 1.0]])
+        return K, np.asarray(model.R, float), model.centre * model.unit
+    if isinstance(model, OpenCvCamera):
+        R = np.asarray(model.R, float)
+        return np.asarray(model.K, float), R, -R.T @ np.asarray(model.t, float) * model.unit
+    if isinstance(model, HomographyGround) and model.P is not None:
+        from scipy.linalg import rq
+        P = np.asarray(model.P, float)
+        P = P * np.sign(np.linalg.det(P[:, :3]))
+        K, R = rq(P[:, :3])
+        D = np.diag(np.sign(np.diag(K)))
+        K, R = K @ D, D @ R
+        t = np.linalg.solve(K, P[:, 3])
+        return K / K[2, 2], R, -R.T @ t
+    return None
+
+
+def camera_view(model: GroundModel, width: int, height: int, max_range: float = float('inf')):
+    """The tracker's view of the model's camera (tracking.CameraView: its pose in the world frame and pinhole
+    intrinsics, ``width`` x ``height`` px, up to ``max_range`` m), or None where the model has no camera (a
+    ground-only homography) or the image size is unknown."""
+    cam = pinhole(model)
+    if cam is None or not (width > 0 and height > 0):
+        return None
+    from ..tracking import CameraView
+    K, R, centre = cam
+    T = np.eye(4)
+    T[:3, :3] = R.T
+    T[:3, 3] = centre
+    return CameraView(T, float(K[0, 0]), float(K[1, 1]), float(K[0, 2]), float(K[1, 2]), int(width), int(height),
+                      0.1, float(max_range))
+
+
+__all__ = ['camera_view', 'pinhole', 'CalibrationError', 'GroundModel', 'TsaiCamera', 'HomographyGround', 'HomographyFit', 'OpenCvCamera',
            'opencv_camera_from_dict', 'camera_from_homography', 'fit_homography', 'fit_homography_from_gt',
            'foot_points', 'head_positions', 'load_ground_model', 'ground_positions', 'tsai_rotation']

@@ -1,31 +1,28 @@
-"""The offline MOT benchmark runner (ROS-free): detections -> ground plane -> appearance -> tracker -> scores.
+"""The real-data MOT benchmark runner (ROS-free): detections -> ground plane -> appearance -> tracker -> scores.
 
 One sequence in MOTChallenge layout (``img1/``, ``gt/gt.txt``, ``seqinfo.ini``) and a ground model
 (ground_plane.py) give:
 
 1. detections: a MOT-format file (the sequence's ``det/det.txt``, SORT's Faster R-CNN detections, ...) or our
    CenterNet detector run on the images (``detect_sequence``, cached as a MOT file);
-2. ``min_score``: detections below it are dropped (one threshold per detection source, chosen on train data);
+2. ``min_score``: detections below it are dropped (one floor per detection source); ``score_scale`` maps the
+   source's scores onto the 0..1 confidence the tracker's ``new_track_min_score`` is written in;
 3. the foot point of each box (bottom centre) -> the ground plane through the camera model, with the
    covariance of a pixel noise ``pixel_sigma + pixel_sigma_rel * box height`` propagated through the
    projection's Jacobian (far people get larger covariance), z = 0 with ``sigma_z``;
 4. an appearance embedding of the image crop (CnnEmbedder / HistogramEmbedder; none for motion only);
-5. the C++ tracker, one DetectionBatch per frame at stamp = frame / fps;
-6. output: every confirmed track updated in the frame, with its filtered ground position and the box of the
-   detection it was matched to (for the 2D IoU metrics); ``backfill_tentative`` also writes the frames of a
-   track before it was confirmed (offline only: the track is known to be real once confirmed);
-   ``interpolate_max_gap`` (s) fills short gaps of a track linearly (offline only; 0 = off);
-   ``coast_output`` (s; online) also outputs a confirmed track missed for at most that long, at its predicted
-   position with its last box (0 = off); ``stitch_max_gap`` (s; offline) joins a track that ends to one that
-   starts within that time, near its extrapolation and with a similar mean embedding (``stitch``; 0 = off),
-   and with ``stitch_max_overlap`` (s) also one that started shortly before it ended, near it meanwhile;
-   before it, ``cleave_max_cosine`` (offline) cuts a track where its appearance changes (``cleave``; 0 = off);
-   after it, ``dedup_distance`` (offline) relabels a short track that duplicates a longer one as it (``dedup``);
+5. the C++ tracker with config/tracker.yaml's values (``tracking.config.tracker_config``), one DetectionBatch
+   per frame at stamp = frame / fps, carrying the camera's view (``ground_plane.camera_view``) where the model
+   has one;
+6. output: what the tracker node publishes -- at every frame, the tracks the tracker reports Confirmed (the
+   output rule of tracker.h: confirmed and updated within coast_after seconds), at their filtered (or, while
+   coasting within coast_after, predicted) ground position, with the box of the detection each was last matched
+   to (for the 2D IoU metrics). Nothing is smoothed, filled or joined afterwards;
 7. scores: CLEAR MOT, IDF1 and HOTA in world coordinates (distance <= 1 m, as the 3D MOT 2015 benchmark) and
    the 2D IoU metrics (IoU >= 0.5), by ``evaluation.Evaluator``, the same code for every row.
 
-Other trackers' MOT files (reference/sort, reference/deepsort) are scored the same way: the foot points of
-their boxes are mapped to the ground through the same camera model (``reference_world``).
+Other trackers' MOT files (reference/sort, reference/deepsort, the peers of peers.py) are scored the same way:
+the foot points of their boxes are mapped to the ground through the same camera model (``reference_world``).
 
 Ground-truth rows for the world metrics: ``world_gt='all'`` keeps every row of gt.txt (the figures of issue 7,
 e.g. SORT on PETS09-S2L1 MOTA 0.717, are measured so); ``'devkit'`` drops conf = 0 rows like the 2D devkit.
@@ -48,47 +45,15 @@ SHORT_BOXES = ('head', 'drop')
 
 @dataclass
 class RunConfig:
-    """How detections become tracks. ``tracker``: TrackerConfig keywords (config/tracker.yaml)."""
+    """How detections become tracks. ``tracker``: TrackerConfig values that replace config/tracker.yaml's (the tune's
+    candidates; empty: the yaml's, which is what the node runs)."""
     min_score: float = 0.0
+    score_scale: float = 1.0         # tracker score = min(1, detection score * score_scale)
     pixel_sigma: float = 2.0         # px, foot-point noise
     pixel_sigma_rel: float = 0.02    # extra px per px of box height
     sigma_z: float = 0.1             # m, std of the (fixed) height
     appearance: bool = True          # use the embeddings (False: motion only)
-    backfill_tentative: bool = True
-    interpolate_max_gap: float = 0.0  # s; 0: off
-    coast_output: float = 0.0        # s; a confirmed track missed for at most this long is output predicted
-    stitch_max_gap: float = 0.0      # s; offline: join a track that ends to one that starts within it (0: off)
-    stitch_max_distance: float = 1.5  # m, between their constant-velocity extrapolations to the gap's middle
-    stitch_max_cosine: float = 0.3   # appearance: cosine distance of their mean embeddings (with appearance)
-    # s; offline: stitching also joins a track to one that started at most this long before it ended -- two
-    # tracks of one person that coexist briefly at a hand-over (a duplicate box fed the second); 0: off
-    stitch_max_overlap: float = 0.0
-    stitch_overlap_distance: float = 1.0  # m, their mean distance over the frames they share
-    # m; offline, after stitching: a lone track that lies within a gap of a stitched track (give or take
-    # stitch_absorb_slack s at either end) and near the straight path across that gap is relabelled as that
-    # track (mot_benchmark.absorb); 0: off
-    stitch_absorb_distance: float = 0.0
-    stitch_absorb_slack: float = 0.0  # s
-    smooth: bool = False             # offline: each track's positions from a constant-velocity RTS smoother
-    # m/s^2, the smoother's process noise (protocol 15); None: the tracker's accel_noise_xy. Why a key of its
-    # own: the tracker's value sets how far its gates reach for a person who turns (a miss there breaks a
-    # track), the smoother's only how closely the output follows the detections
-    smooth_accel_noise: Optional[float] = None
-    # offline, before stitching: a track is cut where the mean embeddings of its cleave_window detections before
-    # and after a point differ by more than this cosine distance -- one track that went from one person to
-    # another (stitching may then join each piece to its person's other pieces); 0: off
-    cleave_max_cosine: float = 0.0
-    cleave_window: int = 5
-    # m; offline, after stitching: a track that lies within a longer one's life (give or take dedup_slack s),
-    # near its path (mean distance) and with a similar mean embedding (dedup_max_cosine) is a duplicate of
-    # it and is relabelled as it (mot_benchmark.dedup; with appearance only); 0: off
-    dedup_distance: float = 0.0
-    dedup_slack: float = 0.5          # s
-    dedup_max_cosine: float = 0.1
-    # offline, after stitching and deduplication: an output track fed by fewer than this many detections is
-    # dropped (mot_benchmark.drop_short_tracks) -- the offline counterpart of confirmation, judged on the whole
-    # life of the track instead of its first frames; 0: off
-    min_track_detections: int = 0
+    views: bool = True               # pass the camera's view with every batch (where the model has one)
     # (min, max) m: the implied person height (ground_plane.implied_heights) of a plausible box; a taller one
     # is dropped, a shorter one is handled by short_boxes; None = off; detections without an implied height
     # (no 3D model, box cut by the image edge) are kept as they are
@@ -99,27 +64,13 @@ class RunConfig:
     short_boxes: str = 'head'
     person_height: float = 1.7        # m, prior of a person's height for the head lift
     person_height_sigma: float = 0.1  # m, its std (adults of both sexes)
-    tracker: Dict[str, float] = field(default_factory=dict)
+    tracker: Dict[str, object] = field(default_factory=dict)
 
     def __post_init__(self):
         if self.short_boxes not in SHORT_BOXES:
             raise ValueError(f'short_boxes: got {self.short_boxes!r}, allowed: {", ".join(SHORT_BOXES)}')
-        if not (self.stitch_max_overlap >= 0.0 and self.stitch_overlap_distance > 0.0):
-            raise ValueError(f'stitch_max_overlap, stitch_overlap_distance: expected >= 0 and > 0, got '
-                             f'{self.stitch_max_overlap}, {self.stitch_overlap_distance}')
-        if not (self.stitch_absorb_distance >= 0.0 and self.stitch_absorb_slack >= 0.0):
-            raise ValueError(f'stitch_absorb_distance, stitch_absorb_slack: expected >= 0, got '
-                             f'{self.stitch_absorb_distance}, {self.stitch_absorb_slack}')
-        if not (0.0 <= self.cleave_max_cosine <= 2.0 and self.cleave_window >= 1):
-            raise ValueError(f'cleave_max_cosine, cleave_window: expected 0..2 and >= 1, got '
-                             f'{self.cleave_max_cosine}, {self.cleave_window}')
-        if not (self.dedup_distance >= 0.0 and self.dedup_slack >= 0.0 and 0.0 <= self.dedup_max_cosine <= 2.0):
-            raise ValueError(f'dedup_distance, dedup_slack, dedup_max_cosine: expected >= 0, >= 0 and 0..2, got '
-                             f'{self.dedup_distance}, {self.dedup_slack}, {self.dedup_max_cosine}')
-        if self.smooth_accel_noise is not None and not float(self.smooth_accel_noise) > 0.0:
-            raise ValueError(f'smooth_accel_noise: expected > 0 (m/s^2) or None, got {self.smooth_accel_noise!r}')
-        if not (isinstance(self.min_track_detections, (int, np.integer)) and self.min_track_detections >= 0):
-            raise ValueError(f'min_track_detections: expected an integer >= 0, got {self.min_track_detections!r}')
+        if not float(self.score_scale) > 0.0:
+            raise ValueError(f'score_scale: expected > 0, got {self.score_scale!r}')
         if not (self.person_height > 0 and self.person_height_sigma > 0):
             raise ValueError(f'person_height, person_height_sigma: expected > 0, got {self.person_height}, '
                              f'{self.person_height_sigma}')
@@ -141,6 +92,7 @@ class Sequence:
     height: int
     image_ext: str = '.jpg'
     synthetic: bool = False   # made by benchmark.synthetic: no images, path is its trajectories' folder
+    view: Optional[object] = None   # tracking.CameraView of its camera model (ground_plane.camera_view), if any
 
     @classmethod
     def load(cls, path) -> 'Sequence':
@@ -295,14 +247,6 @@ def prepare_detections(seq: Sequence, dets: MotTable, lift: Callable, min_score:
     return out
 
 
-def online_config(config: RunConfig) -> RunConfig:
-    """What a live node would publish: the same tracker without the offline steps (no backfill of tentative
-    frames, no cleaving, no stitching, no deduplication, no dropping of short tracks, no smoothing, no
-    interpolation); coasting output is online and stays."""
-    return replace(config, backfill_tentative=False, stitch_max_gap=0.0, smooth=False, interpolate_max_gap=0.0,
-                   cleave_max_cosine=0.0, dedup_distance=0.0, min_track_detections=0)
-
-
 def ground_lift(model: GroundModel, config: RunConfig) -> Callable:
     return lambda boxes: ground_positions(model, boxes, config.pixel_sigma, config.pixel_sigma_rel,
                                           0.0, config.sigma_z)
@@ -317,427 +261,46 @@ class TrackOutput:
     record: Optional[List[Tuple[int, int, int]]] = None
 
 
-def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, record: bool = False
-                ) -> TrackOutput:
-    """Feed the prepared detections to the C++ tracker; one batch per frame at stamp = frame / fps.
-    ``record``: also return the track each detection went to (for oracle.loss_breakdown)."""
-    from ..tracking import AssociationOutcome, Detection, DetectionBatch, Tracker, TrackerConfig
-    kwargs = dict(config.tracker)
-    kwargs.setdefault('reorder_latency', 0.0)
-    kwargs['duplicate_time_window'] = 0.0   # one camera: no multi-camera duplicate rule
-    tracker = Tracker(TrackerConfig(**kwargs))
+def benchmark_tracker_config(config: RunConfig):
+    """The TrackerConfig of a benchmark run: config/tracker.yaml with ``config.tracker`` on top; one camera, so no
+    reorder wait and no multi-camera duplicate rule."""
+    from ..tracking.config import tracker_config
+    return tracker_config(config.tracker, reorder_latency=0.0, duplicate_time_window=0.0)
+
+
+def run_tracker(frames: List[FrameDetections], fps: float, config: RunConfig, record: bool = False,
+                view=None) -> TrackOutput:
+    """Feed the prepared detections to the C++ tracker, one batch per frame at stamp = frame / fps (with the
+    camera's ``view``, a tracking.CameraView, when given and ``config.views``), and write what the node would
+    publish: every track reported Confirmed at that frame. ``record``: also return the track each detection
+    went to (for oracle.loss_breakdown)."""
+    from ..tracking import AssociationOutcome, Detection, DetectionBatch, Tracker
+    tracker = Tracker(benchmark_tracker_config(config))
+    view = view if config.views else None
     rows: List[Tuple[int, int, np.ndarray, np.ndarray]] = []
-    pending: Dict[int, list] = {}
-    confirmed: set = set()
     spent = 0.0
     fates: List[Tuple[int, int, int]] = []
     last_box: Dict[int, np.ndarray] = {}
     matched_outcomes = (AssociationOutcome.MATCHED, AssociationOutcome.NEW_TRACK)
+    scale = float(config.score_scale)
     for fd in frames:
         dets = []
         for i in range(len(fd.boxes)):
             emb = fd.embeddings[i].tolist() if (config.appearance and fd.embeddings is not None) else []
             dets.append(Detection(fd.positions[i].tolist(), covariance=fd.covariances[i], embedding=emb, index=i,
-                                  score=float(fd.scores[i])))
+                                  score=float(min(1.0, max(0.0, fd.scores[i] * scale)))))
         t0 = time.perf_counter()
-        result = tracker.update(DetectionBatch(fd.frame / fps, 'camera', 'det', dets))
-        states = tracker.tracks()
+        result = tracker.update(DetectionBatch(fd.frame / fps, 'camera', 'det', dets, view))
+        states = tracker.tracks(confirmed_only=True)
         spent += time.perf_counter() - t0
         box_of = {o.track_id: o.index for o in result.detections if o.outcome in matched_outcomes}
         fates.extend((fd.frame, int(i), int(t)) for t, i in box_of.items())
+        for tid, i in box_of.items():
+            last_box[tid] = fd.boxes[i]
         for s in states:
-            if s.id not in box_of or s.time_since_update > 1e-9:
-                if (config.coast_output > 0 and s.confirmed and s.id in last_box
-                        and 1e-9 < s.time_since_update <= config.coast_output + 1e-6):
-                    rows.append((fd.frame, int(s.id), last_box[s.id].copy(), np.array(s.position[:2], float)))
-                continue
-            last_box[s.id] = fd.boxes[box_of[s.id]]
-            rec = (fd.frame, int(s.id), fd.boxes[box_of[s.id]].copy(), np.array(s.position[:2], float))
-            if s.confirmed:
-                if s.id not in confirmed:
-                    confirmed.add(s.id)
-                    if config.backfill_tentative:
-                        rows.extend(pending.pop(s.id, []))
-                rows.append(rec)
-            else:
-                pending.setdefault(s.id, []).append(rec)
-        for d in result.deleted_track_ids:
-            pending.pop(d, None)
-            last_box.pop(d, None)
-    if config.cleave_max_cosine > 0 and config.appearance:
-        rows, fates = cleave(rows, fates, frames, config.cleave_max_cosine, config.cleave_window)
-    if config.stitch_max_gap > 0:
-        rows, root = stitch(rows, fps, config.stitch_max_gap, config.stitch_max_distance,
-                            config.stitch_max_cosine if config.appearance else None,
-                            _track_embeddings(frames, fates) if config.appearance else {},
-                            config.stitch_max_overlap, config.stitch_overlap_distance)
-        if config.stitch_absorb_distance > 0:
-            rows, root = absorb(rows, root, fps, config.stitch_absorb_distance, config.stitch_absorb_slack)
-        fates = [(f, j, root.get(t, t)) for f, j, t in fates]
-    if config.dedup_distance > 0 and config.appearance:
-        rows, fates = dedup(rows, fates, frames, fps, config.dedup_distance, config.dedup_slack,
-                            config.dedup_max_cosine)
-    if config.min_track_detections > 0:
-        rows = drop_short_tracks(rows, fates, config.min_track_detections)
-    if config.smooth:
-        rows = smooth_tracks(rows, fates, frames, fps, smoother_accel_noise(config))
-    if config.interpolate_max_gap > 0:
-        rows = interpolate(rows, int(round(config.interpolate_max_gap * fps)), [fd.frame for fd in frames])
+            if s.id in last_box:
+                rows.append((fd.frame, int(s.id), last_box[s.id].copy(), np.array(s.position[:2], float)))
     return TrackOutput(rows_to_table(rows), spent, len(frames), fates if record else None)
-
-
-
-def smoother_accel_noise(config: RunConfig) -> float:
-    """The smoother's process noise (m/s^2): smooth_accel_noise, else the tracker's accel_noise_xy."""
-    if config.smooth_accel_noise is not None:
-        return float(config.smooth_accel_noise)
-    if 'accel_noise_xy' in config.tracker:
-        return float(config.tracker['accel_noise_xy'])
-    from ..tracking import TrackerConfig
-    return float(TrackerConfig().accel_noise_xy)
-
-
-def rts_smooth(times: np.ndarray, z: np.ndarray, r: np.ndarray, accel_noise: float,
-               initial_speed_sigma: float = 2.0) -> np.ndarray:
-    """Rauch-Tung-Striebel smoothing of 2D positions ``z`` (N, 2) with covariances ``r`` (N, 2, 2) at
-    ``times`` (N,, increasing, s) under the constant-velocity model with white acceleration noise
-    ``accel_noise`` (m/s^2 per axis, the tracker's ``accel_noise_xy``). Returns the smoothed positions (N, 2).
-    Why: the filtered position at a frame uses only the past, so it lags at turns and carries each
-    detection's foot-point noise; offline, the future detections are known too."""
-    n = len(times)
-    x = np.zeros((n, 4))
-    p = np.zeros((n, 4, 4))
-    xp = np.zeros((n, 4))
-    pp = np.zeros((n, 4, 4))
-    fs = np.zeros((n, 4, 4))
-    h = np.hstack([np.eye(2), np.zeros((2, 2))])
-    q2 = accel_noise ** 2
-    for k in range(n):
-        if k == 0:
-            xp[0] = np.r_[z[0], 0.0, 0.0]
-            pp[0] = np.diag([1e6, 1e6, initial_speed_sigma ** 2, initial_speed_sigma ** 2])
-            f = np.eye(4)
-        else:
-            dt = float(times[k] - times[k - 1])
-            f = np.eye(4)
-            f[0, 2] = f[1, 3] = dt
-            qa = np.array([[dt ** 4 / 4, dt ** 3 / 2], [dt ** 3 / 2, dt ** 2]]) * q2
-            qm = np.zeros((4, 4))
-            qm[np.ix_([0, 2], [0, 2])] = qa
-            qm[np.ix_([1, 3], [1, 3])] = qa
-            xp[k] = f @ x[k - 1]
-            pp[k] = f @ p[k - 1] @ f.T + qm
-        fs[k] = f
-        s = h @ pp[k] @ h.T + r[k]
-        gain = pp[k] @ h.T @ np.linalg.inv(s)
-        x[k] = xp[k] + gain @ (z[k] - h @ xp[k])
-        p[k] = (np.eye(4) - gain @ h) @ pp[k]
-    xs = x.copy()
-    ps = p.copy()
-    for k in range(n - 2, -1, -1):
-        c = p[k] @ fs[k + 1].T @ np.linalg.inv(pp[k + 1])
-        xs[k] = x[k] + c @ (xs[k + 1] - xp[k + 1])
-        ps[k] = p[k] + c @ (ps[k + 1] - pp[k + 1]) @ c.T
-    return xs[:, :2]
-
-
-def smooth_tracks(rows, fates, frames: List[FrameDetections], fps: float, accel_noise: float):
-    """Offline: replace the position of each output row by the RTS-smoothed position of its track
-    (``rts_smooth`` over the ground positions and covariances of the detections the track was matched to,
-    ``fates``). Rows without a detection of their own (coasted) keep theirs."""
-    by_frame = {fd.frame: fd for fd in frames}
-    meas: Dict[int, list] = {}
-    for f, j, tid in fates:
-        meas.setdefault(tid, []).append((f, j))
-    smoothed: Dict[Tuple[int, int], np.ndarray] = {}
-    for tid, ms in meas.items():
-        ms = sorted(set(ms))
-        t = np.array([f / fps for f, _ in ms])
-        z = np.array([by_frame[f].positions[j][:2] for f, j in ms], float)
-        r = np.array([by_frame[f].covariances[j][:2, :2] for f, j in ms], float)
-        for (f, _), pos in zip(ms, rts_smooth(t, z, r, accel_noise)):
-            smoothed[(tid, f)] = pos
-    return [(r[0], r[1], r[2], smoothed.get((r[1], r[0]), r[3])) for r in rows]
-
-
-def _unit(v) -> np.ndarray:
-    """v / |v| (a zero vector as it is)."""
-    v = np.asarray(v, float)
-    n = np.linalg.norm(v)
-    return v / n if n > 0 else v
-
-
-def _track_embeddings(frames: List[FrameDetections], fates) -> Dict[int, np.ndarray]:
-    """Track id -> the normalised mean of the unit embeddings of its detections."""
-    by_frame = {fd.frame: fd for fd in frames}
-    sums: Dict[int, np.ndarray] = {}
-    for f, j, tid in fates:
-        e = by_frame[f].embeddings
-        if e is not None and j < len(e):
-            sums[tid] = sums.get(tid, 0.0) + _unit(e[j])
-    return {t: _unit(v) for t, v in sums.items() if np.linalg.norm(v) > 0}
-
-
-def cleave(rows, fates, frames: List[FrameDetections], max_cosine: float, window: int):
-    """Offline: cut a track where its appearance changes -- the cosine distance between the mean unit
-    embeddings of the ``window`` detections before a point and the ``window`` from it on exceeds ``max_cosine``
-    (at the largest such change, then again in each piece; a piece keeps at least ``window`` detections). The
-    rows and fates from the cut's frame on get a new track id. Returns (rows, fates)."""
-    by_frame = {fd.frame: fd for fd in frames}
-    seqs: Dict[int, list] = {}
-    for f, j, tid in fates:
-        e = by_frame[f].embeddings
-        if e is not None and j < len(e):
-            seqs.setdefault(tid, []).append((f, _unit(e[j])))
-
-    def cuts(seq) -> List[int]:
-        n = len(seq)
-        if n < 2 * window:
-            return []
-        emb = np.array([v for _, v in seq])
-        best, at = -1.0, None
-        for i in range(window, n - window + 1):
-            d = 1.0 - float(_unit(emb[i - window:i].mean(axis=0)) @ _unit(emb[i:i + window].mean(axis=0)))
-            if d > best:
-                best, at = d, i
-        if best <= max_cosine:
-            return []
-        return cuts(seq[:at]) + [seq[at][0]] + cuts(seq[at:])
-
-    next_id = max([int(r[1]) for r in rows] + [int(t) for _, _, t in fates] + [0]) + 1
-    pieces: Dict[int, Tuple[List[int], List[int]]] = {}     # track -> (cut frames, ids of its pieces)
-    for tid, seq in seqs.items():
-        seq.sort(key=lambda x: x[0])
-        at = cuts(seq)
-        if at:
-            pieces[tid] = (at, [tid] + list(range(next_id, next_id + len(at))))
-            next_id += len(at)
-
-    def new_id(tid, frame):
-        if tid not in pieces:
-            return tid
-        at, ids = pieces[tid]
-        return ids[int(np.searchsorted(at, frame, side='right'))]
-    return ([(r[0], new_id(r[1], r[0]), r[2], r[3]) for r in rows],
-            [(f, j, new_id(t, f)) for f, j, t in fates])
-
-
-def stitch(rows, fps: float, max_gap: float, max_distance: float, max_cosine: Optional[float] = None,
-           embeddings: Optional[Dict[int, np.ndarray]] = None, max_overlap: float = 0.0,
-           overlap_distance: float = 1.0):
-    """Offline track stitching: a track that ends is joined to one that starts at most ``max_gap`` s later
-    when their constant-velocity extrapolations to the middle of the gap (each track's velocity over its
-    last / first second) are within ``max_distance`` m; with ``max_overlap`` > 0 also to one that started at
-    most that many seconds before it ended (and ends after it) when the two are within ``overlap_distance`` m
-    on average over the frames they share. Why the overlap: one person's track often hands over to a second
-    track of the same person that a duplicate box (on part of the person) started a moment before; the two
-    coexist for a few frames, so a join that needs a gap cannot chain them, and the first track is then
-    joined across the second's life to a later piece, whose interpolated gap duplicates the second track.
-    With ``max_cosine`` and embeddings of both, their mean embeddings must be within that cosine distance.
-    Closest pairs first (metres either way); a track gets at most one successor and one predecessor; the
-    joined rows take the first track's id, and in frames the two share the earlier track's row is kept
-    (interpolation may then fill a gap). Returns the rows and the map track id -> id after joining."""
-    by_id = _rows_by_track(rows)
-    ends = {}
-    for tid, rs in by_id.items():
-        n = max(2, int(round(fps)) + 1)        # rows of about one second
-        ends[tid] = (rs[0][0] / fps, rs[-1][0] / fps, np.asarray(rs[0][3], float), np.asarray(rs[-1][3], float),
-                     _velocity(rs[:n], fps), _velocity(rs[-n:], fps))
-    embeddings = embeddings or {}
-    pairs = []
-    for a, (a_start, a_end, _, pa, _, va) in ends.items():
-        for b, (b_start, b_end, pb, _, vb, _) in ends.items():
-            gap = b_start - a_end
-            if a == b:
-                continue
-            if 0 < gap <= max_gap + 1e-9:
-                d = float(np.linalg.norm((pa + va * gap / 2) - (pb - vb * gap / 2)))
-                if d > max_distance:
-                    continue
-            elif max_overlap > 0 and -max_overlap - 1e-9 <= gap <= 0 and a_start < b_start and a_end < b_end:
-                d = _mean_shared_distance(by_id[a], by_id[b])
-                if d is None or d > overlap_distance:
-                    continue
-            else:
-                continue
-            if max_cosine is not None and a in embeddings and b in embeddings:
-                if 1.0 - float(embeddings[a] @ embeddings[b]) > max_cosine:
-                    continue
-            pairs.append((d, a, b))
-    succ, pred = {}, {}
-    for d, a, b in sorted(pairs):
-        if a in succ or b in pred:
-            continue
-        succ[a], pred[b] = b, a             # a successor starts and ends later: no cycle
-    root = {}
-    for tid in by_id:
-        r = tid
-        while r in pred:
-            r = pred[r]
-        root[tid] = r
-    # one row per frame and joined track: where two joined tracks share frames, the earlier track's row
-    out, taken = [], set()
-    for r in sorted(rows, key=lambda r: (ends[r[1]][0], r[0])):
-        key = (r[0], root[r[1]])
-        if key not in taken:
-            taken.add(key)
-            out.append((r[0], root[r[1]], r[2], r[3]))
-    return out, root
-
-
-def absorb(rows, root: Dict[int, int], fps: float, max_distance: float, slack: float = 0.0):
-    """Offline, after ``stitch`` (its rows and its map track id -> joined id): a lone track (nothing was joined
-    to it) whose life lies within a gap between two rows of a stitched track -- strictly inside it, or with
-    ``slack`` > 0 starting and ending at most ``slack`` s beyond it -- and whose rows are within
-    ``max_distance`` m on average of the straight line across that gap, is relabelled as the stitched track;
-    in frames the two share the stitched track's row is kept. Why: stitching joins the pieces either side of
-    the gap, so a short track of the same person inside it (one the joins could not chain: its velocity over
-    a few rows is noise) stays beside the gap's interpolation, which duplicates it, and the person's
-    identity switches to it and back. Each lone track joins at most one stitched track, the first (lowest
-    id, earliest gap) that admits it. Returns the rows and the updated map."""
-    by_id = _rows_by_track(rows)
-    members: Dict[int, int] = {}
-    for v in root.values():
-        members[v] = members.get(v, 0) + 1
-    lone = sorted(t for t in by_id if members.get(t, 1) == 1)
-    stitched = sorted(t for t in by_id if members.get(t, 1) > 1)
-    relabel: Dict[int, int] = {}
-    s = slack * fps
-    for host in stitched:
-        rs = by_id[host]
-        for a, b in zip(rs, rs[1:]):
-            if b[0] - a[0] <= 1:
-                continue
-            for c in lone:
-                cr = by_id[c]
-                if c in relabel or cr[0][0] < a[0] - s - 1e-9 or cr[-1][0] > b[0] + s + 1e-9:
-                    continue
-                if slack == 0 and (cr[0][0] <= a[0] or cr[-1][0] >= b[0]):
-                    continue
-                # each row against the point of the straight path across the gap at its frame (the gap's
-                # ends before and after it)
-                w = np.clip((np.array([r[0] for r in cr], float) - a[0]) / (b[0] - a[0]), 0.0, 1.0)[:, None]
-                path = (1 - w) * np.asarray(a[3], float) + w * np.asarray(b[3], float)
-                if float(np.linalg.norm(path - np.array([r[3] for r in cr], float), axis=1).mean()) <= max_distance:
-                    relabel[c] = host
-    if not relabel:
-        return rows, root
-    return _merge_relabelled(rows, relabel), {t: relabel.get(v, v) for t, v in root.items()}
-
-
-def dedup(rows, fates, frames: List[FrameDetections], fps: float, max_distance: float, slack: float,
-          max_cosine: float):
-    """Offline, after stitching: a track that duplicates a longer one is relabelled as it. A track C is a
-    duplicate of a longer track H (more rows) when C's life lies within H's, give or take ``slack`` s at
-    either end, C's rows are within ``max_distance`` m on average of H's path at their frames (H's own rows
-    there, or the straight line between its rows either side; held at H's first / last position beyond its
-    ends), and their mean embeddings are within ``max_cosine`` (cosine distance). In frames the two share, H's
-    row is kept; C's other rows fill H's gaps. Why: a second track on one person -- started by a second box
-    on the person, or by its detection while its track coasted -- is confirmed beside the first; both are
-    output, so one of them is a false positive in every frame they share and an identity switch if the
-    evaluator's match moves to it. The appearance test keeps two people walking together apart. Shortest
-    tracks are decided first, each against the nearest admissible host; a host is never one already
-    relabelled. Returns (rows, fates) with the relabelled ids."""
-    by_id = _rows_by_track(rows)
-    emb = _track_embeddings(frames, fates)
-    s = slack * fps
-    paths = {t: (np.array([r[0] for r in rs], float), np.array([np.asarray(r[3], float)[:2] for r in rs]))
-             for t, rs in by_id.items()}
-    relabel: Dict[int, int] = {}
-    for c in sorted(by_id, key=lambda t: (len(by_id[t]), t)):
-        if c not in emb:
-            continue
-        cf, cp = paths[c]
-        best = None
-        for h, (hf, hp) in paths.items():
-            if h == c or h in relabel or len(hf) <= len(cf) or h not in emb:
-                continue
-            if cf[0] < hf[0] - s - 1e-9 or cf[-1] > hf[-1] + s + 1e-9:
-                continue
-            if 1.0 - float(emb[c] @ emb[h]) > max_cosine:
-                continue
-            on_path = np.stack([np.interp(cf, hf, hp[:, 0]), np.interp(cf, hf, hp[:, 1])], axis=1)
-            d = float(np.linalg.norm(on_path - cp, axis=1).mean())
-            if d <= max_distance and (best is None or d < best[0]):
-                best = (d, h)
-        if best is not None:
-            relabel[c] = best[1]
-    if not relabel:
-        return rows, fates
-
-    def host(t):
-        while t in relabel:
-            t = relabel[t]
-        return t
-    target = {c: host(c) for c in relabel}
-    return _merge_relabelled(rows, target), [(f, j, target.get(t, t)) for f, j, t in fates]
-
-
-def drop_short_tracks(rows, fates, min_detections: int):
-    """Offline, after stitching and deduplication: the rows of every track fed by fewer than
-    ``min_detections`` detections (``fates``, with the final track ids) are dropped. Why: a false detection
-    that repeats for a few frames is confirmed like a person (confirmation sees only a track's first
-    frames), and so is a short second track on a person that no later step joined; both are false positives
-    in every frame they are output. A person seen for a few frames only is lost with them: the threshold
-    weighs the two (it counts detections, not seconds, so a sequence that ends soon after a person appears
-    keeps them as a longer-lived track would). Rows without a fate (coasting) count for nothing."""
-    count: Dict[int, int] = {}
-    for _, _, t in fates:
-        count[t] = count.get(t, 0) + 1
-    return [r for r in rows if count.get(r[1], 0) >= min_detections]
-
-
-def _merge_relabelled(rows, target: Dict[int, int]):
-    """The rows with each track of ``target`` (id -> id it joins) relabelled; in a frame where the joined track
-    already has a row, that row is kept and the relabelled one dropped."""
-    out = [r for r in rows if r[1] not in target]
-    taken = {(r[0], r[1]) for r in out}
-    for r in rows:
-        if r[1] in target and (r[0], target[r[1]]) not in taken:
-            taken.add((r[0], target[r[1]]))
-            out.append((r[0], target[r[1]], r[2], r[3]))
-    return out
-
-
-def _rows_by_track(rows) -> Dict[int, list]:
-    """Output rows (frame, track id, box, position) grouped by track id, each track's in frame order."""
-    by_id: Dict[int, list] = {}
-    for r in rows:
-        by_id.setdefault(r[1], []).append(r)
-    for rs in by_id.values():
-        rs.sort(key=lambda r: r[0])
-    return by_id
-
-
-def _mean_shared_distance(rs_a, rs_b) -> Optional[float]:
-    """Mean ground distance of two tracks' rows over the frames both have (None: no such frame)."""
-    at = {r[0]: np.asarray(r[3], float) for r in rs_a}
-    d = [float(np.linalg.norm(at[r[0]] - np.asarray(r[3], float))) for r in rs_b if r[0] in at]
-    return float(np.mean(d)) if d else None
-
-
-def _velocity(rs, fps: float) -> np.ndarray:
-    if len(rs) < 2 or rs[-1][0] == rs[0][0]:
-        return np.zeros(2)
-    return (np.asarray(rs[-1][3], float) - np.asarray(rs[0][3], float)) / ((rs[-1][0] - rs[0][0]) / fps)
-
-
-def interpolate(rows, max_gap_frames: int, frames: Optional[List[int]] = None):
-    """Linear interpolation of box and position over gaps of at most max_gap_frames frame numbers, written
-    only at the sequence's frames (``frames``; None: every frame number -- wrong for a sequence that keeps
-    every 2nd frame, such as MOT16-09-half, whose skipped numbers have no ground truth)."""
-    allowed = None if frames is None else set(int(f) for f in frames)
-    out = list(rows)
-    for tid, rs in _rows_by_track(rows).items():
-        for a, b in zip(rs, rs[1:]):
-            gap = b[0] - a[0] - 1
-            if 0 < gap <= max_gap_frames:
-                for k in range(1, gap + 1):
-                    if allowed is not None and a[0] + k not in allowed:
-                        continue
-                    w = k / (gap + 1)
-                    out.append((a[0] + k, tid, (1 - w) * a[2] + w * b[2], (1 - w) * a[3] + w * b[3]))
-    return out
 
 
 def rows_to_table(rows) -> MotTable:
@@ -859,7 +422,6 @@ def reference_world(hyp: MotTable, model: GroundModel) -> MotTable:
     return out
 
 
-__all__ = ['RunConfig', 'Sequence', 'FrameDetections', 'prepare_detections', 'ground_lift',
-           'run_tracker', 'online_config', 'interpolate', 'stitch', 'rts_smooth', 'smooth_tracks', 'write_mot', 'write_det', 'detect_sequence', 'score_world',
-           'score_iou',
-           'reference_world', 'read_mot', 'TrackOutput', 'table_from_detections']
+__all__ = ['RunConfig', 'Sequence', 'FrameDetections', 'prepare_detections', 'ground_lift', 'benchmark_tracker_config',
+           'run_tracker', 'write_mot', 'write_det', 'detect_sequence', 'score_world', 'score_iou', 'reference_world',
+           'read_mot', 'TrackOutput', 'table_from_detections']

@@ -82,8 +82,7 @@ def oracle_tracks(gt: MotTable, frames, max_distance: float = 1.0, world_gt: str
         for j, gid in assign[int(fd.frame)].items():
             rows.append((int(fd.frame), gid, fd.boxes[j].astype(float), fd.positions[j, :2].astype(float)))
     if interpolate:
-        from .mot_benchmark import interpolate as fill
-        rows = fill(rows, 10 ** 9, [fd.frame for fd in frames])
+        rows = interpolate_rows(rows, 10 ** 9, [fd.frame for fd in frames])
     return rows_to_table(rows)
 
 
@@ -179,4 +178,34 @@ def identity_breakdown(gt: MotTable, frames, hyp: MotTable, record: List[tuple],
     return {'person switches': int(switches), 'off the main track': int(off_main)}
 
 
-__all__ = ['assign_detections', 'oracle_assignment', 'oracle_tracks', 'loss_breakdown', 'identity_breakdown']
+
+
+def _rows_by_track(rows) -> Dict[int, list]:
+    """Output rows (frame, track id, box, position) grouped by track id, each track's in frame order."""
+    by_id: Dict[int, list] = {}
+    for r in rows:
+        by_id.setdefault(r[1], []).append(r)
+    for rs in by_id.values():
+        rs.sort(key=lambda r: r[0])
+    return by_id
+
+
+def interpolate_rows(rows, max_gap_frames: int, frames: Optional[List[int]] = None):
+    """Linear interpolation of box and position over gaps of at most max_gap_frames frame numbers, written
+    only at the sequence's frames (``frames``; None: every frame number -- wrong for a sequence that keeps
+    every 2nd frame, such as MOT16-09-half, whose skipped numbers have no ground truth)."""
+    allowed = None if frames is None else set(int(f) for f in frames)
+    out = list(rows)
+    for tid, rs in _rows_by_track(rows).items():
+        for a, b in zip(rs, rs[1:]):
+            gap = b[0] - a[0] - 1
+            if 0 < gap <= max_gap_frames:
+                for k in range(1, gap + 1):
+                    if allowed is not None and a[0] + k not in allowed:
+                        continue
+                    w = k / (gap + 1)
+                    out.append((a[0] + k, tid, (1 - w) * a[2] + w * b[2], (1 - w) * a[3] + w * b[3]))
+    return out
+
+
+__all__ = ['assign_detections', 'oracle_assignment', 'oracle_tracks', 'loss_breakdown', 'identity_breakdown', 'interpolate_rows']

@@ -1,4 +1,4 @@
-"""Choosing the benchmark's tracker parameters on TRAIN sequences only (ROS-free).
+"""Choosing the tracker's values (config/tracker.yaml) on TRAIN sequences only (ROS-free).
 
 The held-out sequences (PETS09-S2L1, TUD-Stadtmitte) are never looked at here. The train sequences (TUD-Campus,
 KITTI-17, MOT16-09-half; data README) have no camera model, so each gets a level-camera ground homography fitted
@@ -14,8 +14,10 @@ R-CNN detections (at the min_score chosen for them) plus MOT16-09-half with its 
 0.3 (DeepSORT's MOTChallenge default, not tuned), plus (``synthetic``, the default) three synthetic elevated-camera
 sequences made from the train trajectories (benchmark.synthetic; appearance borrowed from the real train
 detections; counted together as one set).
-Coordinate descent: each parameter in turn over its candidate values, the others fixed at the best so far,
-``passes`` times. Appearance: the given embedder's embeddings of the crops.
+Every candidate runs as the tracker node runs (mot_benchmark.run_tracker: the output rule, nothing after the
+fact). Coordinate descent from config/tracker.yaml's values: each parameter in turn over its candidate values, the
+others fixed at the best so far, ``passes`` times; ``tune --write`` puts the result into config/tracker.yaml.
+Appearance: the given embedder's embeddings of the crops.
 """
 import itertools
 import time
@@ -24,7 +26,8 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .mot_benchmark import RunConfig, Sequence as MotSequence, gate_heights, height_cues, prepare_detections, \
+from .ground_plane import camera_view
+from .mot_benchmark import RunConfig, Sequence as MotSequence, benchmark_tracker_config, gate_heights, height_cues, prepare_detections, \
     read_mot, run_tracker, score_iou
 
 # name -> (sequence folder under mot/, detection file relative to the data root, focal px or None = image height)
@@ -43,66 +46,34 @@ TRACKER_GRID = {
     'accel_noise_xy': [0.5, 1.0, 1.5, 3.0],
     'max_cosine_distance': [0.1, 0.2, 0.3, 0.4, 0.5, 0.6],
     'max_euclidean_distance': [0.75, 1.0, 1.5, 2.0, 2.5, 3.0],
-    # appearance in the second stage (tracker.h, step 5; Dec 17): a veto above this cosine distance (2: off),
-    # reasoned above the cascade's own thresholds; and a cost of this many metres per unit cosine distance
+    # appearance in the second stage (tracker.h, step 5): a veto above this cosine distance (2: off), reasoned
+    # above the cascade's own thresholds; and a cost of this many metres per unit cosine distance
     'second_stage_max_cosine_distance': [2.0, 0.8, 0.6, 0.4, 0.3],
     'second_stage_appearance_weight': [0.0, 0.5, 1.0, 2.0, 4.0],
-    # protocol 13: a second box near a confirmed track this frame updated starts no track (m; 0 = off): about
-    # a person's width and its neighbours
+    # a second box near a confirmed track this frame updated starts no track (m; 0 = off): about a person's
+    # width and its neighbours
     'same_source_duplicate_distance': [0.0, 0.5, 0.75, 1.0, 1.5],
-}
-RUN_GRID = {
-    'interpolate_max_gap': [0.0, 0.5, 1.0, 2.0, 3.0, 4.0],
-    'smooth': [False, True],
-    # the smoother's own process noise (protocol 15; None: the tracker's accel_noise_xy, m/s^2): from a walker's
-    # gentle turns (0.1) to the tracker's grid
-    'smooth_accel_noise': [None, 0.1, 0.15, 0.25, 0.5, 1.0],
-    'coast_output': [0.0, 0.25, 0.5, 1.0],
-    'stitch_max_gap': [0.0, 1.0, 2.0, 4.0, 8.0],
-    'stitch_max_distance': [1.0, 1.5, 2.0, 3.0],
-    'stitch_max_cosine': [0.2, 0.3, 0.4, 0.6, 2.0],
-    # joins of two tracks of one person that coexist briefly (protocol 9): how long they may share (s; 0 = off)
-    # and how near they must stay meanwhile (m; the scoring radius and its neighbours)
-    'stitch_max_overlap': [0.0, 0.25, 0.5, 1.0, 2.0, 4.0],
-    'stitch_overlap_distance': [0.5, 0.75, 1.0, 1.5, 2.0],
-    # a lone track inside a stitched track's gap joins it (protocol 10): how near the path across the gap
-    # (m, mean; 0 = off) and how far beyond the gap's ends it may reach (s)
-    'stitch_absorb_distance': [0.0, 0.5, 1.0, 1.5, 2.0],
-    'stitch_absorb_slack': [0.0, 0.25, 0.5, 1.0],
-    'backfill_tentative': [False, True],
-    # implied person height gate (m; None: off): reasoned ranges around adult heights (about 1.5-1.95 m) with a
-    # margin for the box's own error (the train detections' log-height jitter is about 10 %); then what to do
-    # with a box too short for a person (its feet hidden: lift it by its head, or drop it)
-    'height_range': [None, (1.0, 2.6), (1.2, 2.3), (1.4, 2.1)],
-    'short_boxes': ['head', 'drop'],
-    # cut a track where its appearance changes (protocol 7): cosine distances around the embedders' own
-    # (same person 0.1-0.2, next person 0.3-0.7 on the train crops), and the detections compared on each side
-    'cleave_max_cosine': [0.0, 0.2, 0.3, 0.4, 0.5, 0.6],
-    'cleave_window': [3, 5, 8],
-    # a short track that duplicates a longer one joins it (protocol 12): how near its path (m, mean; 0 = off),
-    # how far beyond its life (s), and how alike in appearance (cosine distance: the same person's crops are
-    # 0.1-0.2 apart on the train sets, a neighbour's 0.3-0.7)
-    'dedup_distance': [0.0, 0.5, 0.75, 1.0, 1.5, 2.0],
-    'dedup_slack': [0.0, 0.25, 0.5, 1.0, 2.0],
-    'dedup_max_cosine': [0.05, 0.1, 0.15, 0.2, 0.3],
-    # an output track fed by fewer detections is dropped (protocol 14; 0 = off): from about confirmation's own
-    # count (n_init 4) to a few seconds of a walker at the train sets' 7.5-30 fps
-    'min_track_detections': [0, 4, 6, 8, 10, 15, 20],
+    # the output rule: how long a confirmed track that is not seen is still published as here (s): from
+    # nothing to a few frames at 7-30 fps
+    'coast_after': [0.0, 0.1, 0.2, 0.3, 0.5, 1.0],
+    # ByteTrack: below this score (0..1) a detection only continues confirmed tracks
+    'new_track_min_score': [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7],
+    # OC-SORT: re-filter along the gap after at least this long without an update (s; 0 = off)
+    'reupdate_min_gap': [0.0, 0.2, 0.5, 1.0],
+    # a track a camera saw and missed ages this many times faster (1 = off)
+    'in_view_miss_aging': [1.0, 1.5, 2.0, 3.0],
+    # re-identification of coasting and lost tracks: for how long after their last update (s; 0 = off), how
+    # alike (cosine; the same person's crops are 0.1-0.2 apart on the train sets, a neighbour's 0.3-0.7), and
+    # how fast they may have walked meanwhile (m/s)
+    'reid_max_age': [0.0, 2.0, 5.0, 10.0, 20.0],
+    'reid_max_cosine_distance': [0.1, 0.15, 0.2, 0.25, 0.3],
+    'reid_max_speed': [1.0, 1.5, 2.0, 3.0],
 }
 
-# Protocol 11: pairs of keys where one switches a step off (0 / None) and the other acts only while it is on.
-# The descent varies one key at a time, so it cannot turn on a step that pays only with a partner value other
-# than the current one (protocol 10's absorption: 1 m alone +0.0027, 1 m with 0.5 s slack +0.005). After each
-# pass over the single keys, a joint move tries every pair of the two keys' candidates (same margin).
-COUPLED_KEYS = (('stitch_max_gap', 'stitch_max_distance'), ('stitch_max_overlap', 'stitch_overlap_distance'),
-                ('stitch_absorb_distance', 'stitch_absorb_slack'), ('cleave_max_cosine', 'cleave_window'),
-                ('height_range', 'short_boxes'), ('dedup_distance', 'dedup_slack'),
-                ('dedup_distance', 'dedup_max_cosine'))
-
-# The online rows (mot_benchmark.online_config: what a live consumer of the tracker node gets) have no offline
-# step; their own tune (``tune_online``) searches the tracker values and coast_output -- the node publishes a
-# confirmed track while it coasts, with its time since update, so a consumer chooses how long to keep showing it.
-ONLINE_GRID = {**TRACKER_GRID, 'coast_output': [0.0, 0.25, 0.5, 1.0, 2.0]}
+# Pairs of keys where one switches a step off and the other acts only while it is on: the descent varies one key
+# at a time, so it cannot turn on a step that pays only with a partner value other than the current one. After
+# each pass over the single keys, a joint move tries every pair of the two keys' candidates (same margin).
+COUPLED_KEYS = (('reid_max_age', 'reid_max_cosine_distance'),)
 
 
 EXTRA_TRACKER_SETS = [('MOT16-09-half', 'mot/MOT16-09-half/det/det.txt', None, 0.3)]
@@ -167,6 +138,7 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
         if k < len(own):
             pairs.append((gt, dets.select(dets.conf >= min_score), seq.fps))   # fps: the temporal noise fields
         frames = prepare_detections(seq, dets, lift, min_score, embedder, cues=height_cues(model, run))
+        seq.view = camera_view(model, seq.width, seq.height)
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     if synthetic:
         from .synthetic import DetectionNoise, appearance_bank, measure_detection_noise, synthetic_train_sets, \
@@ -175,9 +147,34 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
         bank = appearance_bank(sets) if embedder is not None else None
         for k, (seq, gt, dets, model) in enumerate(synthetic_train_sets(data_root, noise)):
             frames = prepare_detections(seq, dets, ground_lift(model, run), 0.0, None, cues=height_cues(model, run))
+            seq.view = camera_view(model, seq.width, seq.height)
             if bank is not None and bank[0]:
                 frames = with_appearance(frames, dets, *bank, seed=k)
             sets.append((seq, gt, frames))
+    return sets
+
+
+def _scaled(frames, scale: float):
+    """The frames with their scores mapped onto the tracker's 0..1 (min(1, score * scale))."""
+    return [replace(fd, scores=np.minimum(1.0, np.asarray(fd.scores, float) * scale)) for fd in frames]
+
+
+def train_sets(data_root, embedder, min_scores: Dict[str, float], score_scales: Dict[str, float],
+               synthetic: bool = True):
+    """The tune's train sets: TUD-Campus and KITTI-17 with SORT's Faster R-CNN detections, MOT16-09-half with its
+    DPM detections, the synthetic sets (``synthetic``), and TUD-Campus and KITTI-17 once more with their public
+    ACF detections -- each source at its floor (``min_scores``, the benchmark's min_score) with its scores mapped
+    onto 0..1 (``score_scales``, the benchmark's score_scale), as the benchmark runs them: one tracker
+    configuration for every detection source."""
+    sets = prepare(data_root, 'sort_frcnn', embedder, float(min_scores['sort_frcnn']), EXTRA_TRACKER_SETS,
+                   synthetic=synthetic)
+    frcnn = {name for name, _, _ in TRAIN_SETS['sort_frcnn']}
+    scale = float(score_scales.get('sort_frcnn', 1.0))
+    sets = [(seq, gt, _scaled(frames, scale) if seq.name in frcnn else frames) for seq, gt, frames in sets]
+    scale = float(score_scales.get('public', 1.0))
+    for seq, gt, frames in prepare(data_root, 'public', embedder, float(min_scores['public'])):
+        seq.name = f'{seq.name} (public det)'
+        sets.append((seq, gt, _scaled(frames, scale)))
     return sets
 
 
@@ -246,15 +243,35 @@ def score_world_train(gt, hyp, max_distance: float = 1.0):
     return ev.result()
 
 
-def objective(sets, config: RunConfig, metric: str = 'world') -> Dict[str, float]:
+# The simulated trials of run_trials (evaluation.trials: the robot's two cameras, blind spots, people crossing
+# and occluding each other, the simulated detector with embeddings) are train data too: seeds of their own,
+# apart from the 0..39 that run_trials reports.
+TRIAL_SEEDS = 1000
+TRIAL_COUNT = 16
+TRIAL_FRAMES = 150
+
+
+def train_trials(count: int = TRIAL_COUNT, frames: int = TRIAL_FRAMES, seed: int = TRIAL_SEEDS):
+    """The frames of ``count`` simulated trials (every trial type in turn) with the simulated detector and
+    embeddings, and as many with clutter (evaluation.trials.DETECTOR_CONFIGS), seeds ``seed``.. (not run_trials'
+    own 0..39)."""
+    from ..evaluation.trials import DETECTOR_CONFIGS, make_specs, trial_frames
+    specs = make_specs(count, frames, seed)
+    return [trial_frames(spec, DETECTOR_CONFIGS[name]) for name in ('sim + embeddings (128-d)',
+                                                                   'sim + embeddings, clutter') for spec in specs]
+
+
+def objective(sets, config: RunConfig, metric: str = 'world', trials=()) -> Dict[str, float]:
     """Mean over the sets of MOTA and IDF1 and score = (MOTA + IDF1) / 2 under ``metric`` (OBJECTIVES). The
-    synthetic sets, if any, count together as one set (their mean; benchmark.synthetic says why); then
-    score_real and score_synthetic are reported too."""
+    synthetic sets, if any, count together as one set (their mean; benchmark.synthetic says why), and so do the
+    simulated ``trials`` (train_trials; scored as run_trials scores them, pooled); score_real, score_synthetic and
+    score_trials are reported too."""
     if metric not in OBJECTIVES:
         raise ValueError(f'objective: got {metric!r}, allowed: {", ".join(OBJECTIVES)}')
-    motas, idf1s = [], []
+    motas, idf1s, kinds = [], [], []
     for seq, gt, frames in sets:
-        hyp = run_tracker(gate_heights(frames, config.height_range, config.short_boxes), seq.fps, config).table
+        hyp = run_tracker(gate_heights(frames, config.height_range, config.short_boxes), seq.fps, config,
+                          view=seq.view).table
         parts = []
         if metric in ('iou', 'both'):
             parts.append(score_iou(gt, hyp).summary())
@@ -262,25 +279,30 @@ def objective(sets, config: RunConfig, metric: str = 'world') -> Dict[str, float
             parts.append(score_world_train(gt, hyp).summary())
         motas.append(np.mean([p['MOTA'] for p in parts]))
         idf1s.append(np.mean([p['IDF1'] for p in parts]))
-    synthetic = np.array([seq.synthetic for seq, _, _ in sets], bool)
-    weights = np.where(synthetic, 1.0 / max(int(synthetic.sum()), 1), 1.0)
+        kinds.append('synthetic' if seq.synthetic else 'real')
+    if trials:
+        from ..evaluation.trials import score_trial
+        tracker = benchmark_tracker_config(config)
+        tracker.reorder_latency = 0.1   # the trials run the node's multi-camera path
+        from ..tracking.config import tracker_values
+        tracker.duplicate_time_window = float({**tracker_values(), **config.tracker}['duplicate_time_window'])
+        result = None
+        for frames in trials:
+            r = score_trial(frames, tracker, appearance=config.appearance)
+            result = r if result is None else result + r
+        motas.append(result.mota)
+        idf1s.append(result.idf1)
+        kinds.append('trials')
+    kinds = np.array(kinds)
+    weights = np.array([1.0 if k == 'real' else 1.0 / int((kinds == k).sum()) for k in kinds])
     mota, idf1 = np.average(motas, weights=weights), np.average(idf1s, weights=weights)
     out = {'MOTA': float(mota), 'IDF1': float(idf1), 'score': float(mota + idf1) / 2}
-    if synthetic.any():
+    if len(set(kinds)) > 1:
         motas, idf1s = np.asarray(motas), np.asarray(idf1s)
-        for name, k in (('real', ~synthetic), ('synthetic', synthetic)):
-            out[f'score_{name}'] = float(motas[k].mean() + idf1s[k].mean()) / 2 if k.any() else float('nan')
-    return out
-
-
-def min_score_sweep(data_root, source: str, values: Sequence[float], base: RunConfig, embedder,
-                    metric: str = 'world') -> List[dict]:
-    """The objective for each detection score threshold (detections prepared once at the lowest)."""
-    out = []
-    low = prepare(data_root, source, embedder, min(values))
-    for v in values:
-        sets = [(seq, gt, [_above(f, v) for f in frames]) for seq, gt, frames in low]
-        out.append({'min_score': v, **objective(sets, base, metric)})
+        for name in ('real', 'synthetic', 'trials'):
+            k = kinds == name
+            if k.any():
+                out[f'score_{name}'] = float(motas[k].mean() + idf1s[k].mean()) / 2
     return out
 
 
@@ -302,6 +324,7 @@ def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunCo
         model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
         frames = prepare_detections(seq, table, ground_lift(model, base), min(values), embedder,
                                     cues=height_cues(model, base))
+        seq.view = camera_view(model, seq.width, seq.height)
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     out = []
     for v in values:
@@ -334,7 +357,7 @@ def train_breakdown(sets, config: RunConfig) -> Dict[str, Dict[str, int]]:
     out: Dict[str, Dict[str, int]] = {}
     for seq, gt, frames in sets:
         gated = gate_heights(frames, config.height_range, config.short_boxes)
-        res = run_tracker(gated, seq.fps, config, record=True)
+        res = run_tracker(gated, seq.fps, config, record=True, view=seq.view)
         total = out.setdefault('synthetic' if seq.synthetic else 'real', {})
         counts = {**loss_breakdown(gt, gated, res.table, res.record, world_gt='devkit'),
                   **identity_breakdown(gt, gated, res.table, res.record, world_gt='devkit')}
@@ -343,23 +366,24 @@ def train_breakdown(sets, config: RunConfig) -> Dict[str, Dict[str, int]]:
     return out
 
 
-def score_config(data_root, embedder, config: RunConfig, min_score: float, steps: Sequence[int] = (1,),
-                 metric: str = 'world', log=print, synthetic: bool = True,
-                 breakdown: bool = False) -> List[Dict[str, object]]:
-    """The train objective of one configuration (no search) on the tune's sets at each frame-rate step;
-    ``breakdown``: also its train_breakdown at each step."""
-    sets = prepare(data_root, 'sort_frcnn', embedder, min_score, EXTRA_TRACKER_SETS, synthetic=synthetic)
+def score_config(data_root, embedder, config: RunConfig, min_scores: Dict[str, float], score_scales: Dict[str, float],
+                 steps: Sequence[int] = (1,), metric: str = 'world', log=print, synthetic: bool = True,
+                 breakdown: bool = False, trials: bool = True) -> List[Dict[str, object]]:
+    """The train objective of one configuration (no search) on the tune's sets (train_sets) at each frame-rate
+    step (the simulated trials at their own 15 Hz); ``breakdown``: also its train_breakdown at each step."""
+    sets = train_sets(data_root, embedder, min_scores, score_scales, synthetic)
+    sim = train_trials() if trials else []
     rows = []
     for step in steps:
         d = decimated(sets, step)
         r = {'step': int(step), 'fps': [round(_rate(seq.fps, kept), 2) for seq, _, kept in d],
-             **objective(d, config, metric),
-             'motion_only': objective(d, replace(config, appearance=False), metric)['score']}
+             **objective(d, config, metric, sim),
+             'motion_only': objective(d, replace(config, appearance=False), metric, sim)['score']}
         if breakdown:
             r['breakdown'] = train_breakdown(d, config)
             for part, counts in r['breakdown'].items():
                 log(f'  where it loses, {part} sets: ' + ', '.join(f'{k} {v}' for k, v in counts.items()))
-        split = f', real {r["score_real"]:.3f}, synthetic {r["score_synthetic"]:.3f}' if 'score_real' in r else ''
+        split = ''.join(f', {k} {r["score_" + k]:.3f}' for k in ('real', 'synthetic', 'trials') if 'score_' + k in r)
         log(f'every {step}. frame ({", ".join(f"{f:g}" for f in r["fps"])} fps): MOTA {r["MOTA"]:.3f} '
             f'IDF1 {r["IDF1"]:.3f} score {r["score"]:.3f}{split} (motion only {r["motion_only"]:.3f})')
         rows.append(r)
@@ -372,33 +396,26 @@ def _rate(fps: float, frames) -> float:
     return fps / float(np.median(steps)) if len(steps) else fps
 
 
-def _run_keys(c: RunConfig) -> Dict[str, object]:
-    return {k: getattr(c, k) for k in RUN_GRID}
-
-
 def _above(fd, v):
     return fd.select(fd.scores >= v)
 
 
 def _with(config: RunConfig, key: str, value) -> RunConfig:
-    """``config`` with one searched key set: a key of TRACKER_GRID goes to the tracker, any other to the
-    RunConfig."""
-    if key in TRACKER_GRID:
-        return replace(config, tracker={**config.tracker, key: value})
-    return replace(config, **{key: value})
+    """``config`` with one searched tracker key set."""
+    return replace(config, tracker={**config.tracker, key: value})
 
 
 def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0.003, log=print,
                        metric: str = 'world', grid: Optional[Dict[str, list]] = None,
-                       coupled: Sequence[Tuple[str, str]] = ()) -> RunConfig:
+                       coupled: Sequence[Tuple[str, str]] = (), trials=()) -> RunConfig:
     """A candidate replaces the best so far only when it raises the objective by more than ``margin``: on a few
-    short train sequences, smaller gains are noise, and the defaults are kept unless the data says otherwise.
-    ``grid``: the keys searched and their candidates (default: TRACKER_GRID and RUN_GRID). ``coupled``: pairs
+    short train sequences, smaller gains are noise, and the current values are kept unless the data says
+    otherwise. ``grid``: the tracker keys searched and their candidates (default TRACKER_GRID). ``coupled``: pairs
     of keys (COUPLED_KEYS) that, after each pass over the single keys, also move together over every pair of
     their candidates; a pair with a key outside the grid is skipped."""
     best = base
-    best_score = objective(sets, best, metric)['score']
-    grid = {**TRACKER_GRID, **RUN_GRID} if grid is None else grid
+    best_score = objective(sets, best, metric, trials)['score']
+    grid = TRACKER_GRID if grid is None else grid
     moves = [((key,), (v,)) for key, values in grid.items() for v in values]
     moves += [((a, b), (va, vb)) for a, b in coupled if a in grid and b in grid
               for va, vb in itertools.product(grid[a], grid[b])]
@@ -407,92 +424,70 @@ def coordinate_descent(sets, base: RunConfig, passes: int = 2, margin: float = 0
             cand = best
             for key, v in zip(keys, values):
                 cand = _with(cand, key, v)
-            if cand == best:          # the current values: scoring them again cannot move
+            if _values(cand) == _values(best):   # the current values: scoring them again cannot move
                 continue
-            r = objective(sets, cand, metric)
+            r = objective(sets, cand, metric, trials)
             if r['score'] > best_score + margin:
                 best, best_score = cand, r['score']
                 log(f'  {" & ".join(f"{k} = {v}" for k, v in zip(keys, values))}: MOTA {r["MOTA"]:.3f} '
-                    f'IDF1 {r["IDF1"]:.3f} -> best')
+                    f'IDF1 {r["IDF1"]:.3f} score {r["score"]:.4f} -> best')
     return best
 
 
-def tune(data_root, embedder, log=print, start: Optional[RunConfig] = None, metric: str = 'world',
-         synthetic: bool = True, coupled: Sequence[Tuple[str, str]] = COUPLED_KEYS,
-         from_defaults: bool = True) -> Dict[str, object]:
-    """``start``: a second starting point of the coordinate descent (e.g. a config file's values); the descent
-    runs from the defaults and from it, and the better end point on the train objective is kept (coordinate
-    descent is path dependent). ``from_defaults`` False: from ``start`` only (half the time; two processes can
-    run the two starts side by side). ``synthetic``: the descent also scores the synthetic elevated-camera
-    sequences (counted as one set; the score thresholds are swept on the real sets only: synthetic scores mean
-    nothing). ``coupled``: the key pairs that also move jointly (COUPLED_KEYS; () = single keys only, the
-    descent of protocols 1-10)."""
-    if not from_defaults and start is None:
-        raise ValueError('tune: from_defaults=False needs a start')
+def _values(config: RunConfig) -> Dict[str, object]:
+    """The tracker values a candidate runs with: the yaml's, with its own on top."""
+    from ..tracking.config import tracker_values
+    return {**tracker_values(), **config.tracker}
+
+
+def tune(data_root, embedder, min_scores: Dict[str, float], score_scales: Dict[str, float], log=print,
+         metric: str = 'world', synthetic: bool = True,
+         coupled: Sequence[Tuple[str, str]] = COUPLED_KEYS, grid: Optional[Dict[str, list]] = None,
+         start: Optional[Dict[str, object]] = None, trials: bool = True) -> Dict[str, object]:
+    """Coordinate descent of the tracker's values on the train sets (train_sets, with the benchmark's detection
+    floors and score scales) and the simulated trials (train_trials), from config/tracker.yaml's values (with
+    ``start`` on top, e.g. to try another starting point).
+    Returns the report: the proposed values (``tracker``: every searched key; ``changed``: those that differ from
+    the yaml), the train objective before and after, the motion-only objective and the seconds."""
+    from ..tracking.config import tracker_values
     t0 = time.perf_counter()
-    report: Dict[str, object] = {}
-    base = RunConfig(appearance=True, backfill_tentative=True)
-    for source, values in (('sort_frcnn', [0.0, 0.3, 0.5, 0.7, 0.9]), ('public', [0.0, 10.0, 20.0, 30.0, 50.0])):
-        sweep = min_score_sweep(data_root, source, values, base, embedder, metric)
-        for r in sweep:
-            log(f'{source} min_score {r["min_score"]:g}: MOTA {r["MOTA"]:.3f} IDF1 {r["IDF1"]:.3f}')
-        report[f'min_score_{source}'] = max(sweep, key=lambda r: r['score'])['min_score']
-        report[f'sweep_{source}'] = sweep
-    sets = prepare(data_root, 'sort_frcnn', embedder, float(report['min_score_sort_frcnn']), EXTRA_TRACKER_SETS,
-                   synthetic=synthetic)
-    report['sets'] = [seq.name for seq, _, _ in sets]
-    log(f'coordinate descent on sort_frcnn detections (min_score {report["min_score_sort_frcnn"]}):')
-    report['objective'] = metric
-    report['coupled'] = [list(pair) for pair in coupled]
-    best = None
-    if from_defaults:
-        best = coordinate_descent(sets, base, log=log, metric=metric, coupled=coupled)
-        report['descent_from_defaults'] = {'tracker': dict(best.tracker), **_run_keys(best),
-                                           **objective(sets, best, metric)}
-    if start is not None:
-        start = replace(start, appearance=True)
-        log(f'coordinate descent from the given start {start.tracker} {_run_keys(start)}:')
-        other = coordinate_descent(sets, start, log=log, metric=metric, coupled=coupled)
-        report['descent_from_start'] = {'start': {'tracker': dict(start.tracker), **_run_keys(start)},
-                                        'tracker': dict(other.tracker), **_run_keys(other),
-                                        **objective(sets, other, metric)}
-        if best is None or objective(sets, other, metric)['score'] > objective(sets, best, metric)['score']:
-            best = other
-    report['tracker'] = dict(best.tracker)
-    report.update(_run_keys(best))
-    report['train_objective'] = objective(sets, best, metric)
-    report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False), metric)
-    report['train_objective_other_metrics'] = {m: objective(sets, best, m) for m in OBJECTIVES if m != metric}
+    sets = train_sets(data_root, embedder, min_scores, score_scales, synthetic)
+    sim = train_trials() if trials else []
+    report: Dict[str, object] = {'sets': [seq.name for seq, _, _ in sets] + [f'{len(sim)} simulated trials'] * bool(sim),
+                                 'objective': metric, 'min_scores': dict(min_scores),
+                                 'score_scales': dict(score_scales), 'coupled': [list(p) for p in coupled]}
+    yaml_values = tracker_values()
+    base = RunConfig(appearance=True, tracker=dict(start or {}))
+    report['start'] = {**yaml_values, **base.tracker}
+    report['train_objective_start'] = objective(sets, base, metric, sim)
+    log(f'coordinate descent from config/tracker.yaml{" with " + str(start) if start else ""}: '
+        f'score {report["train_objective_start"]["score"]:.4f}')
+    best = coordinate_descent(sets, base, log=log, metric=metric, coupled=coupled, grid=grid, trials=sim)
+    values = _values(best)
+    report['tracker'] = {k: values[k] for k in (grid or TRACKER_GRID)}
+    report['changed'] = {k: v for k, v in values.items() if yaml_values.get(k) != v}
+    report['train_objective'] = objective(sets, best, metric, sim)
+    report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False), metric, sim)
     report['seconds'] = time.perf_counter() - t0
     return report
 
 
-def tune_online(data_root, embedder, min_score: float, start: Optional[RunConfig] = None, log=print,
-                metric: str = 'world', synthetic: bool = True) -> Dict[str, object]:
-    """The online rows' own tune: the same train sets (SORT's detections at ``min_score``, the config's) and
-    objective, every candidate run as ``online_config`` runs it (no backfill, stitching, smoothing or
-    interpolation), searching ONLINE_GRID only, from the defaults and from ``start`` (its online part); the
-    better end point is kept."""
-    from .mot_benchmark import online_config
-    t0 = time.perf_counter()
-    sets = prepare(data_root, 'sort_frcnn', embedder, float(min_score), EXTRA_TRACKER_SETS, synthetic=synthetic)
-    report: Dict[str, object] = {'sets': [seq.name for seq, _, _ in sets], 'objective': metric,
-                                 'min_score_sort_frcnn': float(min_score)}
-    ends = []
-    starts = [('defaults', online_config(RunConfig(appearance=True)))]
-    if start is not None:
-        starts.append(('start', online_config(replace(start, appearance=True))))
-    for name, s in starts:
-        log(f'online coordinate descent from the {name} {s.tracker} coast_output {s.coast_output}:')
-        end = coordinate_descent(sets, s, log=log, metric=metric, grid=ONLINE_GRID)
-        r = objective(sets, end, metric)
-        report[f'descent_from_{name}'] = {'start': {'tracker': dict(s.tracker), 'coast_output': s.coast_output},
-                                          'tracker': dict(end.tracker), 'coast_output': end.coast_output, **r}
-        ends.append((r, end))
-    best_r, best = max(ends, key=lambda e: e[0]['score'])       # the first (defaults) on a tie
-    report['tracker'] = dict(best.tracker)
-    report['coast_output'] = best.coast_output
-    report['train_objective'] = best_r
-    report['train_objective_motion_only'] = objective(sets, replace(best, appearance=False), metric)
-    report['seconds'] = time.perf_counter() - t0
-    return report
+def write_tracker_yaml(values: Dict[str, object], path=None) -> List[str]:
+    """Writes ``values`` into config/tracker.yaml (or ``path``) in place: each key's value on its own line,
+    comments and order untouched. Returns the keys written; a key the file does not have raises ValueError."""
+    import re
+    from pathlib import Path
+    from ..tracking.config import TRACKER_YAML
+    path = Path(path) if path is not None else TRACKER_YAML
+    text = path.read_text().split('\n')
+    written = []
+    for key, value in values.items():
+        pattern = re.compile(rf'^{re.escape(key)}:\s')
+        hits = [i for i, line in enumerate(text) if pattern.match(line)]
+        if len(hits) != 1:
+            raise ValueError(f'{path}: expected one line "{key}: ...", found {len(hits)}')
+        shown = str(value).lower() if isinstance(value, bool) else repr(value) if isinstance(value, str) else value
+        text[hits[0]] = f'{key}: {shown}'
+        written.append(key)
+    path.write_text('\n'.join(text))
+    return written

@@ -14,7 +14,7 @@ data set, so association is motion only.
 
 - ``run_global``: the cameras' batches are fed camera by camera, each at the annotation frame's stamp, into
   one tracker (the multi-camera duplicate rule of the tracker merges a person seen by several cameras).
-  Output per frame: every confirmed track updated at that stamp (its filtered position).
+  Output per frame: every track the tracker reports Confirmed (the output rule of tracker.h), at its position.
 - ``run_per_camera``: one tracker per camera on the same detections; the tracks are merged afterwards: two
   tracks of different cameras are the same person when they coexist for at least ``merge_min_overlap``
   frames and their mean distance over those frames is below ``merge_distance`` (union-find over all such
@@ -113,12 +113,13 @@ def camera_detections(cam: OpenCvCamera, boxes_xyxy: np.ndarray, config: Wildtra
 
 
 def _tracker(config: WildtrackConfig, global_mode: bool):
-    from ..tracking import Tracker, TrackerConfig
+    from ..tracking import Tracker
+    from ..tracking.config import tracker_config
     kw = dict(config.tracker)
     kw['reorder_latency'] = 0.0
     if not global_mode:
         kw['duplicate_time_window'] = 0.0
-    return Tracker(TrackerConfig(**kw))
+    return Tracker(tracker_config(kw))
 
 
 def _feed(tracker, stamp: float, cam_name: str, pos, cov):
@@ -139,10 +140,9 @@ def run_global(frames: List[WildtrackFrame], cams: List[OpenCvCamera], config: W
         for c, cam in enumerate(cams):
             pos, cov = camera_detections(cam, fr.boxes.get(c, np.zeros((0, 4))), config)
             _feed(tracker, fr.stamp, cam.name or f'cam{c}', pos, cov)
-        states = tracker.tracks()
+        states = tracker.tracks(confirmed_only=True)
         spent += time.perf_counter() - t0
-        out[fr.frame] = {int(s.id): np.array(s.position[:2]) for s in states
-                         if s.confirmed and s.time_since_update <= 1e-9}
+        out[fr.frame] = {int(s.id): np.array(s.position[:2]) for s in states}
     return out, spent
 
 
@@ -155,9 +155,8 @@ def run_per_camera(frames: List[WildtrackFrame], cams: List[OpenCvCamera], confi
         for fr in frames:
             pos, cov = camera_detections(cam, fr.boxes.get(c, np.zeros((0, 4))), config)
             _feed(tracker, fr.stamp, cam.name or f'cam{c}', pos, cov)
-            for s in tracker.tracks():
-                if s.confirmed and s.time_since_update <= 1e-9:
-                    raw[fr.frame][(c, int(s.id))] = np.array(s.position[:2])
+            for s in tracker.tracks(confirmed_only=True):
+                raw[fr.frame][(c, int(s.id))] = np.array(s.position[:2])
     return merge_tracks(raw, config.merge_distance, config.merge_min_overlap), raw
 
 

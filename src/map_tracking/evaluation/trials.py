@@ -217,14 +217,27 @@ def make_specs(trials: int, frames: int, seed: int) -> List[TrialSpec]:
     return [TrialSpec(k, *TRIAL_TYPES[k % len(TRIAL_TYPES)], seed=seed + k, frames=frames) for k in range(trials)]
 
 
-def run_trial(spec: TrialSpec, detector_config, tracker_config=None,
-              rig: Optional[RigConfig] = None) -> MotResult:
-    """Run one trial; returns its MotResult. detector_config: a SimDetectorConfig (the SIMULATED detector)
-    or a trials_cnn.DetectionPipeline (the CNN on rendered images)."""
-    from map_tracking.tracking import Detection, DetectionBatch, Tracker, TrackerConfig
+@dataclass
+class TrialFrame:
+    """One frame of a trial: every camera's batch (map frame, with the camera's view) and the ground truth."""
+    stamp: float
+    batches: list              # tracking.DetectionBatch per camera
+    gt_ids: List[int]
+    gt_xyz: np.ndarray         # (N, 3) map
+    visible: np.ndarray        # (N,) bool: seen by some camera
+
+
+def camera_view(rig: RigConfig, T_map_optical: np.ndarray):
+    """The tracker's view of one rig camera at its pose (tracking.CameraView)."""
+    from map_tracking.tracking import CameraView
+    return CameraView(T_map_optical, rig.fx, rig.fy, rig.cx, rig.cy, rig.width, rig.height, 0.3, rig.max_range)
+
+
+def trial_frames(spec: TrialSpec, detector_config, rig: Optional[RigConfig] = None) -> List[TrialFrame]:
+    """The detections and ground truth of one trial (they do not depend on the tracker). detector_config: a
+    SimDetectorConfig (the SIMULATED detector) or a trials_cnn.DetectionPipeline (the CNN on rendered images)."""
+    from map_tracking.tracking import Detection, DetectionBatch
     rig = rig or default_rig()
-    tracker = Tracker(tracker_config or TrackerConfig())
-    latency = tracker.config.reorder_latency
     cnn = None
     if isinstance(detector_config, SimDetectorConfig):
         detector = SimDetector(replace(detector_config, seed=detector_config.seed * 100003 + spec.seed,
@@ -238,7 +251,7 @@ def run_trial(spec: TrialSpec, detector_config, tracker_config=None,
     rng = np.random.default_rng([spec.seed, 17])
     duration = spec.frames / rig.rate
     paths, heights = people_paths(spec.robot, spec.people, spec.path, duration, rng)
-    evaluation = OnlineEvaluation(OnlineEvalConfig(hota=False))
+    out = []
     for f in range(spec.frames):
         t = f / rig.rate
         base = robot_pose(spec.robot, t)
@@ -246,6 +259,7 @@ def run_trial(spec: TrialSpec, detector_config, tracker_config=None,
         views, poses = ground_truth_views(rig, base, xy, heights)
         cnn_dets = cnn.detect(t, base, xy, heights, [c.name for c in rig.cameras]) if cnn is not None else None
         visible = np.zeros(len(xy), bool)
+        batches = []
         for cam in rig.cameras:
             T = poses[cam.name]
             R = T[:3, :3]
@@ -263,15 +277,45 @@ def run_trial(spec: TrialSpec, detector_config, tracker_config=None,
                     covariance = R @ d.covariance @ R.T
                     emb = [] if d.embedding is None else d.embedding.tolist()
                     dets.append(Detection(position, covariance, 'person', emb, index=i, score=d.score))
-            tracker.add_batch(DetectionBatch(t, cam.name, 'bbox_detector' if cnn else 'sim_detector', dets))
-        tracker.process(t + latency)
-        gt_xyz = np.column_stack([xy, heights / 2])
-        evaluation.add_ground_truth(t, list(range(1, len(xy) + 1)), gt_xyz, visible)
-        states = [s for s in tracker.tracks(confirmed_only=True)]
-        evaluation.add_tracks(t, [s.id for s in states], np.array([s.position for s in states]).reshape(-1, 3),
+            batches.append(DetectionBatch(t, cam.name, 'bbox_detector' if cnn else 'sim_detector', dets,
+                                          camera_view(rig, T)))
+        out.append(TrialFrame(t, batches, list(range(1, len(xy) + 1)), np.column_stack([xy, heights / 2]), visible))
+    return out
+
+
+def score_trial(frames: Sequence[TrialFrame], tracker_config=None, views: bool = True,
+                appearance: bool = True) -> MotResult:
+    """The tracker (config/tracker.yaml's values unless ``tracker_config``) on a trial's frames, scored as the
+    mot_evaluator node scores it: the tracks reported Confirmed (the output rule) against the visible people, 1 m.
+    ``views``: the batches carry their camera's view (as the detector node's do); ``appearance`` False: their
+    embeddings are left out (motion only)."""
+    from map_tracking.tracking import Detection, DetectionBatch, Tracker
+    from map_tracking.tracking.config import tracker_config as yaml_config
+    tracker = Tracker(tracker_config or yaml_config())
+    latency = tracker.config.reorder_latency
+    evaluation = OnlineEvaluation(OnlineEvalConfig(hota=False))
+    for fr in frames:
+        for b in fr.batches:
+            if views and appearance:
+                tracker.add_batch(b)
+                continue
+            dets = b.detections
+            if not appearance:
+                dets = [Detection(d.position, d.covariance, d.label, [], index=d.index, score=d.score) for d in dets]
+            tracker.add_batch(DetectionBatch(b.stamp, b.camera, b.detector, dets, b.view if views else None))
+        tracker.process(fr.stamp + latency)
+        evaluation.add_ground_truth(fr.stamp, fr.gt_ids, fr.gt_xyz, fr.visible)
+        states = tracker.tracks(confirmed_only=True)
+        evaluation.add_tracks(fr.stamp, [s.id for s in states], np.array([s.position for s in states]).reshape(-1, 3),
                               [True] * len(states))
     evaluation.flush()
     return evaluation.result()
+
+
+def run_trial(spec: TrialSpec, detector_config, tracker_config=None,
+              rig: Optional[RigConfig] = None) -> MotResult:
+    """Run one trial; returns its MotResult (trial_frames, then score_trial)."""
+    return score_trial(trial_frames(spec, detector_config, rig), tracker_config)
 
 
 # ----------------------------------------------------------------------------------------------------------------
@@ -280,6 +324,8 @@ def run_trial(spec: TrialSpec, detector_config, tracker_config=None,
 DETECTOR_CONFIGS: Dict[str, SimDetectorConfig] = {
     'sim (no embeddings)': SimDetectorConfig(embedding_dim=0),
     'sim + embeddings (128-d)': SimDetectorConfig(embedding_dim=128),
+    # clutter: one false positive per camera frame on average (20 times the default), anywhere in view
+    'sim + embeddings, clutter': SimDetectorConfig(embedding_dim=128, false_positive_rate=1.0),
 }
 
 
@@ -349,38 +395,27 @@ def build_parser() -> argparse.ArgumentParser:
                    help='cnn: appearance embedder(s) (default: cnn, the shipped re-ID network)')
     p.add_argument('--threads', type=int, default=0, help='cnn: torch CPU threads (default: all cores)')
     p.add_argument('--tracker-param', action='append', default=[], metavar='KEY=VALUE',
-                   help='a TrackerConfig value instead of its default (repeatable), e.g. '
+                   help="a TrackerConfig value instead of config/tracker.yaml's (repeatable), e.g. "
                         'second_stage_max_cosine_distance=0.4')
     return p
 
 
 def tracker_config_from(params: Sequence[str]):
-    """A TrackerConfig (reorder_latency and the rest at their defaults) with KEY=VALUE overrides; ValueError
-    naming the problem for a malformed item, an unknown key or a value the tracker refuses."""
+    """config/tracker.yaml's TrackerConfig with KEY=VALUE overrides; ValueError naming the problem for a malformed
+    item, an unknown key or a value the tracker refuses."""
     import yaml
-    from map_tracking.tracking import SecondStageMetric, TrackerConfig
-    config = TrackerConfig()
+    from map_tracking.tracking.config import tracker_config
+    overrides = {}
     for item in params:
         key, sep, text = item.partition('=')
         key = key.strip()
         if not sep or not key:
             raise ValueError(f'--tracker-param {item!r}: expected KEY=VALUE')
-        if key.startswith('_') or not hasattr(config, key) or callable(getattr(config, key)):
-            raise ValueError(f'--tracker-param {key!r}: not a TrackerConfig key')
-        value = yaml.safe_load(text)
-        if key == 'second_stage_metric':
-            value = {'euclidean': SecondStageMetric.EUCLIDEAN,
-                     'mahalanobis': SecondStageMetric.MAHALANOBIS}.get(str(value).lower())
-            if value is None:
-                raise ValueError(f'--tracker-param second_stage_metric: {text!r} (allowed euclidean, mahalanobis)')
-        try:
-            setattr(config, key, type(getattr(config, key))(value))
-        except (TypeError, ValueError) as e:
-            raise ValueError(f'--tracker-param {key}: {text!r} is not a {type(getattr(config, key)).__name__} ({e})')
-    error = config.validate()
-    if error:
-        raise ValueError(f'--tracker-param: {error}')
-    return config
+        overrides[key] = yaml.safe_load(text)
+    try:
+        return tracker_config(overrides)
+    except ValueError as e:
+        raise ValueError(f'--tracker-param: {e}') from None
 
 
 def main(argv: Optional[List[str]] = None) -> int:
@@ -419,7 +454,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     which = {'sim': sim_text, 'cnn': cnn_text, 'both': f'{cnn_text}; and {sim_text}'}[args.detector]
     header = (f'Table 1 (reproduced offline): {args.trials} trials, {sum(s.frames for s in specs)} frames per '
               f'detector configuration, seeds {args.seed}..{args.seed + args.trials - 1}. Detector: {which}. '
-              f'Tracker: default TrackerConfig{tracker_text}. Matching: 1 m in the map ground plane.')
+              f'Tracker: config/tracker.yaml{tracker_text}. Matching: 1 m in the map ground plane.')
     text = format_markdown(rows, header)
     print(text)
     print(f'\n({elapsed:.1f} s)')

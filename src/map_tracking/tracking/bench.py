@@ -244,7 +244,11 @@ def _frames_for(n, quick):
 def run_size(n, seed=0, quick=False, reference=True, config=None, frames=None):
     """Times both implementations on one scenario (frames: (warm-up, timed), default by size).
     Returns a dict of figures; 'agreement' is the fraction of detections given the same id."""
-    config = config or TrackerConfig(reorder_latency=0.0)
+    # The reference implements the association and life cycle of tracker.h, not the optional rules that this
+    # scenario switches off (one camera, no scores, no views: the same-source duplicate rule, n_init_time, the
+    # low-score stage and re-identification).
+    config = config or TrackerConfig(reorder_latency=0.0, same_source_duplicate_distance=0.0, n_init_time=0.0,
+                                     new_track_min_score=0.0, reid_max_age=0.0)
     warm, timed = frames or _frames_for(n, quick)
     frames = make_frames(n, warm + timed, seed)
     batches = [DetectionBatch.from_arrays(t, 'cam', 'det', 'person', z, cov, emb) for t, z, cov, emb, _ in frames]

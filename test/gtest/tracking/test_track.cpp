@@ -57,11 +57,11 @@ TEST(Track, NInitOfOneConfirmsImmediately)
   EXPECT_TRUE(track.isConfirmed());
 }
 
-TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsNotTheirCount)
+TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsAsWellAsTheirCount)
 {
   KalmanFilter kf;
   TrackParams params;
-  params.n_init = 100;       // not used when n_init_time > 0
+  params.n_init = 3;         // reached long before the span at 30 Hz
   params.n_init_time = 0.3;  // s
   // Hits of a person walking at 0.7 m/s, seen at `rate` Hz, until the track is confirmed: how many it took.
   auto hits_to_confirm = [&](uint64_t id, double rate) {
@@ -78,7 +78,12 @@ TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsNotTheirCount)
   EXPECT_EQ(hits_to_confirm(1, 7.0), 4u);
   // 30 Hz: 0.3 s are 9 frame intervals; the 10th hit (t = 0.3 s) confirms, not the 3rd.
   EXPECT_EQ(hits_to_confirm(2, 30.0), 10u);
+  // Both conditions: 6 hits needed at 30 Hz even though 0.1 s are spanned after 4.
+  params.n_init = 6;
+  params.n_init_time = 0.1;
+  EXPECT_EQ(hits_to_confirm(5, 30.0), 6u);
   // Exactly on the span (stamps frame / fps round): confirmed.
+  params.n_init = 1;
   params.n_init_time = 0.2;
   Track exact(3, at(0.0, 0.0), R, {}, 0.0, kf, params);
   exact.predict(kf, 0.1);

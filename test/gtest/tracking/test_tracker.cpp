@@ -306,15 +306,26 @@ uint64_t trackOfCrossedPersonA(const TrackerConfig& base, bool with_embeddings =
 }
 }  // namespace
 
-TEST(Tracker, SecondStageIsMotionOnlyByDefault)
+namespace
+{
+TrackerConfig motionOnlySecondStage()
+{
+  TrackerConfig c;
+  c.second_stage_max_cosine_distance = 2.0;
+  c.second_stage_appearance_weight = 0.0;
+  return c;
+}
+}  // namespace
+
+TEST(Tracker, SecondStageWithoutAppearanceTermsIsMotionOnly)
 {
   // The negative control: by distance alone person A's detection goes to B's track (id 2).
-  EXPECT_EQ(trackOfCrossedPersonA(TrackerConfig()), 2u);
+  EXPECT_EQ(trackOfCrossedPersonA(motionOnlySecondStage()), 2u);
 }
 
 TEST(Tracker, SecondStageAppearanceWeightKeepsSideBySideIdentities)
 {
-  TrackerConfig c;
+  TrackerConfig c = motionOnlySecondStage();
   c.second_stage_appearance_weight = 1.0;  // m per unit cosine distance: the swap costs 0.4 + 2 m
   EXPECT_EQ(trackOfCrossedPersonA(c), 1u);
   c.second_stage_appearance_weight = 0.1;  // too light to outweigh the 0.4 m the swap saves
@@ -326,7 +337,7 @@ TEST(Tracker, SecondStageAppearanceWeightKeepsSideBySideIdentities)
 
 TEST(Tracker, SecondStageCosineVetoForbidsPairsThatLookDifferent)
 {
-  TrackerConfig c;
+  TrackerConfig c = motionOnlySecondStage();
   c.second_stage_max_cosine_distance = 0.5;
   EXPECT_EQ(trackOfCrossedPersonA(c), 1u);
 
