@@ -29,6 +29,7 @@ find_package(catkin REQUIRED COMPONENTS
 catkin_python_setup()
 
 add_message_files(FILES
+  CameraView.msg
   Connection.msg
   Detection.msg
   Detections.msg
@@ -206,6 +207,7 @@ if(CATKIN_ENABLE_TESTING)
   # gtest tier, tracker core (issue 3): one test file per core class, one binary.
   catkin_add_gtest(test_tracking_core
     test/gtest/tracking/test_detection.cpp
+    test/gtest/tracking/test_gating.cpp
     test/gtest/tracking/test_kalman_filter.cpp
     test/gtest/tracking/test_linear_assignment.cpp
     test/gtest/tracking/test_matching.cpp
@@ -213,6 +215,7 @@ if(CATKIN_ENABLE_TESTING)
     test/gtest/tracking/test_reorder_buffer.cpp
     test/gtest/tracking/test_track.cpp
     test/gtest/tracking/test_tracker.cpp
+    test/gtest/tracking/test_tracker_features.cpp
   )
   target_compile_options(test_tracking_core PRIVATE ${MAP_TRACKING_WARNINGS})
   target_link_libraries(test_tracking_core GTest::gtest_main ${PROJECT_NAME}_tracking_core)
@@ -230,6 +233,7 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/detector.test)
   # map_transformer + tracker (issue 3): static tf tree, scripted walk, tracks and markers out.
   add_rostest(test/rostest/tracker.test)
+  add_rostest(test/rostest/tracker_replay.test)
   # ... under sim time jumping back (looping bag): clean resets; invalid parameters exit 1.
   add_rostest(test/rostest/tracker_time_jump.test)
   # Bag regression tier: a recorded simulator run through map_transformer and the tracker.

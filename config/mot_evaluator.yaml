@@ -28,7 +28,8 @@ summary_period: 5.0
 max_distance: 1.0
 # max_gap: s, largest spacing of the two ground-truth messages used to interpolate, > 0. Default 0.5.
 max_gap: 0.5
-# confirmed_only: score CONFIRMED tracks only (TENTATIVE ones are ignored). Default true.
+# confirmed_only: score CONFIRMED tracks only (TENTATIVE and COASTING ones are ignored: the tracker's output
+#   rule, msg/Track.msg). Default true.
 confirmed_only: true
 # ignore_invisible: ignore tracks on people no camera sees (coasting through a blind spot). Default true.
 ignore_invisible: true
@@ -36,6 +37,3 @@ ignore_invisible: true
 #   Default: the demo pipeline's outputs, camera -> gate -> detector -> map_transformer -> tracker.
 rate_topics: [front/color/image_raw, back/color/image_raw, sim_detector/rgbd, sim_detector/detections,
               detections, tracks]
-# plot_max_coast: s, a track enters the trajectory plot only while its time_since_update is at most this
-#   (coasting predictions are scored but not drawn). >= 0. Default 0.3.
-plot_max_coast: 0.3

@@ -12,3 +12,6 @@ string camera
 string detector
 
 Detection[] detections
+
+# What the camera could see (width 0: not given). Detectors fill it from the frame's camera info.
+CameraView view

@@ -1,16 +1,20 @@
 # One tracked object, as estimated by the global tracker.
 
-# Track states (DeepSORT life cycle). Deleted tracks are not published.
-uint8 TENTATIVE = 0   # fewer than n_init associated detections so far
-uint8 CONFIRMED = 1   # at least n_init associated detections
+# Track states. Deleted tracks are not published. What a consumer should take for "an object here now" is
+# state == CONFIRMED (the costmap, the evaluator and the rviz markers do); COASTING tracks are held, at their
+# predicted position, while the tracker waits to see them again.
+uint8 TENTATIVE = 0   # not (yet) confirmed: fewer than n_init associated detections, or spanning < n_init_time
+uint8 CONFIRMED = 1   # confirmed, and updated within the tracker's coast_after seconds
+uint8 COASTING = 2    # confirmed, but not updated for more than coast_after seconds (until max_age deletes it)
 
-# Track id, unique within one tracker instance (counted from 1, never reused).
+# Track id, unique within one tracker instance (counted from 1, never reused). A track confirmed as a track
+# that was lost takes its id back (re-identification): its own tentative id is then retired.
 uint64 id
 
 # Class name of the detections associated with this track, e.g. "person".
 string label
 
-# TENTATIVE or CONFIRMED.
+# TENTATIVE, CONFIRMED or COASTING.
 uint8 state
 
 # Estimated position (m) and velocity (m/s) in the frame of the enclosing Tracks header, at that

@@ -38,6 +38,26 @@ DetectionsTransformResult transformDetections(const map_tracking::Detections& in
   out.header.frame_id = target_frame;
   out.camera = in.camera;
   out.detector = in.detector;
+  out.view = in.view;
+  if (in.view.width > 0 && in.view.height > 0)
+  {
+    const geometry_msgs::Pose& p = in.view.pose;
+    const Eigen::Quaterniond q(p.orientation.w, p.orientation.x, p.orientation.y, p.orientation.z);
+    const Eigen::Vector3d position = toEigen(p.position);
+    if (!transform::isFinite(position) || !std::isfinite(q.norm()) || q.norm() < 1e-9)
+    {
+      out.view.width = out.view.height = 0;  // a pose that cannot be used: no view rather than a wrong one
+    }
+    else
+    {
+      out.view.pose.position = toPoint(source_to_target.point(position));
+      const Eigen::Quaterniond qt = source_to_target.orientation(q.normalized());
+      out.view.pose.orientation.w = qt.w();
+      out.view.pose.orientation.x = qt.x();
+      out.view.pose.orientation.y = qt.y();
+      out.view.pose.orientation.z = qt.z();
+    }
+  }
   out.detections.clear();
   out.detections.reserve(in.detections.size());
   for (const auto& d : in.detections)

@@ -125,7 +125,7 @@ def test_rate_meter_and_report(tmp_path):
     assert RateMeter().rate == 0.0
     ev = OnlineEvaluation()
     feed_gt(ev, [0.0, 0.1, 0.2])
-    ev.add_tracks(0.05, [4, 5], walk(0.05), [True, True], plotted=[True, False])   # 5 coasting: not drawn
+    ev.add_tracks(0.05, [4, 5], walk(0.05), [True, False])   # 5 not CONFIRMED: neither scored nor drawn
     ev.flush()
     assert set(ev.track_paths) == {4} and set(ev.gt_paths) == {1, 2}
     text = format_report(ev.result(), {'/tracks': (15.0, 14.0, 30)})

@@ -59,6 +59,10 @@ class ClearCounts:
     ml: int = 0
     similarity_sum: float = 0.0   # over the matches (devkit MOTP numerator)
     distance_sum: float = 0.0     # over the matches (py-motmetrics MOTP numerator)
+    # tracked -> missed transitions counted over the frames where the object is present only (absence is no
+    # gap), whatever the definitions: the fragmentations a tracker causes when the ground truth drops an object
+    # whenever nobody can see it (the simulated trials)
+    frag_present: int = 0
 
     def __add__(self, other: 'ClearCounts') -> 'ClearCounts':
         return ClearCounts(*(getattr(self, f) + getattr(other, f) for f in self.__dataclass_fields__))
@@ -131,8 +135,7 @@ class ClearMotAccumulator:
         self._fp += len(hyp) - len(rows)
         self._sim_sum += float(scores.similarity[rows, cols].sum()) if len(rows) else 0.0
         self._dist_sum += float(scores.distance[rows, cols].sum()) if len(rows) else 0.0
-        if self.definitions == 'motmetrics':
-            self._update_motmetrics_frag(gt, mg)
+        self._update_motmetrics_frag(gt, mg)
         return mg, mh
 
     def _match_devkit(self, gt, hyp, scores):
@@ -207,4 +210,5 @@ class ClearMotAccumulator:
             frag = int(self._frag[:n].sum())
         return ClearCounts(frames=self._frames, tp=self._tp, fn=self._fn, fp=self._fp, idsw=self._idsw,
                            frag=frag, mt=mt, pt=pt, ml=int(seen.sum()) - mt - pt,
-                           similarity_sum=self._sim_sum, distance_sum=self._dist_sum)
+                           similarity_sum=self._sim_sum, distance_sum=self._dist_sum,
+                           frag_present=int(self._frag[:n].sum()))

@@ -39,7 +39,6 @@ class MotEvaluatorNode:
         self.duration = float(_param('duration', 0.0, lambda v: num(v) and v >= 0, 'seconds >= 0 (0: until shutdown)'))
         self.output_dir = _param('output_dir', '/tmp/map_tracking_eval', lambda v: isinstance(v, str) and v,
                                  'a directory path')
-        self.plot_max_coast = float(_param('plot_max_coast', 0.3, lambda v: num(v) and v >= 0, 'seconds >= 0'))
         period = _param('summary_period', 5.0, lambda v: num(v) and v > 0, 'seconds > 0')
         rate_topics = _param('rate_topics', DEFAULT_RATE_TOPICS,
                              lambda v: isinstance(v, list) and all(isinstance(t, str) for t in v), 'a list of topics')
@@ -95,9 +94,8 @@ class MotEvaluatorNode:
         self._count(self.tracks_sub.resolved_name)
         ids = [t.id for t in msg.tracks]
         xyz = [(t.position.x, t.position.y, t.position.z) for t in msg.tracks]
-        confirmed = [t.state == t.CONFIRMED for t in msg.tracks]
-        plotted = [t.time_since_update <= self.plot_max_coast for t in msg.tracks]
-        self._feed(self.eval.add_tracks, msg, ids, xyz, confirmed, plotted)
+        confirmed = [t.state == t.CONFIRMED for t in msg.tracks]   # the tracker's output rule (msg/Track.msg)
+        self._feed(self.eval.add_tracks, msg, ids, xyz, confirmed)
 
     def _feed(self, add, msg, *args) -> None:
         with self.lock:

@@ -139,9 +139,9 @@ class OnlineEvaluation:
             self.gt_paths[i].append((sample.stamp, float(p[0]), float(p[1])))
         self._drain()
 
-    def add_tracks(self, stamp: float, ids: Sequence[int], xyz, confirmed, plotted=None) -> None:
-        """plotted: optional (N,) bool, which tracks enter the trajectory plot (e.g. only those updated
-        recently, not coasting on a prediction); default all that are scored."""
+    def add_tracks(self, stamp: float, ids: Sequence[int], xyz, confirmed) -> None:
+        """confirmed: (N,) bool, the tracks reported CONFIRMED (the tracker's output rule): only they are scored
+        (with ``confirmed_only``) and drawn."""
         xyz = np.asarray(xyz, float).reshape(-1, 3)
         confirmed = np.asarray(confirmed, bool).reshape(-1)
         if len(ids) != len(xyz) or len(confirmed) != len(xyz):
@@ -150,8 +150,7 @@ class OnlineEvaluation:
             self.skipped['non-finite track position'] += 1
             return
         keep = confirmed if self.config.confirmed_only else np.ones(len(ids), bool)
-        plotted = np.ones(len(ids), bool) if plotted is None else np.asarray(plotted, bool).reshape(-1)
-        item = (float(stamp), [int(i) for i, k in zip(ids, keep) if k], xyz[keep], plotted[keep])
+        item = (float(stamp), [int(i) for i, k in zip(ids, keep) if k], xyz[keep])
         if self.waiting and self.waiting[-1][0] == item[0]:
             self.waiting[-1] = item   # a later message of the same stamp (another camera's batch) supersedes
         else:
@@ -170,7 +169,7 @@ class OnlineEvaluation:
             self.waiting.popleft()
             self.skipped['no ground truth'] += 1
 
-    def _evaluate(self, stamp: float, ids: List[int], xyz: np.ndarray, plotted: np.ndarray) -> None:
+    def _evaluate(self, stamp: float, ids: List[int], xyz: np.ndarray) -> None:
         if self.last_stamp is not None and stamp <= self.last_stamp:
             self.skipped['stamp not increasing'] += 1
             return
@@ -191,9 +190,8 @@ class OnlineEvaluation:
                               [i for i, k in zip(ids, keep) if k], hyp_xy[keep])
         self.last_stamp = stamp
         self.evaluated += 1
-        for i, p, show in zip(ids, xyz, plotted):
-            if show:
-                self.track_paths[i].append((stamp, float(p[0]), float(p[1])))
+        for i, p in zip(ids, xyz):
+            self.track_paths[i].append((stamp, float(p[0]), float(p[1])))
 
     def flush(self) -> None:
         """Evaluate what can still be evaluated (at the end of a run)."""

@@ -359,21 +359,26 @@ def table_rows(per_type, overall):
 
 
 def format_markdown(rows, header: str) -> str:
-    lines = [header, '', '| detector | trials | frames | MOTA | ID Sw | Frag | MOTP | IDF1 | FP | FN |',
-             '|---|---|---:|---:|---:|---:|---:|---:|---:|---:|']
+    lines = [header, '', '| detector | trials | frames | MOTA | ID Sw | Frag | Frag vis. | MOTP | IDF1 | FP | FN |',
+             '|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|']
     for cname, tname, r in rows:
         c = r.clear
-        lines.append(f'| {cname} | {tname} | {c.frames} | {r.mota:.3f} | {c.idsw} | {c.frag} | {r.motp:.3f} | '
-                     f'{r.idf1:.3f} | {c.fp} | {c.fn} |')
-    return '\n'.join(lines)
+        lines.append(f'| {cname} | {tname} | {c.frames} | {r.mota:.3f} | {c.idsw} | {c.frag} | {c.frag_present} | '
+                     f'{r.motp:.3f} | {r.idf1:.3f} | {c.fp} | {c.fn} |')
+    return '\n'.join(lines + ['', FRAG_NOTE])
+
+
+FRAG_NOTE = ('Frag counts every interruption of a person\'s match, the devkit\'s way: a frame in which the person '
+             'is hidden from every camera (less than 10 % visible, so not in the ground truth) interrupts it too, '
+             'which no tracker can bridge. Frag vis. counts the interruptions while the person is visible only.')
 
 
 def format_csv(rows) -> str:
-    lines = ['detector,trials,frames,mota,idsw,frag,motp,idf1,fp,fn']
+    lines = ['detector,trials,frames,mota,idsw,frag,frag_visible,motp,idf1,fp,fn']
     for cname, tname, r in rows:
         c = r.clear
-        lines.append(f'{cname},{tname},{c.frames},{r.mota:.4f},{c.idsw},{c.frag},{r.motp:.4f},{r.idf1:.4f},'
-                     f'{c.fp},{c.fn}')
+        lines.append(f'{cname},{tname},{c.frames},{r.mota:.4f},{c.idsw},{c.frag},{c.frag_present},{r.motp:.4f},'
+                     f'{r.idf1:.4f},{c.fp},{c.fn}')
     return '\n'.join(lines)
 
 

@@ -20,6 +20,7 @@ from geometry_msgs.msg import Point, Quaternion
 from sensor_msgs.msg import Image
 
 from map_tracking.msg import Detection, Detections, GroundTruthView, RGBDFrame
+from map_tracking.views import camera_view_msg
 from map_tracking.rosnode import run_node
 
 from map_tracking.detection.pipeline import image_from_buffer
@@ -130,6 +131,8 @@ class SimDetectorNode:
             dets = self.detector.detect(view.objects, K=list(info.K),
                                         image_size=(frame.color.width, frame.color.height))
         out = Detections(camera=frame.camera, detector=self.name)
+        out.view = camera_view_msg(info.K, frame.color.width, frame.color.height, self.detector.config.min_depth,
+                                   self.detector.config.max_range)
         out.header.stamp = frame.header.stamp
         out.header.frame_id = frame.header.frame_id or frame.color.header.frame_id or view.header.frame_id
         for d in dets:
