@@ -176,10 +176,10 @@ def resolve_sequences(specs, cfg: dict, data: Path, ground: Optional[str] = None
 
 
 def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, embedder, detector_cfg: Optional[dict],
-                 log=print, folder: Optional[Path] = None, detections=(), references=()) -> dict:
+                 log=print, folder: Optional[Path] = None, detections=(), references=(), peers=None) -> dict:
     """The rows of one sequence. ``folder``: the sequence (default DATA/mot/NAME); ``detections``: extra
     (label, MOT detection file, min score) sources; ``references``: extra other trackers' MOT files, scored as
-    SORT's and DeepSORT's are."""
+    SORT's and DeepSORT's are; ``peers``: keys of benchmark.peers' trackers ([] all) to run on every source."""
     from . import mot_benchmark as mb
     seq = mb.Sequence.load(folder if folder is not None else data / 'mot' / name)
     gt = mb.read_mot(seq.gt_path) if seq.gt_path.is_file() else None
@@ -283,6 +283,11 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
                 continue
             breakdown.append({'name': row_name, **oracle.loss_breakdown(gt, frames, res.table, res.record, max_d,
                                                                         world_gt)})
+        if peers is not None:     # --peers: other people's trackers on the same detections (benchmark/peers.py)
+            from .peers import peer_rows
+            for row_name, table, spent, f in peer_rows(seq, label, path, min_score, model, out / name / 'peers',
+                                                       peers, log=log):
+                add(row_name, table, spent, f)
         if gt is None:
             continue
         # The ceiling of these detections (oracle.py): a perfect tracker, without and with ideal gap filling.
@@ -394,6 +399,9 @@ def cmd_run(args) -> int:
         if missing:
             print(f'benchmark_mot: {option}: no file {", ".join(missing)}', file=sys.stderr)
             return 2
+    if args.peers is not None:      # unknown names and absent environments fail now, not minutes in
+        from .peers import check_peers
+        check_peers(args.peers)
     extra = []        # (label, file, min score) of each --detections file
     for path in args.detections or []:
         extra.append((detection_label(path, [e[0] for e in extra]), Path(path), float(args.detections_min_score)))
@@ -408,7 +416,7 @@ def cmd_run(args) -> int:
     results = []
     for name, folder, seq_cfg in sequences:
         r = run_sequence(name, seq_cfg, cfg, data, out, embedder, detector_cfg, folder=folder, detections=extra,
-                         references=args.references or [])
+                         references=args.references or [], peers=args.peers)
         gt, tracks = r.pop('_plot')
         if name.startswith('PETS') and gt is not None:
             plot_trajectories(gt, tracks, out / 'pets_trajectories.png',
@@ -576,6 +584,9 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument('--no-detector', action='store_true', help='skip the "ours + our detector" rows')
     r.add_argument('--no-wildtrack', action='store_true')
     r.add_argument('--threads', type=int, default=1, help='torch CPU threads (default 1)')
+    r.add_argument('--peers', nargs='*', metavar='PEER',
+                   help='also the peer trackers (benchmark/peers.py; all, or the given keys) on every detection '
+                        'source, rows "peer: <tracker> + <source>"; needs tools/peers/setup.sh (docs/peers.md)')
     f = sub.add_parser('fit-homography', help='image -> ground homography from a MOT15 gt file')
     f.add_argument('--gt', required=True)
     f.add_argument('--out', required=True, help='.yaml or .json')
@@ -623,17 +634,20 @@ def build_parser() -> argparse.ArgumentParser:
     w = sub.add_parser('wildtrack', help='the Wildtrack table only')
     w.add_argument('--data')
     w.add_argument('--config', default=default_cfg)
+    from .peers import add_subparser as add_peers_parser
+    add_peers_parser(sub, default_cfg)
     return p
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
-    if not argv or argv[0] not in ('run', 'fit-homography', 'tune', 'noise', 'wildtrack', '-h', '--help'):
+    if not argv or argv[0] not in ('run', 'fit-homography', 'tune', 'noise', 'wildtrack', 'peers', '-h', '--help'):
         argv = ['run'] + argv
     args = build_parser().parse_args(argv)
     try:
+        from .peers import cmd_peers
         return {'run': cmd_run, 'fit-homography': cmd_fit, 'tune': cmd_tune, 'noise': cmd_noise,
-                'wildtrack': cmd_wildtrack}[
+                'wildtrack': cmd_wildtrack, 'peers': cmd_peers}[
             args.command](args)
     except (OSError, ValueError, CalibrationError) as e:
         print(f'benchmark_mot: {e}', file=sys.stderr)

@@ -44,8 +44,9 @@ from ..evaluation.mot_io import MotTable, read_mot
 
 SETUP_COMMAND = 'tools/peers/setup.sh'
 RUN_TIMEOUT_S = 3600.0        # one runner on one sequence; the slowest (four appearance trackers) takes minutes
-# Chosen on the train sets (docs/peers.md: `benchmark_mot peers --train --norfair-ground-thresholds ...`)
-NORFAIR_GROUND_THRESHOLD = 1.0     # m
+# norfair on the ground: its distance threshold in metres, chosen on the train sets by the tune's objective
+# (`benchmark_mot peers --train --peers norfair-ground --norfair-ground-thresholds 0.5 0.75 1 1.5 2 3`; docs/peers.md)
+NORFAIR_GROUND_THRESHOLD = 2.0     # m
 
 
 @dataclass(frozen=True)
@@ -65,8 +66,9 @@ class Peer:
 
 _EMB = 'ImageNet MobileNetV2 re-ID'
 PEERS: Tuple[Peer, ...] = (
-    Peer('boxmot-bytetrack', 'boxmot ByteTrack', 'boxmot', 'run_boxmot.py', 'bytetrack', images=True),
-    Peer('boxmot-ocsort', 'boxmot OC-SORT', 'boxmot', 'run_boxmot.py', 'ocsort', images=True),
+    # motion only: they take the frame for its size alone (the runner gives them a blank one)
+    Peer('boxmot-bytetrack', 'boxmot ByteTrack', 'boxmot', 'run_boxmot.py', 'bytetrack'),
+    Peer('boxmot-ocsort', 'boxmot OC-SORT', 'boxmot', 'run_boxmot.py', 'ocsort'),
     Peer('boxmot-botsort', f'boxmot BoT-SORT ({_EMB})', 'boxmot', 'run_boxmot.py', 'botsort', images=True),
     Peer('boxmot-deepocsort', f'boxmot DeepOCSORT ({_EMB})', 'boxmot', 'run_boxmot.py', 'deepocsort',
          images=True),
@@ -82,11 +84,12 @@ PEERS: Tuple[Peer, ...] = (
 PEER_KEYS = tuple(p.key for p in PEERS)
 
 
-class PeerEnvironmentMissing(RuntimeError):
-    """A peer's virtualenv is absent; the message names the setup command."""
+class PeerEnvironmentMissing(FileNotFoundError):
+    """A peer's virtualenv is absent; the message names the setup command. (An OSError: the benchmark's
+    command reports it as it reports a missing file.)"""
 
 
-class PeerRunError(RuntimeError):
+class PeerRunError(ChildProcessError):
     """A runner failed; the message holds the command and the end of its output."""
 
 
@@ -103,9 +106,10 @@ def peers_root(path=None) -> Path:
     return Path(env) if env else repo_dir() / 'build' / 'peers'
 
 
-def select_peers(keys: Optional[Sequence[str]], pool: Sequence[Peer] = PEERS) -> List[Peer]:
-    """The peers of ``pool`` named by ``keys`` (None or empty: all), in the pool's order; an unknown key is an
-    error."""
+def select_peers(keys: Optional[Sequence[str]], pool: Optional[Sequence[Peer]] = None) -> List[Peer]:
+    """The peers of ``pool`` (default PEERS) named by ``keys`` (None or empty: all), in the pool's order; an
+    unknown key is an error."""
+    pool = PEERS if pool is None else pool
     if not keys:
         return list(pool)
     have = [p.key for p in pool]
@@ -113,6 +117,14 @@ def select_peers(keys: Optional[Sequence[str]], pool: Sequence[Peer] = PEERS) ->
     if unknown:
         raise ValueError(f'--peers: unknown peer(s) {", ".join(unknown)} (have: {", ".join(have)})')
     return [p for p in pool if p.key in keys]
+
+
+def check_peers(keys: Optional[Sequence[str]], root=None) -> List[Peer]:
+    """The peers of ``keys`` (select_peers), once each environment they need is known to exist."""
+    peers = select_peers(keys)
+    for venv in dict.fromkeys(p.venv for p in peers):
+        venv_python(venv, root)
+    return peers
 
 
 def row_name(peer: Peer, source_label: str) -> str:
