@@ -307,8 +307,8 @@ def train_table(data_root, cfg: dict, peers: Sequence[Peer] = PEERS, out_dir='/t
             if ours is not None:
                 for name, table in _ours_train(seq, gt, model, dets, min_score, ours):
                     per_row.setdefault(name, {})[seq_name] = _scores(score_world_train(gt, table))
-            for r in run_peers(seq, dets, min_score, model, Path(out_dir) / variant, peers, root,
-                               Path(det_rel).parts[0], log):
+            tag = 'sort_frcnn' if 'sort_frcnn' in det_rel else 'public'      # the detections' names in files
+            for r in run_peers(seq, dets, min_score, model, Path(out_dir) / variant, peers, root, tag, log):
                 per_row.setdefault(r.peer.label, {})[seq_name] = _scores(score_world_train(gt, r.table))
         names = [s[0] for s in sets]
         report[variant] = {'sets': [{'sequence': s, 'detections': d, 'min_score': m} for s, d, _, m in sets],
