@@ -224,6 +224,17 @@ def test_peer_rows_name_each_row_for_the_source(tmp_path, monkeypatch):
     assert all(len(r[1]) == 20 and np.isfinite(r[1].world).all() for r in rows)
 
 
+def test_peer_rows_skip_the_peers_that_need_images_where_there_are_none(tmp_path, monkeypatch):
+    seq = _sequence(tmp_path)
+    det = tmp_path / 'det.txt'
+    det.write_text('1,-1,100,200,40,100,0.9,-1,-1,-1\n')
+    monkeypatch.setattr(P, 'PEERS', (P.Peer('fake-app', 'stand-in', 'fake', 'x.py', 'image', images=True),))
+    said = []
+    assert P.peer_rows(seq, 'det', det, 0.0, MODEL, tmp_path / 'out', None, tmp_path / 'envs',
+                       log=said.append) == []
+    assert 'no images' in said[0] and 'fake-app' in said[0]
+
+
 def test_images_are_required_where_a_peer_needs_them(tmp_path):
     seq = _sequence(tmp_path)
     peers = [P.Peer('fake-app', 'stand-in', 'fake', 'x.py', 'image', images=True)]

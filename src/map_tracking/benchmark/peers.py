@@ -255,7 +255,14 @@ def peer_rows(seq, source_label: str, det_path, min_score: float, model, out_dir
     """For ``benchmark_mot run --peers``: (row name, tracks with world columns, tracker seconds, file) of
     each selected peer on one detection source of one sequence."""
     tag = source_label.replace(' ', '_')
-    runs = run_peers(seq, read_mot(det_path), min_score, model, out_dir, select_peers(keys), root, tag, log)
+    peers = select_peers(keys)
+    if not (seq.path / 'img1').is_dir() and any(p.images for p in peers):
+        log(f'{seq.name}: no images ({seq.path / "img1"}); peer rows of '
+            f'{", ".join(p.key for p in peers if p.images)} skipped')
+        peers = [p for p in peers if not p.images]
+    if not peers:
+        return []
+    runs = run_peers(seq, read_mot(det_path), min_score, model, out_dir, peers, root, tag, log)
     return [(row_name(r.peer, source_label), r.table, r.tracker_s, r.file) for r in runs]
 
 
