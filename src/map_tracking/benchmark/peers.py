@@ -301,10 +301,10 @@ def _scores(result) -> Dict[str, float]:
 
 def train_table(data_root, cfg: dict, peers: Sequence[Peer] = PEERS, out_dir='/tmp/peers_train', root=None,
                 variants=None, ours=None, log=print) -> Dict[str, dict]:
-    """Per variant of ``train_sets``: per row (peer, or ours with ``ours`` = (embedder, RunConfig, online
-    RunConfig)) the world MOTA / IDF1 / score of each set (tune.score_world_train, 1 m) and their mean over
-    the sets -- the mean tune.objective takes over the real sets."""
-    from .tune import score_world_train
+    """Per variant of ``train_sets``: per row (peer, or ours with ``ours`` = (embedder, RunConfig, score scale
+    per detection source)) the world MOTA / IDF1 / score of each set (tune.score_world_train, 1 m) and their mean
+    over the sets -- the mean tune.objective takes over the real sets."""
+    from .tune import TRAIN_SETS, score_world_train
     report: Dict[str, dict] = {}
     for variant, sets in train_sets(data_root, cfg).items():
         if variants and variant not in variants:
@@ -312,10 +312,12 @@ def train_table(data_root, cfg: dict, peers: Sequence[Peer] = PEERS, out_dir='/t
         per_row: Dict[str, Dict[str, dict]] = {}
         for seq_name, det_rel, focal, min_score in sets:
             seq, gt, model, dets = _train_set(data_root, seq_name, det_rel, focal)
-            if ours is not None:
-                for name, table in _ours_train(seq, gt, model, dets, min_score, ours):
-                    per_row.setdefault(name, {})[seq_name] = _scores(score_world_train(gt, table))
             tag = 'sort_frcnn' if 'sort_frcnn' in det_rel else 'public'      # the detections' names in files
+            if ours is not None:
+                # the extra set (MOT16-09-half's DPM scores) runs unscaled, as tune.train_sets runs it
+                scale = ours[2].get(tag, 1.0) if seq_name in {s[0] for s in TRAIN_SETS[tag]} else 1.0
+                table = _ours_train(seq, model, dets, min_score, ours[0], replace(ours[1], score_scale=scale))
+                per_row.setdefault(OURS_ROW, {})[seq_name] = _scores(score_world_train(gt, table))
             for r in run_peers(seq, dets, min_score, model, Path(out_dir) / variant, peers, root, tag, log):
                 per_row.setdefault(r.peer.label, {})[seq_name] = _scores(score_world_train(gt, r.table))
         names = [s[0] for s in sets]
@@ -326,14 +328,16 @@ def train_table(data_root, cfg: dict, peers: Sequence[Peer] = PEERS, out_dir='/t
     return report
 
 
-def _ours_train(seq, gt, model, dets, min_score, ours):
-    """Our tracker on one train set as tune.objective runs it: the configured (offline) and online rows."""
+OURS_ROW = 'ours online (config/tracker.yaml)'
+
+
+def _ours_train(seq, model, dets, min_score, embedder, rc):
+    """Our tracker on one train set as tune.objective runs it (config/tracker.yaml's values)."""
+    from .ground_plane import camera_view
     from .mot_benchmark import gate_heights, ground_lift, height_cues, prepare_detections, run_tracker
-    embedder, offline, online = ours
-    frames = prepare_detections(seq, dets, ground_lift(model, offline), min_score, embedder,
-                                cues=height_cues(model, offline))
-    for name, rc in (('ours (config)', offline), ('ours online (config)', online)):
-        yield name, run_tracker(gate_heights(frames, rc.height_range, rc.short_boxes), seq.fps, rc).table
+    frames = prepare_detections(seq, dets, ground_lift(model, rc), min_score, embedder, cues=height_cues(model, rc))
+    return run_tracker(gate_heights(frames, rc.height_range, rc.short_boxes), seq.fps, rc,
+                       view=camera_view(model, seq.width, seq.height)).table
 
 
 def format_train_table(report: Dict[str, dict]) -> str:
@@ -365,7 +369,7 @@ def add_subparser(sub, default_cfg: str) -> None:
     p.add_argument('--peers', nargs='+', metavar='PEER', help=f'a subset of {", ".join(PEER_KEYS)}')
     p.add_argument('--variants', nargs='+', choices=('sort_frcnn', 'public'))
     p.add_argument('--ours', action='store_true',
-                   help="also our tracker at the config's values (offline and online rows), with its embedder")
+                   help="also our tracker (config/tracker.yaml's values), with the config's embedder")
     p.add_argument('--norfair-ground-thresholds', nargs='+', type=float, metavar='M',
                    help='norfair on the ground at each of these distance thresholds (m) instead of the chosen one')
     p.add_argument('--work', default='/tmp/peers_train', help='folder for the jobs and track files')
@@ -376,7 +380,7 @@ def add_subparser(sub, default_cfg: str) -> None:
 
 def cmd_peers(args) -> int:
     from ..training.data import data_root as default_data_root
-    from .cli import load_config, online_run_config
+    from .cli import load_config
     data = Path(args.data) if args.data else default_data_root()
     cfg = load_config(args.config)
     peers = select_peers(args.peers)
@@ -394,8 +398,7 @@ def cmd_peers(args) -> int:
         from .mot_benchmark import RunConfig
         embedder = make_embedder(cfg.get('embedder', 'cnn'),
                                  str(_resolve(cfg.get('reid_weights', 'models/reid_mot.pt'), repo_dir())))
-        offline = RunConfig(**cfg['run'], tracker=dict(cfg['tracker']))
-        ours = (embedder, offline, online_run_config(offline, cfg))
+        ours = (embedder, RunConfig(**cfg['run']), dict(cfg.get('score_scale', {})))
     try:
         report = train_table(data, cfg, peers, args.work, args.peers_dir, args.variants, ours,
                              log=lambda m: print(m, file=sys.stderr))
