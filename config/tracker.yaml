@@ -138,16 +138,37 @@ process_rate: 30.0
 # process_on_arrival: also process right after each Detections message (lower latency when
 #   reorder_latency is 0 or smaller than the pipeline latency). Default true.
 process_on_arrival: true
-# time_jump_threshold: a Detections stamp older than the last processed one by more than this, or ROS time
-#   going back by more than this (s, > 0), resets the tracker with a warning (looping bag, restarted
-#   simulator): tracks dropped, DELETEALL markers, empty tracks published; ids keep counting. Smaller
-#   backward steps are late batches (dropped, counted). A Detections stamp more than this AHEAD of ROS time (a
-#   detector with a wrong clock) is dropped with a throttled warning and counted (messages_future_stamp).
-#   Default 1.0.
+# time_jump_threshold: s, > 0. Default 1.0. When time goes back by more than this, the tracker resets with a
+#   warning (tracks dropped, DELETEALL markers, empty tracks published; ids keep counting, time_jump_resets):
+#   - ROS time going back (sim time restarted, `rosbag play --loop --clock`): reset at once.
+#   - A Detections stamp more than this before the newest accepted stamp is, on its own, a bad message (a
+#     node with a wrong clock, a stale message replayed by a bridge): dropped with a warning and counted
+#     (messages_old_stamp); the tracks stay. Stamps alone reset the tracker only on consistent evidence of a
+#     new epoch (a bag looping without /clock): for time_jump_evidence s every message received is that old,
+#     their stamps agree with each other (none more than this before the newest of them), at least two came,
+#     and every source (camera/detector) that sent messages in the time_jump_evidence s before has sent one
+#     of them too (a source silent for 3 x time_jump_evidence is taken as gone). One message of the current
+#     epoch in between is evidence against a jump and starts the count again.
+#   Smaller backward steps are late batches (dropped, counted in batches_late). A Detections stamp more than
+#   this AHEAD of ROS time (a detector with a wrong clock) is dropped with a warning and counted
+#   (messages_future_stamp).
 time_jump_threshold: 1.0
+# time_jump_evidence: s (wall time), (0, 60]: how long every message must be older than time_jump_threshold
+#   before stamps alone reset the tracker (see time_jump_threshold). The messages of that time are dropped.
+#   Default 1.0.
+time_jump_evidence: 1.0
+# max_detections_per_message: most detections the tracker takes from one Detections message, [1, 1000000].
+#   Beyond it the highest scores are kept and the rest dropped with a warning naming camera and detector,
+#   counted (detections_capped, messages_capped). Each detection may start a track and enters the
+#   association, so one message of thousands (a buggy detector) would otherwise cost thousands of tentative
+#   tracks. Keep it above every detector's own top-K (max_detections in config/detector.yaml, default 100).
+#   Default 500.
+max_detections_per_message: 500
 # diagnostics_period: seconds (wall time) between two /diagnostics messages, (0, 60]. Default 1.
 diagnostics_period: 1.0
-# warn_throttle: seconds (wall time) between repeated warnings of one kind, [0, 3600]. Default 5.
+# warn_throttle: seconds (wall time) between repeated warnings of one kind, [0, 3600]: each kind of problem
+#   (wrong frame, old stamp, each reason to reject a detection, ...) has its own throttle, so one kind never
+#   hides another; a warning says how many of its kind were held back. Default 5.
 warn_throttle: 5.0
 
 # ---- Markers (rviz) --------------------------------------------------------------------------------------

@@ -4,7 +4,9 @@
 
 #include <Eigen/Geometry>
 
+#include <algorithm>
 #include <cmath>
+#include <cstddef>
 
 namespace map_tracking
 {
@@ -37,17 +39,57 @@ geometry_msgs::Quaternion quaternionFromYaw(double yaw)
   return q;
 }
 
+std::vector<std::size_t> detectionsToKeep(const map_tracking::Detections& msg, std::size_t max_detections)
+{
+  std::vector<std::size_t> keep(msg.detections.size());
+  for (std::size_t i = 0; i < keep.size(); ++i)
+  {
+    keep[i] = i;
+  }
+  if (keep.size() <= max_detections)
+  {
+    return keep;
+  }
+  // Highest score first, NaN last, ties by position; then back to message order.
+  auto higher = [&msg](std::size_t a, std::size_t b) {
+    const float sa = msg.detections[a].score;
+    const float sb = msg.detections[b].score;
+    const bool na = std::isnan(sa);
+    const bool nb = std::isnan(sb);
+    if (na != nb)
+    {
+      return nb;
+    }
+    if (!na && sa != sb)
+    {
+      return sa > sb;
+    }
+    return a < b;
+  };
+  std::nth_element(keep.begin(), keep.begin() + static_cast<std::ptrdiff_t>(max_detections), keep.end(), higher);
+  keep.resize(max_detections);
+  std::sort(keep.begin(), keep.end());
+  return keep;
+}
+
 tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, const ros::Time& epoch)
+{
+  return toDetectionBatch(msg, epoch, detectionsToKeep(msg, msg.detections.size()));
+}
+
+tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, const ros::Time& epoch,
+                                          const std::vector<std::size_t>& keep)
 {
   tracking::DetectionBatch batch;
   batch.stamp = (msg.header.stamp - epoch).toSec();
   batch.camera = msg.camera;
   batch.detector = msg.detector;
-  batch.detections.resize(msg.detections.size());
-  for (std::size_t i = 0; i < msg.detections.size(); ++i)
+  batch.detections.resize(keep.size());
+  for (std::size_t j = 0; j < keep.size(); ++j)
   {
-    const auto& in = msg.detections[i];
-    tracking::Detection& d = batch.detections[i];
+    const std::size_t i = keep[j];
+    const auto& in = msg.detections.at(i);
+    tracking::Detection& d = batch.detections[j];
     d.stamp = batch.stamp;
     d.camera = msg.camera;
     d.detector = msg.detector;

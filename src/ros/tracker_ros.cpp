@@ -3,6 +3,7 @@
 #include <diagnostic_msgs/KeyValue.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <iomanip>
 #include <limits>
@@ -83,6 +84,8 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   c.prediction_horizon = p.getDouble("prediction_horizon", c.prediction_horizon, 0.0, 60.0);
   c.prediction_step = p.getDouble("prediction_step", c.prediction_step, 0.01, 10.0);
   c.time_jump_threshold = p.getDouble("time_jump_threshold", c.time_jump_threshold, 0.0, 3600.0, true);
+  c.time_jump_evidence = p.getDouble("time_jump_evidence", c.time_jump_evidence, 0.0, 60.0, true);
+  c.max_detections_per_message = p.getInt("max_detections_per_message", c.max_detections_per_message, 1, 1000000);
   c.diagnostics_period = p.getDouble("diagnostics_period", c.diagnostics_period, 0.0, 60.0, true);
   c.warn_throttle = p.getDouble("warn_throttle", c.warn_throttle, 0.0, 3600.0);
 
@@ -106,7 +109,13 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
 }
 
 TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle private_nh, const TrackerNodeConfig& config)
-  : nh_(nh), private_nh_(private_nh), config_(config), tracker_(config.tracker), markers_(config.markers)
+  : nh_(nh)
+  , private_nh_(private_nh)
+  , config_(config)
+  , tracker_(config.tracker)
+  , markers_(config.markers)
+  , stamp_judge_(StampJumpConfig{config.time_jump_threshold, config.time_jump_evidence})
+  , throttle_(config.warn_throttle)
 {
   tracks_publisher_ = nh_.advertise<map_tracking::Tracks>("tracks", 10);
   if (config_.publish_markers)
@@ -138,25 +147,30 @@ void TrackerRos::detectionsCallback(const map_tracking::Detections::ConstPtr& ms
 {
   ++counters_.messages_received;
   checkClockJump();
+  std::string note;
   const std::string frame = stripSlash(msg->header.frame_id);
   if (frame != config_.target_frame)
   {
     ++counters_.messages_wrong_frame;
-    ROS_WARN_THROTTLE(config_.warn_throttle,
-                      "tracker: dropped Detections of camera '%s', detector '%s': frame '%s' is not the tracking "
-                      "frame '%s' (run map_transformer in front of the tracker); %lu dropped so far",
-                      msg->camera.c_str(), msg->detector.c_str(), msg->header.frame_id.c_str(),
-                      config_.target_frame.c_str(), static_cast<unsigned long>(counters_.messages_wrong_frame));
+    if (allowWarning("wrong frame", note))
+    {
+      ROS_WARN("tracker: dropped Detections of camera '%s', detector '%s': frame '%s' is not the tracking frame '%s' "
+               "(run map_transformer in front of the tracker); %lu dropped so far%s",
+               msg->camera.c_str(), msg->detector.c_str(), msg->header.frame_id.c_str(), config_.target_frame.c_str(),
+               static_cast<unsigned long>(counters_.messages_wrong_frame), note.c_str());
+    }
     return;
   }
   if (msg->header.stamp.isZero())
   {
     ++counters_.messages_bad_stamp;
-    ROS_WARN_THROTTLE(config_.warn_throttle,
-                      "tracker: dropped Detections of camera '%s', detector '%s': header stamp is 0 (detectors must "
-                      "stamp with the image capture time); %lu dropped so far",
-                      msg->camera.c_str(), msg->detector.c_str(),
-                      static_cast<unsigned long>(counters_.messages_bad_stamp));
+    if (allowWarning("zero stamp", note))
+    {
+      ROS_WARN("tracker: dropped Detections of camera '%s', detector '%s': header stamp is 0 (detectors must stamp "
+               "with the image capture time); %lu dropped so far%s",
+               msg->camera.c_str(), msg->detector.c_str(), static_cast<unsigned long>(counters_.messages_bad_stamp),
+               note.c_str());
+    }
     return;
   }
   const ros::Time now = ros::Time::now();
@@ -165,12 +179,37 @@ void TrackerRos::detectionsCallback(const map_tracking::Detections::ConstPtr& ms
   if (!now.isZero() && (msg->header.stamp - now).toSec() > config_.time_jump_threshold)
   {
     ++counters_.messages_future_stamp;
-    ROS_WARN_THROTTLE(config_.warn_throttle,
-                      "tracker: dropped Detections of camera '%s', detector '%s': stamp %.3f is %.3f s in the future "
-                      "of ROS time %.3f (more than ~time_jump_threshold; a wrong clock?); %lu dropped so far",
-                      msg->camera.c_str(), msg->detector.c_str(), msg->header.stamp.toSec(),
-                      (msg->header.stamp - now).toSec(), now.toSec(),
-                      static_cast<unsigned long>(counters_.messages_future_stamp));
+    if (allowWarning("future stamp", note))
+    {
+      ROS_WARN("tracker: dropped Detections of camera '%s', detector '%s': stamp %.3f is %.3f s in the future of ROS "
+               "time %.3f (more than ~time_jump_threshold; a wrong clock?); %lu dropped so far%s",
+               msg->camera.c_str(), msg->detector.c_str(), msg->header.stamp.toSec(),
+               (msg->header.stamp - now).toSec(), now.toSec(),
+               static_cast<unsigned long>(counters_.messages_future_stamp), note.c_str());
+    }
+    return;
+  }
+  // Far older than the newest accepted stamp: one bad message, unless the evidence says time went back.
+  const std::string source = msg->camera + "/" + msg->detector;
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  StampJumpJudge::Decision judged = stamp_judge_.judge(msg->header.stamp.toSec(), source, wall);
+  if (judged.verdict == StampJumpJudge::Verdict::Reset)
+  {
+    reset(judged.why);
+    judged = stamp_judge_.judge(msg->header.stamp.toSec(), source, wall);
+  }
+  if (judged.verdict == StampJumpJudge::Verdict::Old)
+  {
+    ++counters_.messages_old_stamp;
+    if (allowWarning("old stamp", note))
+    {
+      ROS_WARN("tracker: dropped Detections of camera '%s', detector '%s': stamp %.3f is %.3f s before the newest "
+               "accepted one %.3f (more than ~time_jump_threshold; a wrong clock or a stale replay?). Only when "
+               "every message for ~time_jump_evidence = %.2f s is that old does the tracker reset (a looping bag); "
+               "%lu dropped so far%s",
+               msg->camera.c_str(), msg->detector.c_str(), msg->header.stamp.toSec(), judged.behind, judged.newest,
+               config_.time_jump_evidence, static_cast<unsigned long>(counters_.messages_old_stamp), note.c_str());
+    }
     return;
   }
   if (!have_epoch_)
@@ -178,33 +217,35 @@ void TrackerRos::detectionsCallback(const map_tracking::Detections::ConstPtr& ms
     epoch_ = ros::Time(msg->header.stamp.sec, 0);
     have_epoch_ = true;
   }
-  const double stamp = toCore(msg->header.stamp);
-  const double last = tracker_.lastStamp();
-  if (std::isfinite(last) && stamp < last - config_.time_jump_threshold)
-  {
-    std::ostringstream why;
-    why << std::fixed << std::setprecision(3);
-    why << "a Detections stamp (" << msg->header.stamp.toSec() << ") is " << (last - stamp)
-        << " s older than the last processed one (" << fromCore(last).toSec() << ")";
-    reset(why.str());
-    epoch_ = ros::Time(msg->header.stamp.sec, 0);
-    have_epoch_ = true;
-  }
   const double delay = (now - msg->header.stamp).toSec();
-  if (delay > config_.tracker.max_age)
+  if (delay > config_.tracker.max_age && allowWarning("delay beyond max_age", note))
   {
-    ROS_WARN_THROTTLE(config_.warn_throttle,
-                      "tracker: Detections of camera '%s' arrive %.2f s after their stamp (more than max_age = %.2f s): "
-                      "their tracks expire at once. Replaying a bag without use_sim_time?",
-                      msg->camera.c_str(), delay, config_.tracker.max_age);
+    ROS_WARN("tracker: Detections of camera '%s' arrive %.2f s after their stamp (more than max_age = %.2f s): their "
+             "tracks expire at once. Replaying a bag without use_sim_time?%s",
+             msg->camera.c_str(), delay, config_.tracker.max_age, note.c_str());
   }
-  if (!tracker_.addBatch(toDetectionBatch(*msg, epoch_)))
+  const std::size_t cap = static_cast<std::size_t>(config_.max_detections_per_message);
+  const std::vector<std::size_t> keep = detectionsToKeep(*msg, cap);
+  if (keep.size() < msg->detections.size())
   {
-    ROS_WARN_THROTTLE(config_.warn_throttle,
-                      "tracker: dropped a late Detections batch of camera '%s', detector '%s' (stamp %.3f, last processed "
-                      "%.3f; raise ~reorder_latency if this is frequent); %lu late so far",
-                      msg->camera.c_str(), msg->detector.c_str(), msg->header.stamp.toSec(),
-                      fromCore(tracker_.lastStamp()).toSec(), static_cast<unsigned long>(tracker_.stats().batches_late));
+    ++counters_.messages_capped;
+    counters_.detections_capped += msg->detections.size() - keep.size();
+    if (allowWarning("too many detections", note))
+    {
+      ROS_WARN("tracker: Detections of camera '%s', detector '%s' at %.3f has %zu detections, more than "
+               "~max_detections_per_message = %zu: kept the %zu highest scores, dropped %zu; %lu dropped so far%s",
+               msg->camera.c_str(), msg->detector.c_str(), msg->header.stamp.toSec(), msg->detections.size(), cap,
+               keep.size(), msg->detections.size() - keep.size(),
+               static_cast<unsigned long>(counters_.detections_capped), note.c_str());
+    }
+  }
+  if (!tracker_.addBatch(toDetectionBatch(*msg, epoch_, keep)) && allowWarning("late batch", note))
+  {
+    ROS_WARN("tracker: dropped a late Detections batch of camera '%s', detector '%s' (stamp %.3f, last processed "
+             "%.3f; raise ~reorder_latency if this is frequent); %lu late so far%s",
+             msg->camera.c_str(), msg->detector.c_str(), msg->header.stamp.toSec(),
+             fromCore(tracker_.lastStamp()).toSec(), static_cast<unsigned long>(tracker_.stats().batches_late),
+             note.c_str());
   }
   if (config_.process_on_arrival)
   {
@@ -215,6 +256,18 @@ void TrackerRos::detectionsCallback(const map_tracking::Detections::ConstPtr& ms
     ready_times_.insert(msg->header.stamp + ros::Duration(config_.tracker.reorder_latency));
     armReadyTimer();
   }
+}
+
+bool TrackerRos::allowWarning(const std::string& kind, std::string& note)
+{
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  uint64_t held_back = 0;
+  if (!throttle_.allow(kind, wall, held_back))
+  {
+    return false;
+  }
+  note = held_back > 0 ? " (" + std::to_string(held_back) + " more of this kind since the last such warning)" : "";
+  return true;
 }
 
 void TrackerRos::armReadyTimer()
@@ -257,13 +310,12 @@ void TrackerRos::runProcess(double now)
   const tracking::UpdateResult r = tracker_.process(now);
   for (const auto& d : r.detections)
   {
-    if (d.outcome == tracking::AssociationOutcome::Invalid)
+    std::string note;
+    if (d.outcome == tracking::AssociationOutcome::Invalid && allowWarning("rejected: " + reasonKind(d.reason), note))
     {
-      ROS_WARN_THROTTLE(config_.warn_throttle,
-                        "tracker: rejected detection %ld of camera '%s', detector '%s' at %.3f: %s; %lu rejected so far",
-                        static_cast<long>(d.index), d.camera.c_str(), d.detector.c_str(), fromCore(d.stamp).toSec(),
-                        d.reason.c_str(),
-                        static_cast<unsigned long>(tracker_.stats().detections_invalid));
+      ROS_WARN("tracker: rejected detection %ld of camera '%s', detector '%s' at %.3f: %s; %lu rejected so far%s",
+               static_cast<long>(d.index), d.camera.c_str(), d.detector.c_str(), fromCore(d.stamp).toSec(),
+               d.reason.c_str(), static_cast<unsigned long>(tracker_.stats().detections_invalid), note.c_str());
     }
   }
   const double last = tracker_.lastStamp();
@@ -364,6 +416,7 @@ void TrackerRos::reset(const std::string& why)
   ROS_WARN("tracker: %s (looping bag or restarted simulation): resetting the tracker, %zu track(s) dropped",
            why.c_str(), tracker_.numTracks());
   tracker_.reset();
+  stamp_judge_.clear();
   ready_timer_.stop();
   ready_armed_ = false;
   ready_times_.clear();
@@ -392,9 +445,11 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
   status.hardware_id = config_.target_frame;
   const uint64_t dropped = (c.messages_wrong_frame - lc.messages_wrong_frame) +
                            (c.messages_bad_stamp - lc.messages_bad_stamp) +
-                           (c.messages_future_stamp - lc.messages_future_stamp) + (s.batches_late - ls.batches_late) +
+                           (c.messages_future_stamp - lc.messages_future_stamp) +
+                           (c.messages_old_stamp - lc.messages_old_stamp) + (s.batches_late - ls.batches_late) +
                            (s.batches_invalid - ls.batches_invalid);
-  const uint64_t invalid = s.detections_invalid - ls.detections_invalid;
+  const uint64_t invalid =
+      (s.detections_invalid - ls.detections_invalid) + (c.detections_capped - lc.detections_capped);
   const uint64_t resets = c.time_jump_resets - lc.time_jump_resets;
   std::size_t confirmed = 0;
   const std::vector<tracking::TrackState> states = tracker_.tracks();
@@ -406,7 +461,7 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
   if (dropped > 0 || invalid > 0 || resets > 0)
   {
     status.level = diagnostic_msgs::DiagnosticStatus::WARN;
-    msg << dropped << " message(s) dropped, " << invalid << " detection(s) rejected, " << resets
+    msg << dropped << " message(s) dropped, " << invalid << " detection(s) rejected or capped, " << resets
         << " reset(s) in the last " << config_.diagnostics_period << " s";
   }
   else
@@ -431,6 +486,9 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
   add("messages_wrong_frame", n(c.messages_wrong_frame));
   add("messages_bad_stamp", n(c.messages_bad_stamp));
   add("messages_future_stamp", n(c.messages_future_stamp));
+  add("messages_old_stamp", n(c.messages_old_stamp));
+  add("messages_capped", n(c.messages_capped));
+  add("detections_capped", n(c.detections_capped));
   add("time_jump_resets", n(c.time_jump_resets));
   add("batches_received", n(s.batches_received));
   add("batches_processed", n(s.batches_processed));

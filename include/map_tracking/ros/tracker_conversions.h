@@ -8,6 +8,7 @@
 #include <map_tracking/tracking/detection.h>
 #include <map_tracking/tracking/track.h>
 
+#include <cstddef>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,15 @@ geometry_msgs::Quaternion quaternionFromYaw(double yaw);
 /// kept), heading from the orientation (has_yaw when has_orientation and a heading exists),
 /// embedding, and index = position in msg.detections.
 tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, const ros::Time& epoch = ros::Time());
+
+/// The same for the detections at positions `keep` of msg.detections (index stays the message position).
+tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, const ros::Time& epoch,
+                                          const std::vector<std::size_t>& keep);
+
+/// Positions of the detections a message keeps under a cap of max_detections per message, in message order:
+/// all of them when there are no more; otherwise the max_detections highest scores (NaN scores last, equal
+/// scores by position), since a detector's best detections are the ones a cap must not cost.
+std::vector<std::size_t> detectionsToKeep(const map_tracking::Detections& msg, std::size_t max_detections);
 
 /// One Track message from a core state (covariance row-major 6x6, yaw as a quaternion about z).
 map_tracking::Track toTrackMsg(const tracking::TrackState& state);

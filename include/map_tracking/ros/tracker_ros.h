@@ -17,9 +17,15 @@
 // (ROS time - reorder_latency).
 // With ~publish_rate > 0, `tracks` and `markers` are also published at that rate with every track
 // predicted to the current ROS time (stamps of the two kinds of messages interleave).
-// A batch stamp older than the last processed one by more than ~time_jump_threshold, or ROS time
-// going back by more than that (a looping bag, a restarted simulator), resets the tracker with a
-// warning: tracks dropped, DELETEALL markers, empty tracks published; ids keep counting up.
+// ROS time going back by more than ~time_jump_threshold (a looping bag with /clock, a restarted simulator)
+// resets the tracker with a warning: tracks dropped, DELETEALL markers, empty tracks published; ids keep
+// counting up. A message stamped more than ~time_jump_threshold before the newest accepted one is, on its
+// own, a bad message (a wrong clock, a stale replay): dropped, counted (messages_old_stamp), warned about.
+// Stamps alone reset the tracker only on consistent evidence (map_tracking/ros/stamp_jump.h: every message
+// for ~time_jump_evidence s, from every source, in the older epoch: a bag looping without /clock).
+// A message with more than ~max_detections_per_message detections keeps its highest-scoring ones; the rest
+// are dropped and counted (detections_capped). Warnings are throttled per kind of problem
+// (map_tracking/ros/warn_throttle.h), every count is in /diagnostics.
 // Parameters: config/tracker.yaml, read once here and validated (ParamError names key, value, range).
 
 #include <diagnostic_msgs/DiagnosticArray.h>
@@ -33,7 +39,9 @@
 #include <vector>
 
 #include "map_tracking/ros/params.h"
+#include "map_tracking/ros/stamp_jump.h"
 #include "map_tracking/ros/track_markers.h"
+#include "map_tracking/ros/warn_throttle.h"
 
 namespace map_tracking
 {
@@ -51,7 +59,9 @@ struct TrackerNodeConfig
   bool publish_markers = true;
   double prediction_horizon = 2.0;    ///< s, length of the predicted path marker; 0: none
   double prediction_step = 0.2;       ///< s between points of the predicted path
-  double time_jump_threshold = 1.0;   ///< s, backward jump of stamps / ROS time that resets
+  double time_jump_threshold = 1.0;   ///< s, backward jump of ROS time that resets; of a stamp: old message
+  double time_jump_evidence = 1.0;    ///< s (wall time) of old stamps only, from every source, that reset
+  int max_detections_per_message = 500;  ///< detections kept of one message (highest scores)
   double diagnostics_period = 1.0;    ///< s (wall time)
   double warn_throttle = 5.0;         ///< s (wall time) between repeated warnings of one kind
 };
@@ -66,7 +76,10 @@ struct TrackerNodeCounters
   uint64_t messages_wrong_frame = 0;
   uint64_t messages_bad_stamp = 0;
   uint64_t messages_future_stamp = 0;  ///< stamp more than time_jump_threshold ahead of ROS time
-  uint64_t time_jump_resets = 0;
+  uint64_t messages_old_stamp = 0;     ///< stamp more than time_jump_threshold before the newest accepted one
+  uint64_t messages_capped = 0;        ///< messages with more than max_detections_per_message detections
+  uint64_t detections_capped = 0;      ///< detections those messages lost to the cap
+  uint64_t time_jump_resets = 0;       ///< resets: ROS time went back, or stamps did on the evidence
   uint64_t tracks_published = 0;   ///< Tracks messages
   uint64_t markers_published = 0;  ///< MarkerArray messages
 };
@@ -93,6 +106,9 @@ private:
   /// Returns true when ROS time went back by more than the threshold (and resets).
   bool checkClockJump();
   void reset(const std::string& why);
+  /// Whether a warning of `kind` may be logged now (per-kind throttle, ~warn_throttle); `note` then tells
+  /// how many of its kind were held back since the last one ("" when none).
+  bool allowWarning(const std::string& kind, std::string& note);
 
   /// The core's time (s, double) is counted from epoch_ (the whole second of the first stamp seen):
   /// an absolute ROS stamp as a double (~1.8e9 s) keeps only ~0.2 us, so the `tracks` stamps would
@@ -108,6 +124,8 @@ private:
   TrackerNodeCounters counters_;
   TrackerNodeCounters counters_at_last_diagnostics_;
   tracking::TrackerStats stats_at_last_diagnostics_;
+  StampJumpJudge stamp_judge_;
+  WarnThrottle throttle_;
   ros::Time last_now_;
   ros::Time epoch_;
   bool have_epoch_ = false;  ///< epoch_ is set by the first message (and again after a reset)

@@ -1,6 +1,9 @@
-// gtest of the tracker node's message conversions and markers (no master needed).
+// gtest of the tracker node's ROS-free parts (no master needed): message conversions and the cap per message,
+// markers, the rule that tells a jump back in time from one bad stamp, and the per-kind warning throttle.
+#include "map_tracking/ros/stamp_jump.h"
 #include "map_tracking/ros/track_markers.h"
 #include "map_tracking/ros/tracker_conversions.h"
+#include "map_tracking/ros/warn_throttle.h"
 
 #include <gtest/gtest.h>
 
@@ -10,7 +13,10 @@
 #include <string>
 #include <utility>
 
+using map_tracking::StampJumpConfig;
+using map_tracking::StampJumpJudge;
 using map_tracking::TrackMarkers;
+using Verdict = map_tracking::StampJumpJudge::Verdict;
 namespace tracking = map_tracking::tracking;
 
 namespace
@@ -191,4 +197,225 @@ TEST(TrackMarkers, ColoursDifferForNeighbouringIds)
     EXPECT_GT(d, 0.2) << id;
     EXPECT_FLOAT_EQ(1.0f, a.a);
   }
+}
+
+TEST(TrackerConversions, CapKeepsTheHighestScoresInMessageOrder)
+{
+  map_tracking::Detections msg;
+  msg.header.frame_id = "map";
+  const float scores[] = {0.2f, 0.9f, std::nanf(""), 0.5f, 0.9f, 0.1f, 0.7f};
+  for (const float score : scores)
+  {
+    map_tracking::Detection d;
+    d.score = score;
+    d.position.x = score;
+    d.position_covariance = {0.01, 0, 0, 0, 0.01, 0, 0, 0, 0.01};
+    msg.detections.push_back(d);
+  }
+  // Under (or at) the cap: everything, in order.
+  EXPECT_EQ((std::vector<std::size_t>{0, 1, 2, 3, 4, 5, 6}), map_tracking::detectionsToKeep(msg, 7));
+  EXPECT_EQ(7u, map_tracking::detectionsToKeep(msg, 100).size());
+  // Over it: the highest scores (equal ones by position, NaN last), back in message order.
+  EXPECT_EQ((std::vector<std::size_t>{1, 4}), map_tracking::detectionsToKeep(msg, 2));
+  EXPECT_EQ((std::vector<std::size_t>{1, 3, 4, 6}), map_tracking::detectionsToKeep(msg, 4));
+  EXPECT_EQ((std::vector<std::size_t>{0, 1, 3, 4, 5, 6}), map_tracking::detectionsToKeep(msg, 6));
+  const tracking::DetectionBatch b = map_tracking::toDetectionBatch(msg, ros::Time(), {1, 3});
+  ASSERT_EQ(2u, b.detections.size());
+  EXPECT_EQ(1, b.detections[0].index);  // the position in the message, for the warnings
+  EXPECT_EQ(3, b.detections[1].index);
+  EXPECT_FLOAT_EQ(0.5f, b.detections[1].score);
+}
+
+TEST(WarnThrottle, EachKindHasItsOwnPeriodAndCountsWhatItHeldBack)
+{
+  map_tracking::WarnThrottle throttle(5.0);
+  uint64_t held = 99;
+  EXPECT_TRUE(throttle.allow("a", 0.0, held));
+  EXPECT_EQ(0u, held);
+  // A second kind within the period of the first is not lost (ROS_WARN_THROTTLE at one call site loses it).
+  EXPECT_TRUE(throttle.allow("b", 0.1, held));
+  EXPECT_FALSE(throttle.allow("a", 1.0, held));
+  EXPECT_FALSE(throttle.allow("a", 4.9, held));
+  EXPECT_FALSE(throttle.allow("b", 5.0, held));
+  EXPECT_TRUE(throttle.allow("a", 5.0, held));
+  EXPECT_EQ(2u, held);
+  EXPECT_TRUE(throttle.allow("b", 5.1, held));
+  EXPECT_EQ(1u, held);
+  map_tracking::WarnThrottle every(0.0);
+  EXPECT_TRUE(every.allow("a", 0.0, held));
+  EXPECT_TRUE(every.allow("a", 0.0, held));
+  EXPECT_EQ(0u, held);
+}
+
+TEST(WarnThrottle, KindsAreBoundedAndValuesDoNotMakeNewKinds)
+{
+  EXPECT_EQ("embedding has length #, expected #", map_tracking::reasonKind("embedding has length 8, expected 4"));
+  EXPECT_EQ(map_tracking::reasonKind("embedding has length 100000, expected 128"),
+            map_tracking::reasonKind("embedding has length 3, expected 128"));
+  EXPECT_EQ("covariance has an entry above #e# m^#", map_tracking::reasonKind("covariance has an entry above 1e8 m^2"));
+  map_tracking::WarnThrottle throttle(5.0);
+  uint64_t held = 0;
+  for (std::size_t i = 0; i < map_tracking::WarnThrottle::kMaxKinds; ++i)
+  {
+    EXPECT_TRUE(throttle.allow("kind " + std::string(i + 1, 'x'), 0.0, held));
+  }
+  // Past the bound, new kinds share one throttle: a flood of names cannot grow memory or the log.
+  EXPECT_TRUE(throttle.allow("new kind 1", 0.0, held));
+  EXPECT_FALSE(throttle.allow("new kind 2", 0.0, held));
+  EXPECT_FALSE(throttle.allow("new kind 3", 1.0, held));
+  EXPECT_TRUE(throttle.allow("new kind 4", 5.0, held));
+  EXPECT_EQ(2u, held);
+}
+
+namespace
+{
+
+/// Two cameras at 10 Hz (wall time t, stamps t + offset of each camera), fed to a judge; counts the verdicts.
+struct Feed
+{
+  StampJumpJudge judge{StampJumpConfig{1.0, 1.0}};
+  int accepted = 0;
+  int old = 0;
+  std::vector<double> resets;  ///< wall times of the Reset verdicts
+
+  Verdict one(double stamp, const std::string& source, double wall)
+  {
+    StampJumpJudge::Decision d = judge.judge(stamp, source, wall);
+    if (d.verdict == Verdict::Reset)
+    {
+      resets.push_back(wall);
+      EXPECT_FALSE(d.why.empty());
+      judge.clear();  // as the node does: reset (which clears the judge), then the message starts the new epoch
+      d = judge.judge(stamp, source, wall);
+      EXPECT_EQ(Verdict::Accept, d.verdict);
+    }
+    (d.verdict == Verdict::Accept ? accepted : old) += 1;
+    return d.verdict;
+  }
+
+  /// Both cameras from wall t0 to t1 (10 Hz each, "side" 20 ms after "front"), stamp = wall + offset(camera).
+  void run(double t0, double t1, double front_offset, double side_offset, double base = 1000.0)
+  {
+    const int n = static_cast<int>(std::lround((t1 - t0) / 0.1));
+    for (int k = 0; k < n; ++k)
+    {
+      const double t = t0 + 0.1 * k;
+      one(base + t + front_offset, "front/det", t);
+      one(base + t + 0.02 + side_offset, "side/det", t + 0.02);
+    }
+  }
+};
+
+}  // namespace
+
+TEST(StampJumpJudge, OneOldMessageAmongGoodOnesIsDroppedAndNeverResets)
+{
+  Feed f;
+  f.run(0.0, 5.0, 0.0, 0.0);
+  EXPECT_EQ(Verdict::Old, f.one(1000.0 + 5.0 - 3600.0, "front/det", 4.99));  // one hour in the past
+  const StampJumpJudge::Decision d = f.judge.judge(1000.0 + 5.0 - 3600.0, "front/det", 4.995);
+  EXPECT_EQ(Verdict::Old, d.verdict);
+  EXPECT_NEAR(3600.0, d.behind, 0.1);
+  f.run(5.0, 7.0, 0.0, 0.0);
+  // The same stale message again, 2 s later (longer than the evidence time): still no reset.
+  EXPECT_EQ(Verdict::Old, f.one(1000.0 + 5.0 - 3600.0, "front/det", 7.05));
+  f.run(7.1, 20.0, 0.0, 0.0);
+  EXPECT_TRUE(f.resets.empty());
+  EXPECT_EQ(2, f.old);
+  EXPECT_EQ(2 * (50 + 20 + 129), f.accepted);
+}
+
+TEST(StampJumpJudge, BagLoopWithoutClockResetsOnceAfterTheEvidenceTime)
+{
+  Feed f;
+  f.run(0.0, 5.0, 0.0, 0.0);
+  // At wall 5 s the bag loops: both cameras' stamps go back by 30 s, and stay in the new epoch.
+  f.run(5.0, 15.0, -30.0, -30.0);
+  ASSERT_EQ(1u, f.resets.size());
+  EXPECT_DOUBLE_EQ(5.0 + 1.0, f.resets[0]);  // at the first message a full evidence time after the loop
+  EXPECT_EQ(20, f.old);                      // the messages of that second are dropped
+}
+
+TEST(StampJumpJudge, OneCameraWithAWrongClockBesideAGoodOneNeverResets)
+{
+  Feed f;
+  f.run(0.0, 5.0, 0.0, 0.0);
+  f.run(5.0, 30.0, 0.0, -30.0);  // "side" 30 s behind for 25 s, "front" good all along
+  EXPECT_TRUE(f.resets.empty());
+  EXPECT_EQ(250, f.old);
+}
+
+TEST(StampJumpJudge, OldStampsShorterThanTheEvidenceTimeThenGoodOnesNeverReset)
+{
+  Feed f;
+  f.run(0.0, 5.0, 0.0, 0.0);
+  f.run(5.0, 5.8, -30.0, -30.0);  // 0.8 s of old stamps from both
+  f.run(5.8, 10.0, 0.0, 0.0);
+  EXPECT_TRUE(f.resets.empty());
+  EXPECT_EQ(16, f.old);
+}
+
+TEST(StampJumpJudge, OldStampsThatDisagreeWithEachOtherNeverReset)
+{
+  Feed f;
+  f.run(0.0, 5.0, 0.0, 0.0);
+  // Only garbage for 10 s: each old stamp far from the previous old one (a broken clock, not a loop).
+  const double stamps[] = {-3600.0, -100.0, -2000.0, -50.0, -900.0};
+  for (int k = 0; k < 100; ++k)
+  {
+    f.one(1000.0 + 5.0 + stamps[k % 5], "front/det", 5.0 + 0.1 * k);
+  }
+  EXPECT_TRUE(f.resets.empty());
+  // The same garbage ends as a consistent epoch (every stamp 100 s back): then it is a loop.
+  for (int k = 0; k < 20; ++k)
+  {
+    f.one(1000.0 + 15.0 + 0.1 * k - 100.0, "front/det", 15.0 + 0.1 * k);
+  }
+  EXPECT_EQ(1u, f.resets.size());
+}
+
+TEST(StampJumpJudge, ASourceThatWasActiveIsWaitedForUntilItIsGone)
+{
+  Feed f;
+  f.run(0.0, 5.0, 0.0, 0.0);
+  // The loop: only "front" goes on (in the new epoch); "side" has gone silent at wall 5.
+  for (int k = 0; k < 50; ++k)
+  {
+    f.one(1000.0 + 5.0 + 0.1 * k - 30.0, "front/det", 5.0 + 0.1 * k);
+  }
+  // Not after 1 s (side may still come with a current stamp), but once side was silent for 3 x 1 s.
+  ASSERT_EQ(1u, f.resets.size());
+  EXPECT_GE(f.resets[0], 4.92 + 3.0);
+  EXPECT_LE(f.resets[0], 4.92 + 3.1);
+
+  // Negative control: side comes back in the old epoch before 3 s: evidence against a jump, no reset.
+  Feed g;
+  g.run(0.0, 5.0, 0.0, 0.0);
+  for (int k = 0; k < 20; ++k)
+  {
+    g.one(1000.0 + 5.0 + 0.1 * k - 30.0, "front/det", 5.0 + 0.1 * k);
+  }
+  g.one(1000.0 + 7.0, "side/det", 7.0);
+  g.run(7.0, 9.0, 0.0, 0.0);
+  EXPECT_TRUE(g.resets.empty());
+}
+
+TEST(StampJumpJudge, ClearStartsAfreshAndAFloodOfSourceNamesIsBounded)
+{
+  StampJumpJudge judge(StampJumpConfig{1.0, 1.0});
+  EXPECT_EQ(Verdict::Accept, judge.judge(1000.0, "a", 0.0).verdict);
+  EXPECT_EQ(Verdict::Old, judge.judge(900.0, "a", 0.1).verdict);
+  EXPECT_TRUE(judge.hasCandidate());
+  judge.clear();
+  EXPECT_FALSE(judge.hasNewest());
+  EXPECT_EQ(Verdict::Accept, judge.judge(900.0, "a", 0.2).verdict);  // after a reset: the new epoch
+  EXPECT_DOUBLE_EQ(900.0, judge.newest());
+  // 10000 different source names in current stamps: memory stays bounded, the rule still works.
+  for (int i = 0; i < 10000; ++i)
+  {
+    EXPECT_EQ(Verdict::Accept, judge.judge(900.0 + 1e-4 * i, "source " + std::to_string(i), 0.3 + 1e-5 * i).verdict);
+  }
+  EXPECT_EQ(Verdict::Old, judge.judge(800.0, "x", 1.0).verdict);
+  EXPECT_EQ(Verdict::Accept, judge.judge(901.0, "x", 1.1).verdict);
+  EXPECT_FALSE(judge.hasCandidate());
 }
