@@ -232,6 +232,9 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/tracker.test)
   # ... under sim time jumping back (looping bag): clean resets; invalid parameters exit 1.
   add_rostest(test/rostest/tracker_time_jump.test)
+  # ... and when stamps alone reset it (issue 25): one old message, a camera with a wrong clock, a small clock
+  # step back do not; a bag looping without /clock does, after ~time_jump_evidence; with /clock too.
+  add_rostest(test/rostest/tracker_stamp_jump.test)
   # Bag regression tier: a recorded simulator run through map_transformer and the tracker.
   add_rostest(test/rostest/bag_regression.test)
   # rgbd_simulator (issue 5): topics, encodings, frames, equal stamps, tf chain, ground truth, /clock.

@@ -166,9 +166,7 @@ time_jump_evidence: 1.0
 max_detections_per_message: 500
 # diagnostics_period: seconds (wall time) between two /diagnostics messages, (0, 60]. Default 1.
 diagnostics_period: 1.0
-# warn_throttle: seconds (wall time) between repeated warnings of one kind, [0, 3600]: each kind of problem
-#   (wrong frame, old stamp, each reason to reject a detection, ...) has its own throttle, so one kind never
-#   hides another; a warning says how many of its kind were held back. Default 5.
+# warn_throttle: seconds (wall time) between repeated warnings of one kind, [0, 3600]. Default 5.
 warn_throttle: 5.0
 
 # ---- Markers (rviz) --------------------------------------------------------------------------------------

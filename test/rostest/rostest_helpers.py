@@ -1,9 +1,11 @@
 """Helpers shared by the rostest nodes in this folder (imported from the test script's directory)."""
 import threading
+import time
 
 import numpy as np
 import rospy
 from geometry_msgs.msg import TransformStamped
+from rosgraph_msgs.msg import Clock
 
 
 def quat_mul(a, b):
@@ -57,3 +59,36 @@ class Recorder:
     def __len__(self):
         with self.lock:
             return len(self.items)
+
+
+class SimClock:
+    """The test node owns /clock: published at 100 Hz (wall), sim time = offset + wall monotonic time;
+    jump_to(t) moves it (a looping bag, a restarted simulator)."""
+
+    def __init__(self, start):
+        self._lock = threading.Lock()
+        self._offset = start - time.monotonic()
+        self._pub = rospy.Publisher('/clock', Clock, queue_size=10)
+        self._running = True
+        self._thread = threading.Thread(target=self._run, daemon=True)
+        self._thread.start()
+
+    def now(self):
+        with self._lock:
+            return rospy.Time.from_sec(self._offset + time.monotonic())
+
+    def jump_to(self, t):
+        with self._lock:
+            self._offset = t - time.monotonic()
+
+    def stop(self):
+        self._running = False
+        self._thread.join(timeout=1.0)
+
+    def _run(self):
+        while self._running and not rospy.is_shutdown():
+            try:
+                self._pub.publish(Clock(clock=self.now()))
+            except rospy.ROSException:  # shutting down
+                return
+            time.sleep(0.01)

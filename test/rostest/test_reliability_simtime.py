@@ -17,49 +17,16 @@ import numpy as np
 import rospy
 import rostest
 from nav_msgs.msg import OccupancyGrid
-from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from reliability_helpers import DiagnosticsWatch, node_alive, publish_rgbd, wait_for
-from rostest_helpers import Recorder
+from rostest_helpers import Recorder, SimClock
 
 from map_tracking.msg import Detections, Track, Tracks
 
 T0 = 1000.0
 W, H = 160, 120
-
-
-class SimClock:
-    """/clock at 100 Hz (wall); sim time = offset + wall monotonic time; jump_to() moves it."""
-
-    def __init__(self, start):
-        self.lock = threading.Lock()
-        self.offset = start - time.monotonic()
-        self.pub = rospy.Publisher('/clock', Clock, queue_size=10)
-        self.running = True
-        self.thread = threading.Thread(target=self._run, daemon=True)
-        self.thread.start()
-
-    def now(self):
-        with self.lock:
-            return rospy.Time.from_sec(self.offset + time.monotonic())
-
-    def jump_to(self, t):
-        with self.lock:
-            self.offset = t - time.monotonic()
-
-    def stop(self):
-        self.running = False
-        self.thread.join(timeout=1.0)
-
-    def _run(self):
-        while self.running and not rospy.is_shutdown():
-            try:
-                self.pub.publish(Clock(clock=self.now()))
-            except rospy.ROSException:
-                return
-            time.sleep(0.01)
 
 
 class Feeder:

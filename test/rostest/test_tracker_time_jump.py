@@ -10,7 +10,6 @@ map (3 + 0.5 t, 5.2 - 0.3 t, 1.0).
 """
 import math
 import subprocess
-import threading
 import time
 import unittest
 
@@ -19,10 +18,9 @@ import rostest
 import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray
 from roslib.packages import find_node
-from rosgraph_msgs.msg import Clock
 from visualization_msgs.msg import Marker, MarkerArray
 
-from rostest_helpers import Recorder, static_tf
+from rostest_helpers import Recorder, SimClock, static_tf
 
 from map_tracking.msg import Detection, Detections, Track, Tracks
 
@@ -38,38 +36,6 @@ def truth_map(t):
 def truth_optical(t):
     x_m, y_m, z_m = truth_map(t)
     return (x_m - 2.0, 1.1 - z_m, y_m - 1.2)
-
-
-class SimClock:
-    """Publishes /clock at 100 Hz (wall); sim time = offset + wall monotonic time."""
-
-    def __init__(self, start):
-        self._lock = threading.Lock()
-        self._offset = start - time.monotonic()
-        self._pub = rospy.Publisher('/clock', Clock, queue_size=10)
-        self._running = True
-        self._thread = threading.Thread(target=self._run, daemon=True)
-        self._thread.start()
-
-    def now(self):
-        with self._lock:
-            return rospy.Time.from_sec(self._offset + time.monotonic())
-
-    def jump_to(self, t):
-        with self._lock:
-            self._offset = t - time.monotonic()
-
-    def stop(self):
-        self._running = False
-        self._thread.join(timeout=1.0)
-
-    def _run(self):
-        while self._running and not rospy.is_shutdown():
-            try:
-                self._pub.publish(Clock(clock=self.now()))
-            except rospy.ROSException:  # shutting down
-                return
-            time.sleep(0.01)
 
 
 class TestTrackerTimeJump(unittest.TestCase):
