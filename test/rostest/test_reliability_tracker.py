@@ -248,6 +248,36 @@ class TestReliabilityTracker(unittest.TestCase):
         self.assert_people_kept(ids, 'NaN positions')
         self.assert_alive()
 
+    def test_02b_each_reason_is_warned_about_within_one_throttle_period(self):
+        ids = self.people_tracked_now()
+        # ~warn_throttle is 1 s: let the warnings of the tests before pass.
+        time.sleep(1.2)
+        mark = self.rosout.mark()
+        invalid = self.counter(TK, 'detections_invalid')
+        p = self.robot.map_position(person_a) + np.array([0.0, 3.0, 0.0])
+        kinds = {'covariance is not symmetric': detection(p, covariance=(0.01, 0.005, 0, 0, 0.01, 0, 0, 0, 0.04)),
+                 'covariance is not positive semi-definite': detection(p, covariance=(-0.01, 0, 0, 0, 0.01, 0, 0,
+                                                                                      0, 0.04)),
+                 'embedding has zero norm': detection(p, embedding=(0.0, 0.0, 0.0, 0.0))}
+        # Three reasons in one message, twice within 0.1 s: each reason once (not only the first one).
+        for _ in range(2):
+            self.tracker_in.publish(message('map', rospy.Time.now(), list(kinds.values()), 'probe'))
+            time.sleep(0.05)
+        self.assertGreaterEqual(self.diag.wait_counter(TK, 'detections_invalid', invalid + 6), invalid + 6)
+        for reason in kinds:
+            self.assertTrue(self.rosout.wait('/tracker', reason, since=mark), f'no warning "{reason}": '
+                                                                              f'{self.rosout.dump("/tracker", mark)}')
+        for reason in kinds:
+            self.assertEqual(1, len(self.rosout.find('/tracker', reason, since=mark)),
+                             f'"{reason}" must be throttled: {self.rosout.dump("/tracker", mark)}')
+        self.assert_people_kept(ids, 'three kinds of bad detections')
+        self.assert_alive()
+
+    def people_tracked_now(self):
+        ids = self._people_tracked()
+        self.assertIsNotNone(ids, f'A and B not tracked: {self._confirmed()}')
+        return ids
+
     def test_03_stamps_from_the_future_or_the_far_past_are_dropped(self):
         ids = self._people_tracked()
         mark = self.rosout.mark()
@@ -269,8 +299,20 @@ class TestReliabilityTracker(unittest.TestCase):
                                         [detection(self.robot.map_position(person_a))], 'probe'))
         self.assertGreaterEqual(self.diag.wait_counter(TK, 'messages_future_stamp', future + 1), future + 1)
         self.assertTrue(self.rosout.wait('/tracker', 'in the future', since=mark), self.rosout.dump('/tracker', mark))
+        # Straight to the tracker, one hour in the past (a node with a bad clock, a stale message replayed by a
+        # bridge): one bad message, dropped and counted, not a looping bag: no reset, the people keep their ids.
+        old = self.counter(TK, 'messages_old_stamp')
+        self.tracker_in.publish(message('map', now - rospy.Duration(3600.0),
+                                        [detection(self.robot.map_position(person_a))], 'probe'))
+        self.assertGreaterEqual(self.diag.wait_counter(TK, 'messages_old_stamp', old + 1), old + 1)
+        self.assertTrue(self.rosout.wait('/tracker', 'before the newest accepted one', since=mark),
+                        self.rosout.dump('/tracker', mark))
         self.assert_people_kept(ids, 'stamps from the future and the far past')
+        time.sleep(1.5)   # longer than ~time_jump_evidence: still no reset
+        self.assert_people_kept(ids, 'a message stamped an hour in the past')
         self.assertEqual(self.counter(TK, 'time_jump_resets'), resets, 'the tracker reset')
+        self.assertFalse(self.rosout.find('/tracker', 'resetting the tracker', since=mark),
+                         self.rosout.dump('/tracker', mark))
         self.assert_alive()
 
     def test_04_frames_out_of_order_across_cameras(self):
@@ -316,6 +358,41 @@ class TestReliabilityTracker(unittest.TestCase):
         self.assertTrue(wait_for(lambda: len(self._latest().tracks) == 2, timeout=5),
                         f'{len(self._latest().tracks)} tracks left after the burst')
         self.assert_people_kept(ids, 'a burst of 200 detections')
+        self.assert_alive()
+
+    def test_05b_5000_detections_in_one_message_are_capped(self):
+        ids = self._people_tracked()
+        mark = self.rosout.mark()
+        created = self.counter(TK, 'tracks_created')
+        capped = self.counter(TK, 'detections_capped')
+        # 5000 objects on a 100 x 50 grid 10..60 m beside A (0.5 m apart), straight to the tracker; the 1000 with
+        # the highest scores (~max_detections_per_message in reliability_tracker.test) are the rows at x >= 50 m.
+        n, cap = 5000, 1000
+        origin = self.robot.map_position(person_a)
+        burst = []
+        for i in range(n):
+            d = detection((origin[0] + 10.0 + 0.5 * (i // 100), origin[1] - 25.0 + 0.5 * (i % 100), 1.0),
+                          embedding=(0.0, 0.0, 1.0, 0.0))
+            d.score = 0.1 + 0.8 * i / n
+            burst.append(d)
+        stamp = rospy.Time.now()
+        self.tracker_in.publish(message('map', stamp, burst, 'crowd'))
+        self.assertEqual(self.diag.wait_counter(TK, 'detections_capped', capped + n - cap, timeout=15),
+                         capped + n - cap)
+        self.assertEqual(self.diag.wait_counter(TK, 'tracks_created', created + cap, timeout=15), created + cap)
+        logs = self.rosout.wait('/tracker', 'max_detections_per_message', since=mark)
+        self.assertTrue(logs, self.rosout.dump('/tracker', mark))
+        self.assertIn("camera 'crowd'", logs[0])
+        self.assertIn('5000 detections', logs[0])
+        # The tracks it started are those of the highest scores.
+        started = {t.id: t for m in self.tracks.messages() if m.header.stamp >= stamp for t in m.tracks
+                   if t.position.x > origin[0] + 5.0}
+        self.assertEqual(cap, len(started))
+        self.assertGreater(min(t.position.x for t in started.values()), origin[0] + 10.0 + 0.5 * (n - cap) / 100 - 0.1)
+        # They are deleted at their first miss; A and B keep their ids.
+        self.assertTrue(wait_for(lambda: len(self._latest().tracks) == 2, timeout=10),
+                        f'{len(self._latest().tracks)} tracks left after the capped burst')
+        self.assert_people_kept(ids, '5000 detections in one message')
         self.assert_alive()
 
     # --- faults ----------------------------------------------------------------------------------------------
