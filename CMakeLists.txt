@@ -244,6 +244,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/demo_pipeline.test)
   # ... with the SIMULATED detector (detector:=sim).
   add_rostest(test/rostest/demo_pipeline_sim.test)
+  # make demo's launcher (issue 25): results last, no red "REQUIRED process has died", exit status 1 on failure.
+  add_rostest(test/rostest/demo_launcher.test)
   # people_costmap (issue 9): scripted Tracks in, costmap and people_cloud checked.
   add_rostest(test/rostest/people_costmap.test)
   # Reliability (issue 10): bad input, faults and (behind MAP_TRACKING_LOAD_TESTS=1) load, per node.

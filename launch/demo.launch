@@ -25,8 +25,11 @@
   <arg name="people" default="4"/>
   <arg name="rate_factor" default="1.0"/>
   <arg name="sim_overlay" default="$(find map_tracking)/config/demo_simulator.yaml"/>
-  <!-- false: the demo goes on after the evaluator has reported (tests read its files meanwhile). -->
+  <!-- false: the demo goes on after the evaluator has reported (tests read its files meanwhile; make demo's
+       launcher, tools/demo_launch.py, ends it itself, without roslaunch's red "REQUIRED process has died"). -->
   <arg name="evaluator_required" default="true"/>
+  <!-- screen or log: where the evaluator's output goes (make demo prints its metrics.txt at the end instead). -->
+  <arg name="evaluator_output" default="screen"/>
   <!-- cnn: the CenterNet detector node (bbox_detector, config/detector.yaml + config/demo_detector.yaml);
        sim: the SIMULATED detector (sim_detector, config/sim_detector.yaml). -->
   <arg name="detector" default="cnn"/>
@@ -78,7 +81,8 @@
     <arg name="height" value="8.0"/>
   </include>
 
-  <node pkg="map_tracking" type="mot_evaluator" name="mot_evaluator" output="screen" required="$(arg evaluator_required)">
+  <node pkg="map_tracking" type="mot_evaluator" name="mot_evaluator" output="$(arg evaluator_output)"
+        required="$(arg evaluator_required)">
     <rosparam command="load" file="$(find map_tracking)/config/mot_evaluator.yaml"/>
     <param name="duration" value="$(arg duration)"/>
     <param name="output_dir" value="$(arg output_dir)"/>

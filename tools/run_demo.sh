@@ -19,7 +19,6 @@ if [[ -n "${DEMO_SCREENSHOT:-}" ]]; then
   exec "$repo/tools/demo_screenshot.sh" "$DEMO_SCREENSHOT" roslaunch -p "$port" map_tracking demo.launch \
     output_dir:="$output" rviz:=true "$@"
 fi
-status=0
-roslaunch -p "$port" map_tracking demo.launch output_dir:="$output" "$@" || status=$?
-echo "run_demo: results in $output (metrics.txt, metrics.json, trajectories.png)"
-exit $status
+# tools/demo_launch.py ends the launch once the evaluator has reported, prints the results last and exits
+# non-zero when the evaluator or another node failed.
+exec /usr/bin/python3 "$repo/tools/demo_launch.py" "$output" "$@"
