@@ -129,9 +129,9 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 # ---------------------------------------------------------------------------------------------
 # ROS nodes (issue 3): map_transformer and tracker, thin roscpp adapters over ROS-free cores.
 #   ${PROJECT_NAME}_transform_core  the transform math of map_transformer (links only Eigen)
-#   ${PROJECT_NAME}_ros_common      parameter reading and the message-level Detections transform
-#   ${PROJECT_NAME}_tracker_ros     the tracker adapter: conversions, markers, stamp-jump rule, warning
-#                                   throttle, node class
+#   ${PROJECT_NAME}_ros_common      parameter reading, the message-level Detections transform, the
+#                                   per-kind warning throttle
+#   ${PROJECT_NAME}_tracker_ros     the tracker adapter: conversions, markers, stamp-jump rule, node class
 #   map_transformer, tracker        `rosrun map_tracking map_transformer` / `... tracker`
 # ---------------------------------------------------------------------------------------------
 add_library(${PROJECT_NAME}_transform_core src/transform/rigid_transform.cpp)
@@ -141,7 +141,7 @@ target_include_directories(${PROJECT_NAME}_transform_core PUBLIC $<BUILD_INTERFA
 target_link_libraries(${PROJECT_NAME}_transform_core PUBLIC Eigen3::Eigen)
 target_compile_options(${PROJECT_NAME}_transform_core PRIVATE ${MAP_TRACKING_WARNINGS})
 
-add_library(${PROJECT_NAME}_ros_common src/ros/params.cpp src/ros/detections_transform.cpp)
+add_library(${PROJECT_NAME}_ros_common src/ros/params.cpp src/ros/detections_transform.cpp src/ros/warn_throttle.cpp)
 target_link_libraries(${PROJECT_NAME}_ros_common PUBLIC ${PROJECT_NAME}_transform_core ${catkin_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_ros_common PRIVATE ${MAP_TRACKING_WARNINGS})
 add_dependencies(${PROJECT_NAME}_ros_common ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
@@ -153,7 +153,7 @@ target_compile_options(${PROJECT_NAME}_map_transformer PRIVATE ${MAP_TRACKING_WA
 add_dependencies(${PROJECT_NAME}_map_transformer ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
 
 add_library(${PROJECT_NAME}_tracker_ros src/ros/tracker_ros.cpp src/ros/tracker_conversions.cpp src/ros/track_markers.cpp
-  src/ros/stamp_jump.cpp src/ros/warn_throttle.cpp)
+  src/ros/stamp_jump.cpp)
 target_link_libraries(${PROJECT_NAME}_tracker_ros PUBLIC ${PROJECT_NAME}_ros_common ${PROJECT_NAME}_tracking_core
   ${catkin_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_tracker_ros PRIVATE ${MAP_TRACKING_WARNINGS})

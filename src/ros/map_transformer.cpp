@@ -4,6 +4,7 @@
 #include <ros/names.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <chrono>
 #include <cmath>
 #include <functional>
 
@@ -87,7 +88,11 @@ MapTransformerConfig loadMapTransformerConfig(ParamReader& params)
 }
 
 MapTransformer::MapTransformer(ros::NodeHandle nh, ros::NodeHandle private_nh, const MapTransformerConfig& config)
-  : nh_(nh), private_nh_(private_nh), config_(config), buffer_(ros::Duration(config.tf_cache_time))
+  : nh_(nh)
+  , private_nh_(private_nh)
+  , config_(config)
+  , throttle_(config.warn_throttle)
+  , buffer_(ros::Duration(config.tf_cache_time))
 {
   listener_ = std::make_unique<tf2_ros::TransformListener>(buffer_, nh_);
   publisher_ = nh_.advertise<map_tracking::Detections>("detections", 10);
@@ -240,12 +245,21 @@ void MapTransformer::filterFailure(const DetectionsConstPtr& msg, tf2_ros::Filte
 void MapTransformer::dropNoTransform(const map_tracking::Detections& msg, const std::string& why)
 {
   ++counters_.messages_dropped_no_transform;
-  ROS_WARN_THROTTLE(config_.warn_throttle,
-                    "map_transformer: dropped Detections of camera '%s', detector '%s' in frame '%s' at t=%.3f: "
-                    "no transform '%s' <- '%s': %s (%lu dropped so far)",
-                    msg.camera.c_str(), msg.detector.c_str(), msg.header.frame_id.c_str(), msg.header.stamp.toSec(),
-                    config_.target_frame.c_str(), msg.header.frame_id.c_str(), why.c_str(),
-                    static_cast<unsigned long>(counters_.messages_dropped_no_transform));
+  // One throttle per reason (its text up to a ':' that starts tf's own words, digits aside): a missing
+  // transform must not hide that another camera's messages have no frame id.
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+  uint64_t held_back = 0;
+  if (!throttle_.allow(reasonKind(why.substr(0, why.find(':'))), wall, held_back))
+  {
+    return;
+  }
+  const std::string note =
+      held_back > 0 ? "; " + std::to_string(held_back) + " more of this kind since the last such warning" : "";
+  ROS_WARN("map_transformer: dropped Detections of camera '%s', detector '%s' in frame '%s' at t=%.3f: no transform "
+           "'%s' <- '%s': %s (%lu dropped so far%s)",
+           msg.camera.c_str(), msg.detector.c_str(), msg.header.frame_id.c_str(), msg.header.stamp.toSec(),
+           config_.target_frame.c_str(), msg.header.frame_id.c_str(), why.c_str(),
+           static_cast<unsigned long>(counters_.messages_dropped_no_transform), note.c_str());
 }
 
 void MapTransformer::housekeeping(const ros::WallTimerEvent&)

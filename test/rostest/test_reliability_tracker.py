@@ -293,6 +293,10 @@ class TestReliabilityTracker(unittest.TestCase):
                                 dropped + 2)
         self.assertTrue(self.rosout.wait('/map_transformer', 'dropped Detections of camera', since=mark),
                         self.rosout.dump('/map_transformer', mark))
+        # Another reason within the same throttle period (~warn_throttle 1 s) is not hidden by the first one.
+        self.robot.front.publish(message('', now, [detection(p)], 'front'))
+        self.assertTrue(self.rosout.wait('/map_transformer', 'header.frame_id is empty', since=mark),
+                        self.rosout.dump('/map_transformer', mark))
         future = self.counter(TK, 'messages_future_stamp')
         # Straight to the tracker, 100 s ahead: dropped and counted (not held for 100 s in the reorder buffer).
         self.tracker_in.publish(message('map', now + rospy.Duration(100.0),

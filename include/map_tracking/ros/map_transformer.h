@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "map_tracking/ros/params.h"
+#include "map_tracking/ros/warn_throttle.h"
 
 namespace map_tracking
 {
@@ -103,6 +104,7 @@ private:
   ros::NodeHandle private_nh_;
   MapTransformerConfig config_;
   MapTransformerCounters counters_;
+  WarnThrottle throttle_;  ///< per reason for dropping a message without a transform
   MapTransformerCounters counters_at_last_diagnostics_;
 
   tf2_ros::Buffer buffer_;
