@@ -51,6 +51,11 @@ origin_y: 0.0
 confirmed_only: true
 # labels: the track labels painted, e.g. [person]; [] = every label. Default [].
 labels: []
+# max_tracks: most tracks painted per grid, 1 .. 100000 (painting costs about 2 ms per track on every grid, at
+#   publish_rate, while a tracks message is held). With more usable tracks in one message, the max_tracks nearest
+#   to the window centre are painted and a warning says how many there were. Default 100 (a crowd of one person
+#   per square metre in the default 10 x 10 m window).
+max_tracks: 100
 # max_time_since_update: tracks not updated for longer (s, including the age of the tracks message) are not
 #   painted (the tracker deletes them at its max_age anyway). >= 0. Default 2.5.
 max_time_since_update: 2.5
@@ -115,5 +120,6 @@ cloud_ring_points: 8
 cloud_z: -1.0
 
 # ---- Logging -------------------------------------------------------------------------------------------
-# warn_throttle: seconds between repeated warnings (bad tracks, missing tf). Default 5.
+# warn_throttle: seconds between repeated warnings of one kind (each kind of bad track, missing tf), so one kind
+#   never hides another; a warning says how many of its kind were held back. Default 5.
 warn_throttle: 5.0

@@ -281,3 +281,30 @@ def test_hysteresis_state_moves_with_the_rolling_window():
     world = [(x, y) for x in np.arange(-0.5, 2.5, 0.1) + 0.05 for y in np.arange(-1.0, 2.0, 0.1) + 0.05]
     assert sum(cell(still, x, y) > 0 for x, y in world) > 0
     assert all(cell(still, x, y) == cell(moving, x, y) for x, y in world)
+
+
+def test_one_message_of_thousands_of_tracks_paints_only_max_tracks_nearest_the_centre():
+    # 2000 people in a ring 5..9 m from the centre of the fixed map (x 4, y 0), 10 in the middle (at most 1.5 m).
+    rng = np.random.default_rng(3)
+    angles, radii = rng.uniform(0, 2 * np.pi, 2000), rng.uniform(5.0, 9.0, 2000)
+    far = [track(100 + i, pos=(4.0 + r * math.cos(a), r * math.sin(a))) for i, (a, r) in enumerate(zip(angles, radii))]
+    near = [track(1 + i, pos=(3.0 + 0.3 * i, -0.5 + 0.1 * i)) for i in range(10)]
+    tentative = [track(5000 + i, pos=(4.0, 0.0), state=0) for i in range(3000)]   # not painted: not counted
+    costmap = fixed(max_tracks=10)
+    r = costmap.update(msg(0.0, *(far + tentative + near)), 0.0)
+    assert r.painted_tracks == 10
+    assert r.problems[0] == '2010 tracks to paint, more than max_tracks (10): painted the 10 nearest to the window centre'
+    for t in near:
+        assert cell(r, t.position[0], t.position[1]) == 100
+    assert not any(cell(r, t.position[0], t.position[1]) for t in far
+                   if -2.0 < t.position[0] < 10.0 and -4.0 < t.position[1] < 4.0)
+    # Under the cap nothing changes and nothing is said.
+    r = fixed(max_tracks=10).update(msg(0.0, *near), 0.0)
+    assert r.painted_tracks == 10 and r.problems == []
+
+
+def test_problems_of_one_message_are_bounded():
+    bad = [track(i, pos=(float('nan'), 0.0)) for i in range(1000)]
+    r = fixed(max_tracks=1000).update(msg(0.0, *bad), 0.0)
+    assert len(r.problems) == 11
+    assert r.problems[-1] == '990 more problem(s) with this tracks message'

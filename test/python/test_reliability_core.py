@@ -184,3 +184,19 @@ def test_gate_core_stays_consistent_under_random_requests():
         listed = {(s.camera, s.detector) for s in core.connections()}
         assert listed == {(c, d) for c in cameras for d in model[c]}
         assert subscribed == {c for c in cameras if model[c]}
+
+
+def test_warn_throttle_per_kind_of_problem():
+    from map_tracking.warn_throttle import MAX_KINDS, WarnThrottle, reason_kind
+    assert reason_kind('track 17: position not finite, skipped') == 'track #: position not finite, skipped'
+    throttle = WarnThrottle(5.0)
+    first = throttle.filter(['track 1: position not finite, skipped', 'track 2: position not finite, skipped',
+                             'track 3: velocity not finite, painted as standing'], 0.0)
+    # One warning per kind, and a second kind is not hidden by the first.
+    assert first == ['track 1: position not finite, skipped', 'track 3: velocity not finite, painted as standing']
+    assert throttle.filter(['track 4: position not finite, skipped'], 4.9) == []
+    assert throttle.filter(['track 5: position not finite, skipped'], 5.0) == [
+        'track 5: position not finite, skipped (2 more of this kind since the last such warning)']
+    # A flood of kinds shares one throttle past MAX_KINDS.
+    flood = WarnThrottle(5.0)
+    assert len(flood.filter([f'kind {"x" * i}' for i in range(MAX_KINDS + 100)], 0.0)) == MAX_KINDS + 1

@@ -67,13 +67,15 @@ class CostmapConfig:
     cloud_horizon: float = 1.0          # s, predictions up to this time go into the cloud
     cloud_ring_points: int = 8          # points on the body circle per cloud position (0 = centre only)
     cloud_z: float = -1.0               # m, height of the cloud points; < 0 = the track's z
+    max_tracks: int = 100               # most tracks painted per grid (the nearest to the window centre)
 
 
 _FLOAT_KEYS = ('width', 'height', 'resolution', 'origin_x', 'origin_y', 'horizon', 'time_step', 'body_radius',
                'covariance_scale', 'min_std', 'max_std', 'cutoff_sigmas', 'prediction_decay_time',
                'staleness_decay_time', 'max_time_since_update', 'lethal_max_staleness', 'hold_time',
                'tracks_timeout', 'cloud_horizon', 'cloud_z')
-_INT_KEYS = ('lethal_cost', 'inscribed_cost', 'mark_threshold', 'clear_threshold', 'cloud_ring_points')
+_INT_KEYS = ('lethal_cost', 'inscribed_cost', 'mark_threshold', 'clear_threshold', 'cloud_ring_points', 'max_tracks')
+MAX_PROBLEMS = 10   # reasons reported per grid; the rest are counted in one more line
 PARAM_KEYS = ('frame', 'mode', 'confirmed_only', 'labels') + _FLOAT_KEYS + _INT_KEYS
 
 
@@ -135,6 +137,7 @@ def validate(c: CostmapConfig) -> None:
     _check(0 <= c.clear_threshold <= c.mark_threshold <= c.inscribed_cost, 'mark_threshold / clear_threshold',
            (c.mark_threshold, c.clear_threshold), '0 <= clear_threshold <= mark_threshold <= inscribed_cost')
     _check(0 <= c.cloud_ring_points <= 64, 'cloud_ring_points', c.cloud_ring_points, '0 .. 64')
+    _check(1 <= c.max_tracks <= 100000, 'max_tracks', c.max_tracks, '1 .. 100000')
 
 
 @dataclass
@@ -267,9 +270,11 @@ class PeopleCostmap:
         painted = 0
         if held is not None:
             offset = max(stamp - held.stamp, 0.0)
-            for track in held.tracks:
+            for track in self._within_cap(held.tracks, ox, oy, problems):
                 if self._paint(track, offset, ox, oy, cost, lethal, points, problems):
                     painted += 1
+        if len(problems) > MAX_PROBLEMS:
+            problems[MAX_PROBLEMS:] = [f'{len(problems) - MAX_PROBLEMS} more problem(s) with this tracks message']
         grid = np.rint(cost * c.inscribed_cost).astype(np.int16)
         grid[lethal] = c.lethal_cost
         on = grid >= c.mark_threshold
@@ -296,11 +301,31 @@ class PeopleCostmap:
         out[max(-dy, 0):self.ny + min(-dy, 0), max(-dx, 0):self.nx + min(-dx, 0)] = src
         return out
 
+    def _wanted(self, track: TrackState) -> bool:
+        c = self.config
+        return not (c.confirmed_only and track.state != CONFIRMED) and not (c.labels and track.label not in c.labels)
+
+    def _within_cap(self, tracks: Sequence[TrackState], ox, oy, problems) -> List[TrackState]:
+        """The tracks to paint: those wanted (state, label), at most max_tracks of them -- painting costs
+        about 2 ms per track on every grid while the message is held, so one message of thousands would stall
+        the node -- the nearest to the window centre (the people that matter to the robot) when there are more."""
+        c = self.config
+        wanted = [t for t in tracks if self._wanted(t)]
+        if len(wanted) <= c.max_tracks:
+            return wanted
+        cx, cy = ox * c.resolution + c.width / 2, oy * c.resolution + c.height / 2
+
+        def distance(t):
+            d = math.hypot(float(t.position[0]) - cx, float(t.position[1]) - cy) if len(t.position) >= 2 else math.inf
+            return d if math.isfinite(d) else math.inf
+
+        problems.append(f'{len(wanted)} tracks to paint, more than max_tracks ({c.max_tracks}): painted the '
+                        f'{c.max_tracks} nearest to the window centre')
+        return sorted(wanted, key=distance)[:c.max_tracks]
+
     def _paint(self, track: TrackState, offset, ox, oy, cost, lethal, points, problems) -> bool:
         c = self.config
-        if c.confirmed_only and track.state != CONFIRMED:
-            return False
-        if c.labels and track.label not in c.labels:
+        if not self._wanted(track):
             return False
         p = np.asarray(track.position, dtype=float)[:3]
         if p.size < 3 or not np.all(np.isfinite(p)):

@@ -5,6 +5,7 @@ time works) hands the core the newest tracks message (or None when none came sin
 publishes `costmap` (nav_msgs/OccupancyGrid) and `people_cloud` (sensor_msgs/PointCloud2, x y z float32).
 """
 import threading
+import time
 
 import numpy as np
 import rospy
@@ -16,6 +17,7 @@ from std_msgs.msg import Header
 from map_tracking.msg import Tracks
 from map_tracking.navigation.costmap import (PARAM_KEYS, ConfigError, CostmapConfig, PeopleCostmap, TracksInput,
                                              TrackState, benchmark, costmap_config_from_params)
+from map_tracking.warn_throttle import WarnThrottle
 
 _NODE_KEYS = ('publish_rate', 'robot_frame', 'warn_throttle')
 _FIELDS = [PointField('x', 0, PointField.FLOAT32, 1), PointField('y', 4, PointField.FLOAT32, 1),
@@ -62,6 +64,7 @@ class PeopleCostmapNode:
             raise ConfigError(f'~publish_rate: got {self.publish_rate!r}, allowed: 0 < rate <= 100 Hz')
         self.robot_frame = str(rospy.get_param('~robot_frame', 'base_link'))
         self.warn_throttle = float(rospy.get_param('~warn_throttle', 5.0))
+        self._problems = WarnThrottle(self.warn_throttle)   # one throttle per kind of problem
         self._core = PeopleCostmap(self.config)
         self._lock = threading.Lock()
         self._pending = None
@@ -104,8 +107,8 @@ class PeopleCostmapNode:
         except Exception as error:   # never let one bad message stop the node
             rospy.logerr_throttle(self.warn_throttle, 'people_costmap: update failed: %s', error)
             return
-        for problem in result.problems:
-            rospy.logwarn_throttle(self.warn_throttle, 'people_costmap: %s', problem)
+        for problem in self._problems.filter(result.problems, time.monotonic()):
+            rospy.logwarn('people_costmap: %s', problem)
         try:
             self._costmap_pub.publish(grid_msg(result))
             self._cloud_pub.publish(cloud_msg(result))
