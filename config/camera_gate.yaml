@@ -46,3 +46,9 @@ slop: 0.03
 
 # queue_size: messages kept per input topic while waiting for a match. Default: 5.
 queue_size: 5
+
+# max_image_pixels: most pixels (width x height) of a colour or depth image, >= 1. A frame with a larger image is
+#   dropped with a warning and counted on its connections, like any bad frame: every frame is serialised once per
+#   detector and costs the detector time in proportion to its pixels, and only the transport limits its size.
+#   Default: 16777216 (4096 x 4096, above any RGB-D camera).
+max_image_pixels: 16777216

@@ -162,3 +162,9 @@ embedder_weights: ""
 
 # diagnostics_period: seconds between /diagnostics messages. Default: 1.0.
 diagnostics_period: 1.0
+
+# max_image_pixels: most pixels (width x height) of the colour or the depth image of a frame, >= 1. A larger
+#   frame is dropped with a warning and counted (frames_bad): decoding, the depth conversion and the crops take
+#   time in proportion to the pixels, and only the transport limits a frame's size. camera_gate has the same cap.
+#   Default: 16777216 (4096 x 4096, above any RGB-D camera).
+max_image_pixels: 16777216

@@ -386,6 +386,8 @@ def test_detector_params_defaults_and_random_weights():
     p = detector_params({'weights': '/x/ctdet_coco_resdcn18.pth', 'depth_noise_b': 0.01, 'batch_timeout': 0})
     assert not p.random_weights and p.centernet['weights'] == '/x/ctdet_coco_resdcn18.pth'
     assert p.pipeline.lift.noise_b == 0.01 and p.batch_timeout == 0.0
+    assert p.max_image_pixels == 4096 * 4096
+    assert detector_params({'weights': 'random', 'max_image_pixels': 1000}).max_image_pixels == 1000
 
 
 @pytest.mark.parametrize('params, key', [
@@ -407,6 +409,7 @@ def test_detector_params_defaults_and_random_weights():
     ({'weights': 'random', 'ground_height_sigma': 0}, '~ground_height_sigma'),
     ({'weights': 'random', 'ground_max_range': -1}, '~ground_max_range'),
     ({'weights': 'random', 'labels': 'person,chair'.split(',') + [3]}, '~labels'),
+    ({'weights': 'random', 'max_image_pixels': 0}, '~max_image_pixels'),
 ])
 def test_detector_params_errors_name_the_key(params, key):
     from map_tracking.detection.pipeline import ConfigError, detector_params

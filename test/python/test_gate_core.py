@@ -43,6 +43,18 @@ def test_frames_of_a_camera_without_depth_check_the_colour_only():
     assert 'empty colour image' in frame_problem(facts('rgb8', width=0), None)
 
 
+def test_a_frame_larger_than_max_image_pixels_is_dropped_with_the_reason():
+    # Facts only: no 100-megapixel buffer is allocated (the check reads the header's sizes).
+    huge = facts('rgb8', width=10000, height=10000)
+    assert frame_problem(huge, None) == 'colour image 10000x10000 has more than ~max_image_pixels = 16777216 pixels'
+    assert frame_problem(facts('rgb8', 4096, 4096), facts('16UC1', 4096, 4096)) is None   # the largest allowed
+    assert 'depth image 640x480 has more than ~max_image_pixels = 300000' in frame_problem(
+        facts('rgb8', 400, 300), facts('16UC1', 640, 480), 300000)
+    assert gate_config_from_params({'cameras': ['a'], 'detectors': ['d']}).max_image_pixels == 4096 * 4096
+    assert gate_config_from_params({'cameras': ['a'], 'detectors': ['d'],
+                                    'max_image_pixels': 1000}).max_image_pixels == 1000
+
+
 def test_full_config_is_read():
     config = gate_config_from_params({
         'cameras': ['a', 'b'], 'detectors': ['d1', 'd2'],
@@ -64,6 +76,8 @@ def test_full_config_is_read():
     ({'cameras': ['a'], 'detectors': ['d'], 'sync': 'fuzzy'}, '~sync'),
     ({'cameras': ['a'], 'detectors': ['d'], 'slop': 0}, '~slop'),
     ({'cameras': ['a'], 'detectors': ['d'], 'queue_size': 0}, '~queue_size'),
+    ({'cameras': ['a'], 'detectors': ['d'], 'max_image_pixels': 0}, '~max_image_pixels'),
+    ({'cameras': ['a'], 'detectors': ['d'], 'max_image_pixels': 1.5}, '~max_image_pixels'),
 ])
 def test_bad_parameters_name_the_key(params, key):
     with pytest.raises(ConfigError) as error:

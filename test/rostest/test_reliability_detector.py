@@ -4,7 +4,7 @@
 Bad RGBDFrames that detector.test does not send: wrong depth / colour encodings, colour and depth of different
 sizes (depth larger than colour), all-NaN / all-inf / all-zero float depth, empty colour or depth images,
 negative / infinite / NaN / zero intrinsics of colour or depth; a bad frame sharing a batch with a good one; two
-cameras of different resolutions in one batch. Each bad frame is dropped and counted (frames_bad, last_problem in
+cameras of different resolutions in one batch; frames with more than ~max_image_pixels. Each bad frame is dropped and counted (frames_bad, last_problem in
 /diagnostics) with a warning on /rosout naming the camera and the reason, the node stays alive, and good frames
 give detections after it.
 """
@@ -198,6 +198,17 @@ class TestReliabilityDetector(unittest.TestCase):
         self.assertGreater(self.diag.wait_counter(DIAG, 'batches', batches0 + 1), batches0)
         self.assertEqual(self.diag.counter(DIAG, 'pipeline_errors'), 0)
         self.assertTrue(node_alive(f'/{NODE}'))
+
+    def test_7_frames_above_max_image_pixels(self):
+        """~max_image_pixels is 100000 in reliability_detector.test (the default, 4096 x 4096, would need frames
+        of 50 MB): 400 x 300 colour, or 400 x 300 depth beside 160 x 120 colour, are dropped with the reason."""
+        s = self.stamp
+        self.send_bad([
+            ('px_colour', make_frame('px_colour', s(), size=(400, 300)), 'colour image 400x300 has more than '
+                                                                        '~max_image_pixels = 100000 pixels'),
+            ('px_depth', make_frame('px_depth', s(), depth_size=(400, 300)), 'depth image 400x300 has more than'),
+        ])
+        self.assert_good_frame_detected(size=(320, 240), color_K=(240.0, 250.0, 160.0, 120.0))
 
 
 if __name__ == '__main__':

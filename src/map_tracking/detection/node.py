@@ -230,6 +230,10 @@ class DetectorNode:
         try:
             if c.encoding not in COLOR_ENCODINGS:
                 raise ValueError(f"unsupported colour encoding '{c.encoding}' (expected rgb8 or bgr8)")
+            for kind, image in (('colour', c), ('depth', d)):
+                if image.width * image.height > self.params.max_image_pixels:
+                    raise ValueError(f'{kind} image {image.width}x{image.height} has more than ~max_image_pixels = '
+                                     f'{self.params.max_image_pixels} pixels')
             if no_depth and mode == 'depth':
                 raise ValueError('no depth image (a camera without depth): ~lift_mode ground_plane or auto lifts '
                                  'its detections onto the ground plane')

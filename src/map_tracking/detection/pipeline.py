@@ -316,7 +316,7 @@ PARAM_KEYS = ('model', 'task', 'weights', 'seed', 'input_size', 'score_threshold
               'pixel_sigma', 'keypoint_score_threshold', 'up_frame', 'tf_timeout', 'crop_size', 'embedder',
               'embedder_weights', 'diagnostics_period', 'runtime', 'channels_last', 'fp16', 'batch_early_close',
               'lift_mode', 'ground_frame', 'ground_body_height', 'ground_height_sigma', 'ground_pixel_sigma',
-              'ground_pixel_sigma_rel', 'ground_max_range')
+              'ground_pixel_sigma_rel', 'ground_max_range', 'max_image_pixels')
 
 
 @dataclass
@@ -334,6 +334,7 @@ class DetectorParams:
     tf_timeout: float
     diagnostics_period: float
     ground_frame: str = 'base_footprint'
+    max_image_pixels: int = 4096 * 4096   # width x height of a colour or depth image, at most
 
 
 def _number(params, key, default, low=None, high=None, integer=False, low_open=False):
@@ -486,4 +487,5 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
         batch_timeout=_number(params, 'batch_timeout', 0.05, low=0.0), batch_early_close=early,
         up_frame=up_frame, tf_timeout=_number(params, 'tf_timeout', 0.05, low=0.0),
         diagnostics_period=_number(params, 'diagnostics_period', 1.0, low=0.0, low_open=True),
-        ground_frame=ground_frame)
+        ground_frame=ground_frame,
+        max_image_pixels=_number(params, 'max_image_pixels', 4096 * 4096, low=1, integer=True))

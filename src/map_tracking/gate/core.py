@@ -13,6 +13,10 @@ DEPTH_ENCODINGS = ('16UC1', '32FC1')
 _BYTES_PER_PIXEL = {'rgb8': 3, 'bgr8': 3, '16UC1': 2, '32FC1': 4}
 
 SYNC_MODES = ('exact', 'approximate')
+# Default ~max_image_pixels: 4096 x 4096, above any RGB-D camera (RealSense colour is at most 1920 x 1080). Every
+# frame is serialised once per detector and decoded, converted and cropped by it in time that grows with its
+# pixels, which only the transport limits (1 GB a message): a frame above the cap is dropped here, with a reason.
+MAX_IMAGE_PIXELS = 4096 * 4096
 
 
 class ConfigError(ValueError):
@@ -52,6 +56,7 @@ class GateConfig:
     sync: str = 'approximate'
     slop: float = 0.03          # s, approximate sync only
     queue_size: int = 5         # per input topic of the synchroniser
+    max_image_pixels: int = MAX_IMAGE_PIXELS   # width x height of a colour or depth image, at most
 
 
 _TOPIC_KEYS = ('color', 'depth', 'color_info', 'depth_info')
@@ -115,8 +120,11 @@ def gate_config_from_params(params: Mapping) -> GateConfig:
     queue_size = params.get('queue_size', 5)
     if not isinstance(queue_size, int) or isinstance(queue_size, bool) or queue_size < 1:
         raise ConfigError(f"~queue_size: expected an integer >= 1, got {queue_size!r}")
+    max_pixels = params.get('max_image_pixels', MAX_IMAGE_PIXELS)
+    if not isinstance(max_pixels, int) or isinstance(max_pixels, bool) or max_pixels < 1:
+        raise ConfigError(f"~max_image_pixels: expected an integer >= 1, got {max_pixels!r}")
     return GateConfig(cameras=cameras, detectors=tuple(detectors), connections=tuple(connections),
-                      sync=sync, slop=float(slop), queue_size=queue_size)
+                      sync=sync, slop=float(slop), queue_size=queue_size, max_image_pixels=max_pixels)
 
 
 @dataclass(frozen=True)
@@ -133,11 +141,13 @@ class ImageFacts:
         return cls(image.encoding, image.width, image.height, image.step, len(image.data))
 
 
-def _image_problem(kind: str, image: ImageFacts, allowed: Sequence[str]) -> Optional[str]:
+def _image_problem(kind: str, image: ImageFacts, allowed: Sequence[str], max_pixels: int) -> Optional[str]:
     if image.width == 0 or image.height == 0 or image.data_size == 0:
         return f'empty {kind} image ({image.width}x{image.height}, {image.data_size} bytes)'
     if image.encoding not in allowed:
         return f"unsupported {kind} encoding '{image.encoding}' (expected {' or '.join(allowed)})"
+    if image.width * image.height > max_pixels:
+        return f'{kind} image {image.width}x{image.height} has more than ~max_image_pixels = {max_pixels} pixels'
     row = image.width * _BYTES_PER_PIXEL[image.encoding]
     if image.step < row or image.data_size < image.step * image.height:
         return (f'{kind} image data too short: {image.data_size} bytes, step {image.step} for '
@@ -145,13 +155,14 @@ def _image_problem(kind: str, image: ImageFacts, allowed: Sequence[str]) -> Opti
     return None
 
 
-def frame_problem(color: ImageFacts, depth: Optional[ImageFacts]) -> Optional[str]:
+def frame_problem(color: ImageFacts, depth: Optional[ImageFacts],
+                  max_pixels: int = MAX_IMAGE_PIXELS) -> Optional[str]:
     """Why a colour/depth pair cannot be forwarded, or None when it is fine. depth None: a camera without
-    depth, only the colour image is checked."""
+    depth, only the colour image is checked. max_pixels: ~max_image_pixels, per image."""
     if depth is None:
-        return _image_problem('colour', color, COLOR_ENCODINGS)
-    problem = (_image_problem('colour', color, COLOR_ENCODINGS)
-               or _image_problem('depth', depth, DEPTH_ENCODINGS))
+        return _image_problem('colour', color, COLOR_ENCODINGS, max_pixels)
+    problem = (_image_problem('colour', color, COLOR_ENCODINGS, max_pixels)
+               or _image_problem('depth', depth, DEPTH_ENCODINGS, max_pixels))
     if problem:
         return problem
     if (color.width, color.height) != (depth.width, depth.height):

@@ -19,7 +19,7 @@ from map_tracking.msg import Connection, RGBDFrame
 from map_tracking.srv import (AddConnection, AddConnectionResponse, ListConnections,
                               ListConnectionsResponse, RemoveConnection, RemoveConnectionResponse)
 
-_PARAM_KEYS = ('cameras', 'detectors', 'connections', 'sync', 'slop', 'queue_size')
+_PARAM_KEYS = ('cameras', 'detectors', 'connections', 'sync', 'slop', 'queue_size', 'max_image_pixels')
 _WARN_PERIOD = 5.0  # s between repeated warnings about the same bad stream
 # s without a finished send after which a detector counts as not reading: its superseded frames are then
 # dropped frames (counted on the connection, warned about). Below it, a newer frame replacing one that waits
@@ -179,7 +179,8 @@ class CameraGateNode:
     # --- frames ---------------------------------------------------------------------------------
     def _on_frame(self, camera, color, depth, color_info, depth_info):
         start, start_cpu = time.perf_counter(), time.thread_time()
-        problem = frame_problem(ImageFacts.of(color), None if depth is None else ImageFacts.of(depth))
+        problem = frame_problem(ImageFacts.of(color), None if depth is None else ImageFacts.of(depth),
+                                self.config.max_image_pixels)
         with self._lock:
             # A callback already queued when the last detector left finds no targets: nothing to do.
             targets = self._core.detectors_of(camera)
