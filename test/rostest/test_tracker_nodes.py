@@ -158,8 +158,9 @@ class TestTrackerNodes(unittest.TestCase):
         while time.monotonic() < deadline and cls._ended() is None:
             time.sleep(0.05)
         time.sleep(0.3)
-        # A stamp 5 s older than the last processed one (a detector replaying old data, a looping
-        # bag without sim time): the tracker resets (no detections in it, so no new track).
+        # One message stamped 5 s before the last processed one (a detector replaying old data): a bad
+        # message, dropped and counted, not a reset (that needs every message for ~time_jump_evidence to be
+        # that old: tracker_stamp_jump.test).
         cls.markers_before_reset = len(cls.markers.snapshot())
         tracker_pub.publish(message('map', cls.last_stamp - rospy.Duration(5.0), []))
         time.sleep(0.6)  # diagnostics (period 0.2 s) after the end
@@ -334,11 +335,13 @@ class TestTrackerNodes(unittest.TestCase):
         for ns in ('track_body', 'track_label', 'track_velocity', 'track_trajectory', 'track_prediction'):
             self.assertIn(ns, deleted, f'no DELETE marker {ns} for track {tid}')
 
-    def test_stamp_jumping_back_resets_the_tracker(self):
+    def test_one_stamp_far_back_is_dropped_not_a_reset(self):
         after = self.markers.snapshot()[self.markers_before_reset:]
-        self.assertTrue(any(m.action == Marker.DELETEALL for _, a in after for m in a.markers),
-                        'no DELETEALL marker after a stamp 5 s back')
-        self.assertEqual('1', self._status(': tracker')['time_jump_resets'])
+        self.assertFalse(any(m.action == Marker.DELETEALL for _, a in after for m in a.markers),
+                         'DELETEALL marker (a reset) after one message 5 s back')
+        v = self._status(': tracker')
+        self.assertEqual('0', v['time_jump_resets'])
+        self.assertEqual('1', v['messages_old_stamp'])
 
     def test_tracker_diagnostics_count_wrong_frame_and_updates(self):
         v = self._status(': tracker')
