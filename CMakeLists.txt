@@ -132,8 +132,9 @@ install(DIRECTORY include/${PROJECT_NAME}/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_
 # ---------------------------------------------------------------------------------------------
 # ROS nodes (issue 3): map_transformer and tracker, thin roscpp adapters over ROS-free cores.
 #   ${PROJECT_NAME}_transform_core  the transform math of map_transformer (links only Eigen)
-#   ${PROJECT_NAME}_ros_common      parameter reading and the message-level Detections transform
-#   ${PROJECT_NAME}_tracker_ros     the tracker adapter: conversions, markers, node class
+#   ${PROJECT_NAME}_ros_common      parameter reading, the message-level Detections transform, the
+#                                   per-kind warning throttle
+#   ${PROJECT_NAME}_tracker_ros     the tracker adapter: conversions, markers, stamp-jump rule, node class
 #   map_transformer, tracker        `rosrun map_tracking map_transformer` / `... tracker`
 # ---------------------------------------------------------------------------------------------
 add_library(${PROJECT_NAME}_transform_core src/transform/rigid_transform.cpp)
@@ -143,7 +144,7 @@ target_include_directories(${PROJECT_NAME}_transform_core PUBLIC $<BUILD_INTERFA
 target_link_libraries(${PROJECT_NAME}_transform_core PUBLIC Eigen3::Eigen)
 target_compile_options(${PROJECT_NAME}_transform_core PRIVATE ${MAP_TRACKING_WARNINGS})
 
-add_library(${PROJECT_NAME}_ros_common src/ros/params.cpp src/ros/detections_transform.cpp)
+add_library(${PROJECT_NAME}_ros_common src/ros/params.cpp src/ros/detections_transform.cpp src/ros/warn_throttle.cpp)
 target_link_libraries(${PROJECT_NAME}_ros_common PUBLIC ${PROJECT_NAME}_transform_core ${catkin_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_ros_common PRIVATE ${MAP_TRACKING_WARNINGS})
 add_dependencies(${PROJECT_NAME}_ros_common ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
@@ -154,7 +155,8 @@ target_link_libraries(${PROJECT_NAME}_map_transformer ${PROJECT_NAME}_ros_common
 target_compile_options(${PROJECT_NAME}_map_transformer PRIVATE ${MAP_TRACKING_WARNINGS})
 add_dependencies(${PROJECT_NAME}_map_transformer ${${PROJECT_NAME}_EXPORTED_TARGETS} ${catkin_EXPORTED_TARGETS})
 
-add_library(${PROJECT_NAME}_tracker_ros src/ros/tracker_ros.cpp src/ros/tracker_conversions.cpp src/ros/track_markers.cpp)
+add_library(${PROJECT_NAME}_tracker_ros src/ros/tracker_ros.cpp src/ros/tracker_conversions.cpp src/ros/track_markers.cpp
+  src/ros/stamp_jump.cpp)
 target_link_libraries(${PROJECT_NAME}_tracker_ros PUBLIC ${PROJECT_NAME}_ros_common ${PROJECT_NAME}_tracking_core
   ${catkin_LIBRARIES})
 target_compile_options(${PROJECT_NAME}_tracker_ros PRIVATE ${MAP_TRACKING_WARNINGS})
@@ -236,6 +238,9 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/tracker_replay.test)
   # ... under sim time jumping back (looping bag): clean resets; invalid parameters exit 1.
   add_rostest(test/rostest/tracker_time_jump.test)
+  # ... and when stamps alone reset it (issue 25): one old message, a camera with a wrong clock, a small clock
+  # step back do not; a bag looping without /clock does, after ~time_jump_evidence; with /clock too.
+  add_rostest(test/rostest/tracker_stamp_jump.test)
   # Bag regression tier: a recorded simulator run through map_transformer and the tracker.
   add_rostest(test/rostest/bag_regression.test)
   # rgbd_simulator (issue 5): topics, encodings, frames, equal stamps, tf chain, ground truth, /clock.
@@ -245,6 +250,8 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/demo_pipeline.test)
   # ... with the SIMULATED detector (detector:=sim).
   add_rostest(test/rostest/demo_pipeline_sim.test)
+  # make demo's launcher (issue 25): results last, no red "REQUIRED process has died", exit status 1 on failure.
+  add_rostest(test/rostest/demo_launcher.test)
   # people_costmap (issue 9): scripted Tracks in, costmap and people_cloud checked.
   add_rostest(test/rostest/people_costmap.test)
   # Reliability (issue 10): bad input, faults and (behind MAP_TRACKING_LOAD_TESTS=1) load, per node.
