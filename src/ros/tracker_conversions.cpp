@@ -72,6 +72,37 @@ std::vector<std::size_t> detectionsToKeep(const map_tracking::Detections& msg, s
   return keep;
 }
 
+tracking::CameraView toCameraView(const map_tracking::CameraView& msg)
+{
+  tracking::CameraView v;
+  if (msg.width == 0 || msg.height == 0)
+  {
+    return v;  // no view given
+  }
+  const Eigen::Quaterniond q(msg.pose.orientation.w, msg.pose.orientation.x, msg.pose.orientation.y,
+                             msg.pose.orientation.z);
+  if (!std::isfinite(q.norm()) || q.norm() < 1e-9)
+  {
+    return v;
+  }
+  v.valid = true;
+  v.camera_to_frame.linear() = q.normalized().toRotationMatrix();
+  v.camera_to_frame.translation() = toEigen(msg.pose.position);
+  v.fx = msg.fx;
+  v.fy = msg.fy;
+  v.cx = msg.cx;
+  v.cy = msg.cy;
+  v.width = static_cast<int>(msg.width);
+  v.height = static_cast<int>(msg.height);
+  v.min_range = msg.min_range;
+  v.max_range = msg.max_range;
+  if (!v.validate().empty())
+  {
+    v.valid = false;  // a broken view says nothing rather than something wrong
+  }
+  return v;
+}
+
 tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, const ros::Time& epoch)
 {
   return toDetectionBatch(msg, epoch, detectionsToKeep(msg, msg.detections.size()));
@@ -84,6 +115,7 @@ tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, c
   batch.stamp = (msg.header.stamp - epoch).toSec();
   batch.camera = msg.camera;
   batch.detector = msg.detector;
+  batch.view = toCameraView(msg.view);
   batch.detections.resize(keep.size());
   for (std::size_t j = 0; j < keep.size(); ++j)
   {
@@ -115,8 +147,9 @@ map_tracking::Track toTrackMsg(const tracking::TrackState& s)
   map_tracking::Track t;
   t.id = s.id;
   t.label = s.label;
-  t.state = s.status == tracking::TrackStatus::Confirmed ? map_tracking::Track::CONFIRMED
-                                                           : map_tracking::Track::TENTATIVE;
+  t.state = s.status == tracking::TrackStatus::Confirmed  ? map_tracking::Track::CONFIRMED
+            : s.status == tracking::TrackStatus::Coasting ? map_tracking::Track::COASTING
+                                                          : map_tracking::Track::TENTATIVE;
   t.position = toPoint(s.position);
   t.velocity.x = s.velocity.x();
   t.velocity.y = s.velocity.y();

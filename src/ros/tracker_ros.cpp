@@ -63,6 +63,14 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   t.n_init = p.getInt("n_init", t.n_init, 1, 1000);
   t.n_init_time = p.getDouble("n_init_time", t.n_init_time, 0.0, 3600.0);
   t.max_age = p.getDouble("max_age", t.max_age, 0.0, 3600.0, true);
+  t.in_view_miss_aging = p.getDouble("in_view_miss_aging", t.in_view_miss_aging, 1.0, 1000.0);
+  t.reupdate_min_gap = p.getDouble("reupdate_min_gap", t.reupdate_min_gap, 0.0, 3600.0);
+  t.new_track_min_score = p.getDouble("new_track_min_score", t.new_track_min_score, 0.0, 1.0);
+  t.reid_max_age = p.getDouble("reid_max_age", t.reid_max_age, 0.0, 86400.0);
+  t.reid_max_cosine_distance = p.getDouble("reid_max_cosine_distance", t.reid_max_cosine_distance, 0.0, 2.0);
+  t.reid_max_speed = p.getDouble("reid_max_speed", t.reid_max_speed, 0.0, 100.0, true);
+  // Output rule.
+  t.coast_after = p.getDouble("coast_after", t.coast_after, 0.0, 3600.0);
   // Multiple cameras.
   t.duplicate_time_window = p.getDouble("duplicate_time_window", t.duplicate_time_window, 0.0, 10.0);
   t.duplicate_distance = p.getDouble("duplicate_distance", t.duplicate_distance, 0.0, 100.0);
@@ -345,6 +353,8 @@ void TrackerRos::publishTimer(const ros::WallTimerEvent&)
 void TrackerRos::publish(const std::vector<tracking::TrackState>& states, double t)
 {
   const ros::Time stamp = fromCore(t);
+  // The output rule (msg/Track.msg): CONFIRMED is "here now" and gets markers; COASTING tracks are published
+  // with their state, tentative ones on request.
   std::vector<tracking::TrackState> confirmed;
   std::vector<tracking::TrackState> published;
   for (const auto& s : states)
@@ -353,7 +363,7 @@ void TrackerRos::publish(const std::vector<tracking::TrackState>& states, double
     {
       confirmed.push_back(s);
     }
-    if (config_.publish_tentative || s.status == tracking::TrackStatus::Confirmed)
+    if (config_.publish_tentative || s.status != tracking::TrackStatus::Tentative)
     {
       published.push_back(s);
     }
@@ -375,7 +385,7 @@ void TrackerRos::publish(const std::vector<tracking::TrackState>& states, double
     for (int k = 1; k <= steps; ++k)
     {
       const double dt = std::min(k * config_.prediction_step, config_.prediction_horizon);
-      for (const auto& s : tracker_.predict(t + dt, true))
+      for (const auto& s : tracker_.predict(t + dt))
       {
         auto it = paths.find(s.id);
         if (it != paths.end())
@@ -452,10 +462,12 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
       (s.detections_invalid - ls.detections_invalid) + (c.detections_capped - lc.detections_capped);
   const uint64_t resets = c.time_jump_resets - lc.time_jump_resets;
   std::size_t confirmed = 0;
+  std::size_t coasting = 0;
   const std::vector<tracking::TrackState> states = tracker_.tracks();
   for (const auto& t : states)
   {
     confirmed += t.status == tracking::TrackStatus::Confirmed ? 1 : 0;
+    coasting += t.status == tracking::TrackStatus::Coasting ? 1 : 0;
   }
   std::ostringstream msg;
   if (dropped > 0 || invalid > 0 || resets > 0)
@@ -480,6 +492,7 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
   add("target_frame", config_.target_frame);
   add("tracks", n(states.size()));
   add("tracks_confirmed", n(confirmed));
+  add("tracks_coasting", n(coasting));
   add("last_stamp", std::isfinite(tracker_.lastStamp()) ? std::to_string(fromCore(tracker_.lastStamp()).toSec()) : "none");
   add("buffered_batches", n(tracker_.bufferedBatches()));
   add("messages_received", n(c.messages_received));
@@ -500,6 +513,8 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
   add("tracks_created", n(s.tracks_created));
   add("tracks_confirmed_total", n(s.tracks_confirmed));
   add("tracks_deleted", n(s.tracks_deleted));
+  add("tracks_reidentified", n(s.tracks_reidentified));
+  add("detections_low_score_dropped", n(s.detections_low_score_dropped));
   add("resets", n(s.resets));
   add("tracks_messages_published", n(c.tracks_published));
   add("marker_messages_published", n(c.markers_published));

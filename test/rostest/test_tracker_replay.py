@@ -35,8 +35,9 @@ def camera():
 
 
 def sequence(seed=4):
-    """FrameDetections of four people (two of them crossing, one turning back) with 0.1 m noise, 10 % misses,
-    false positives and per-person embeddings, as the benchmark's prepare_detections makes them."""
+    """FrameDetections of four people (two of them crossing, one turning back, one hidden for 3 s) with 0.1 m
+    noise, 10 % misses, false positives and per-person embeddings, as the benchmark's prepare_detections makes
+    them."""
     rng = np.random.default_rng(seed)
     bases = rng.normal(size=(6, DIM))
     bases /= np.linalg.norm(bases, axis=1, keepdims=True)
@@ -47,7 +48,7 @@ def sequence(seed=4):
                   (2.5, 3.0 + 0.2 * np.sin(t))]
         xy, emb = [], []
         for k, p in enumerate(people):
-            if rng.uniform() < 0.1:
+            if rng.uniform() < 0.1 or (k == 3 and 40 <= f < 70):
                 continue
             xy.append(np.array(p) + rng.normal(0.0, 0.1, 2))
             e = bases[k] + 0.25 * rng.normal(size=DIM) / np.sqrt(DIM)

@@ -29,6 +29,10 @@ geometry_msgs::Quaternion quaternionFromYaw(double yaw);
 /// detector, and per detection label, score, position, covariance (row-major 3x3, -1 convention
 /// kept), heading from the orientation (has_yaw when has_orientation and a heading exists),
 /// embedding, and index = position in msg.detections.
+/// The core's CameraView of a message's view; invalid (not used) when the message gives none (width or height
+/// 0) or one that fails CameraView::validate().
+tracking::CameraView toCameraView(const map_tracking::CameraView& msg);
+
 tracking::DetectionBatch toDetectionBatch(const map_tracking::Detections& msg, const ros::Time& epoch = ros::Time());
 
 /// The same for the detections at positions `keep` of msg.detections (index stays the message position).

@@ -23,6 +23,7 @@ from sensor_msgs.msg import Image
 
 from map_tracking.msg import Detection, Detections, Keypoint, RGBDFrame
 from map_tracking.rosnode import run_node
+from map_tracking.views import camera_view_msg
 
 from .ground_plane import GroundPlaneError, plane_from_transform
 from .lift import DEPTH_ENCODINGS
@@ -300,6 +301,7 @@ class DetectorNode:
             self.counters['detections_dropped_no_depth'] += result.dropped_without_depth
             self.counters['detections_flagged_no_depth'] += result.flagged_without_depth
             msg = self._detections_msg(result)
+            msg.view = self._view(frame)
             self.pub.publish(msg)
             self.counters['frames_published'] += 1
             self.counters['detections_published'] += len(msg.detections)
@@ -307,6 +309,16 @@ class DetectorNode:
             if want_debug:
                 self.debug_pub.publish(_image_msg(annotate(frame.color, result), msg.header))
         self.total_timing['publish'] += time.perf_counter() - t2
+
+    def _view(self, frame: FrameInput):
+        """What the camera could see (msg/CameraView): its colour intrinsics and image, the range of the lift."""
+        p = self.params.pipeline
+        if lifts_on_ground(frame, p.lift_mode):
+            near, far = 0.0, p.ground.max_range
+        else:
+            near, far = p.lift.min_depth, p.lift.max_depth
+        h, w = frame.color.shape[:2]
+        return camera_view_msg(np.asarray(frame.color_K, float).reshape(-1), w, h, near, far)
 
     def _detections_msg(self, result: FrameResult) -> Detections:
         out = Detections(camera=result.camera, detector=self.name)
