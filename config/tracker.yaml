@@ -2,7 +2,7 @@
 # The tracker's one set of values: the node loads this file, the C++ defaults of TrackerConfig equal it
 # (test/python/test_tracker_config.py checks), and the benchmark, the simulated trials and the demo run it
 # (map_tracking.tracking.config). `rosrun map_tracking benchmark_mot tune` proposes its tracker values from the
-# TRAIN sequences (--write puts them here).
+# TRAIN sequences and simulated trials (--write puts them here); keys marked (train) are chosen so.
 # Every key is optional; the values below are the defaults. All of them are read once at start-up; a
 # value of the wrong type or out of range stops the node with a FATAL message naming the key, the value
 # and what is allowed. Unknown keys under the node's namespace are reported as warnings (typos).
@@ -23,7 +23,7 @@ target_frame: map
 # ---- Motion model: constant velocity in 3D, continuous white acceleration noise ------------------------
 # accel_noise_xy: sigma_a of the random acceleration in x and y (m/s^2), >= 0: per axis
 #   Q = sigma_a^2 * 1 s * [dt^3/3 dt^2/2; dt^2/2 dt], so the prediction does not depend on how often the
-#   filter is stepped (many cameras, many steps). Train: 0.5.
+#   filter is stepped (many cameras, many steps). (train)
 accel_noise_xy: 0.5
 # accel_noise_z: std of the random acceleration in z (m/s^2), >= 0. Default 0.3.
 accel_noise_z: 0.3
@@ -53,7 +53,7 @@ max_yaw_std: 0.8
 gating_threshold: 7.8147
 # max_cosine_distance: largest appearance cost (smallest cosine distance to the track's gallery) of a
 #   cascade match, 0 .. 2 (for the re-ID CNN of config/detector.yaml: the same person's crops are 0.1-0.2
-#   apart, a neighbour's 0.3-0.7). Train: 0.1.
+#   apart, a neighbour's 0.3-0.7). (train)
 max_cosine_distance: 0.1
 # nn_budget: embeddings kept per track (the gallery), >= 1. Default 100.
 nn_budget: 100
@@ -66,7 +66,7 @@ cascade_step: 0.1
 #   stage): "euclidean" (distance in m, up to max_euclidean_distance; default) or "mahalanobis" (squared
 #   Mahalanobis distance). Either way the pair must lie within second_stage_gating_threshold.
 second_stage_metric: euclidean
-# max_euclidean_distance: largest distance (m) of a second-stage match, > 0. Train: 2.0.
+# max_euclidean_distance: largest distance (m) of a second-stage match, > 0. (train)
 max_euclidean_distance: 2.0
 # second_stage_gating_threshold: squared Mahalanobis gate (3 dof) of the second stage, > 0. Default
 #   16.2662 = chi-square 0.999 quantile: with the 0.95 gate alone 1 true detection in 20 would start a
@@ -74,7 +74,7 @@ max_euclidean_distance: 2.0
 second_stage_gating_threshold: 16.2662
 # second_stage_max_cosine_distance: in the second stage, a pair whose detection and track both have
 #   appearance is not admissible when the detection's smallest cosine distance to the track's gallery
-#   exceeds this, 0 .. 2 (2: no veto, the second stage motion only as DeepSORT's IoU stage). Train: 0.4.
+#   exceeds this, 0 .. 2 (2: no veto, the second stage motion only as DeepSORT's IoU stage). (train)
 second_stage_max_cosine_distance: 0.4
 # second_stage_appearance_weight: in the second stage, cost added per unit of cosine distance for pairs
 #   with appearance on both sides, >= 0 (m for euclidean, squared-Mahalanobis units for mahalanobis), so that
@@ -92,8 +92,8 @@ n_init: 3
 #   0: n_init hits alone.
 n_init_time: 0.0
 # max_age: seconds (stamp time, not frames: cameras run at different rates) a confirmed track survives
-#   without an update, > 0. Default 2.5.
-max_age: 2.5
+#   without an update, > 0 (train).
+max_age: 3.0
 # in_view_miss_aging: >= 1. A confirmed track that a camera saw and missed -- its position inside that camera's
 #   view (the Detections message's `view`) and no nearer detection hiding it -- ages this many times faster
 #   towards max_age; a track out of every camera's view (a blind spot, behind the robot) ages at the normal
@@ -106,22 +106,22 @@ reupdate_min_gap: 0.0
 # new_track_min_score: 0..1. A detection scoring below this never starts a track: it only continues a confirmed
 #   track the other stages left unmatched, within the narrow gate (ByteTrack's second association), and adds
 #   nothing to its appearance gallery. Give the detector a lower score_threshold to feed it. 0: off.
-new_track_min_score: 0.0
+new_track_min_score: 0.2
 # reid_max_age: s, >= 0. Re-identification: a track confirmed now takes the id of a confirmed track that lost
 #   its detections -- one not updated since the new track's first detection (the two were never seen at once),
 #   still held or deleted at most reid_max_age seconds after its last update -- when it looks like it and could
 #   have reached it walking at reid_max_speed (m/s, > 0, plus max_euclidean_distance of slack); its own id is
 #   retired (reported deleted). Appearance: the mean over the new track's embeddings of their smallest cosine
 #   distance to the old track's gallery, at most reid_max_cosine_distance (0..2). 0: off.
-reid_max_age: 0.0
+reid_max_age: 2.0
 reid_max_cosine_distance: 0.2
 reid_max_speed: 2.0
 
 # ---- Output rule -------------------------------------------------------------------------------------------
 # coast_after: s, >= 0. A confirmed track not updated for longer than this is published with state COASTING
 #   (held and predicted, not seen now) instead of CONFIRMED; consumers that want "a person here now" (the
-#   costmap, the evaluator, the benchmark, rviz) take CONFIRMED only. Train: 0.5.
-coast_after: 0.5
+#   costmap, the evaluator, the benchmark, rviz) take CONFIRMED only. (train)
+coast_after: 0.3
 
 # ---- Multiple cameras ------------------------------------------------------------------------------------
 # duplicate_time_window: an unmatched detection does not start a new track when a track of its label was
@@ -133,7 +133,7 @@ duplicate_distance: 0.75
 # same_source_duplicate_distance: the same rule within one camera and detector: an unmatched detection does
 #   not start a new track when a confirmed track that this very batch updated lies within this distance and
 #   (both with appearance) within max_cosine_distance of its gallery -- a second box on a person already
-#   tracked (m, >= 0; 0 disables). Train: 0.5.
+#   tracked (m, >= 0; 0 disables). (train)
 same_source_duplicate_distance: 0.5
 
 # ---- Input order -----------------------------------------------------------------------------------------

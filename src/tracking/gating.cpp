@@ -35,6 +35,7 @@ void Gate::build(const std::vector<GateTrack>& tracks, const std::vector<GateDet
   begin_.assign(nt + 1, 0);
   detection_.clear();
   d2_.clear();
+  reached_.clear();
   for (int i = 0; i < nt; ++i)
   {
     const GateTrack& track = tracks[i];
@@ -43,24 +44,27 @@ void Gate::build(const std::vector<GateTrack>& tracks, const std::vector<GateDet
       continue;
     const double trace_P = track.covariance.trace();
     const double reach = std::sqrt(threshold * (trace_P + max_trace_R));
-    for (auto p = std::lower_bound(x_.begin(), x_.end(), track.position.x() - reach);
-         p != x_.end() && *p <= track.position.x() + reach; ++p)
+    const double lo = std::min(track.position.x() - reach, track.anchor.x() - track.reach);
+    const double hi = std::max(track.position.x() + reach, track.anchor.x() + track.reach);
+    for (auto p = std::lower_bound(x_.begin(), x_.end(), lo); p != x_.end() && *p <= hi; ++p)
     {
       const int j = by_x_[p - x_.begin()];
       const GateDetection& d = detections[j];
       if (d.label != track.label)
         continue;
+      const bool reached = track.reach > 0.0 && (d.position - track.anchor).norm() <= track.reach;
       const Eigen::Vector3d y = d.position - track.position;
-      if (y.squaredNorm() > threshold * (trace_P + trace_R_[j]))
+      if (!reached && y.squaredNorm() > threshold * (trace_P + trace_R_[j]))
         continue;
       const Eigen::LLT<Eigen::Matrix3d> llt(track.covariance + d.covariance);
       if (llt.info() != Eigen::Success)
         continue;
       const double d2 = y.dot(llt.solve(y));
-      if (d2 <= threshold)
+      if (d2 <= threshold || reached)
       {
         detection_.push_back(j);
         d2_.push_back(d2);
+        reached_.push_back(reached ? 1 : 0);
       }
     }
   }
@@ -73,6 +77,14 @@ double Gate::squaredDistance(int track, int detection) const
     if (detection_[c] == detection)
       return d2_[c];
   return std::numeric_limits<double>::infinity();
+}
+
+bool Gate::withinReach(int track, int detection) const
+{
+  for (int c = begin_[track]; c < begin_[track + 1]; ++c)
+    if (detection_[c] == detection)
+      return reached_[c] != 0;
+  return false;
 }
 
 void Gate::candidates(int track, std::vector<int>& out) const

@@ -306,11 +306,24 @@ void Tracker::Impl::gateTracks(const DetectionBatch& batch)
   const int nt = static_cast<int>(tracks.size());
   track_label.resize(nt);
   gate_tracks.resize(nt);
+  const double t = batch.stamp;
   for (int i = 0; i < nt; ++i)
   {
-    auto it = std::find(labels.begin(), labels.end(), tracks[i].label());
+    const Track& track = tracks[i];
+    auto it = std::find(labels.begin(), labels.end(), track.label());
     track_label[i] = it == labels.end() ? -1 : static_cast<int>(it - labels.begin());
-    gate_tracks[i] = {tracks[i].mean().head<3>(), tracks[i].covariance().topLeftCorner<3, 3>(), track_label[i]};
+    GateTrack& g = gate_tracks[i];
+    g = {track.mean().head<3>(), track.covariance().topLeftCorner<3, 3>(), track_label[i], Eigen::Vector3d::Zero(),
+         0.0};
+    // A confirmed track unseen for coast_after or longer may be re-found by the cascade wherever it could have
+    // walked since (its prediction goes on straight; the person may have turned or stopped).
+    const double unseen = t - track.lastUpdateStamp();
+    if (config.reid_max_age > 0.0 && track.isConfirmed() && hasAppearance(track) && unseen >= config.coast_after &&
+        unseen > 0.0)
+    {
+      g.anchor = track.lastUpdatePosition();
+      g.reach = config.reid_max_speed * unseen;
+    }
   }
   gate_dets.resize(prepared.size());
   for (std::size_t j = 0; j < prepared.size(); ++j)
@@ -358,7 +371,7 @@ void Tracker::Impl::matchByAppearance(double t)
     if (!prepared[j].unit.empty() && !prepared[j].low_score)
       stage_dets.push_back(j);
   const CostFunction appearance = [&](int i, int j) -> double {
-    if (!(gate.squaredDistance(i, j) <= config.gating_threshold))
+    if (!(gate.squaredDistance(i, j) <= config.gating_threshold) && !gate.withinReach(i, j))
       return kInfeasibleCost;
     return tracks[i].gallery().minCosineDistance(prepared[j].unit.data());
   };
@@ -591,11 +604,11 @@ void Tracker::Impl::reidentify(double t, UpdateResult& result)
     Track& fresh = tracks[n];
     if (fresh.isDeleted() || !hasAppearance(fresh))
       continue;
-    // Reachable: last seen before the new track's first detection, not too long ago, and near
-    // enough to have walked there.
+    // Reachable: last seen strictly before the new track's first detection (two tracks that one batch
+    // updated are two objects), not too long ago, and near enough to have walked there.
     auto reachable = [&](const Eigen::Vector3d& last_position, double last_update) {
       const double gap = fresh.firstStamp() - last_update;
-      return gap >= 0.0 && last_update >= t - config.reid_max_age &&
+      return gap > 0.0 && last_update >= t - config.reid_max_age &&
              (fresh.firstPosition() - last_position).norm() <=
                  config.reid_max_speed * gap + config.max_euclidean_distance;
     };

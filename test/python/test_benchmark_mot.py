@@ -627,7 +627,8 @@ def test_tune_score_only_breakdown_accounts_for_every_train_row(tmp_path):
     from map_tracking.benchmark.tune import EXTRA_TRACKER_SETS, TRAIN_SETS
     from map_tracking.evaluation.mot_io import PEDESTRIAN
     devkit_rows = 0
-    for seq_name in [s[0] for s in TRAIN_SETS['sort_frcnn']] + [s[0] for s in EXTRA_TRACKER_SETS]:
+    # every real train set: SORT's detections, MOT16-09-half's, and the public ACF detections of the first two
+    for seq_name in [s[0] for s in TRAIN_SETS['sort_frcnn'] + EXTRA_TRACKER_SETS + TRAIN_SETS['public']]:
         gt = mb.read_mot(DATA / 'mot' / seq_name / 'gt' / 'gt.txt')
         keep = gt.conf != 0
         if gt.classes is not None:

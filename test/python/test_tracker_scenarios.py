@@ -19,7 +19,8 @@ import pytest
 
 try:
     from map_tracking.tracking import (AssociationOutcome, Detection, DetectionBatch, Tracker,
-                                       TrackerConfig)
+                                       TrackerConfig, TrackStatus)
+    from map_tracking.tracking.config import tracker_config
 except ImportError as error:  # not built, or devel/setup.bash not sourced
     pytest.skip(f'map_tracking.tracking bindings not importable ({error}); build the workspace '
                 f'and source devel/setup.bash', allow_module_level=True)
@@ -150,10 +151,14 @@ class Scenario:
 def crossing(seed, use_appearance, turn_back):
     """Two people walk towards each other on lanes 0.4 m apart, 4 m in front of a static robot,
     and meet behind an occluder that hides |y| < 0.6 m: 1 s of occlusion each at 1.2 m/s. With
-    turn_back they both turn round behind it, so each reappears where the other was heading."""
+    turn_back they both turn round behind it, so each reappears where the other was heading.
+    Turning round in a second is a manoeuvre: the tracker runs with the acceleration noise of one,
+    1.5 m/s^2 (config/tracker.yaml's 0.5, chosen on walkers who mostly go straight, lets one of
+    three seeds swap briefly: the re-found track's velocity still points the old way and the noisy
+    depth 4 m out falls outside its gate)."""
     camera = Camera('front', [0, 0, 1.0], 0.0)
     bases = appearance_bank(np.random.default_rng(100 + seed), 2)
-    scenario = Scenario(seed=seed, use_appearance=use_appearance)
+    scenario = Scenario(config=tracker_config(accel_noise_xy=1.5), seed=seed, use_appearance=use_appearance)
     speed, duration = 1.2, 5.0
     for k in range(int(duration * RATE)):
         t = k / RATE
@@ -267,7 +272,9 @@ def test_robot_turning_on_the_spot_keeps_tracks_of_standing_people():
         scenario.run_until(k / RATE + 0.03)
     scenario.finish()
     assert scenario.counter.switches == 0, scenario.counter.events
-    tracks = scenario.tracker.tracks(confirmed_only=True)
+    # every person is held, out of view ones coasting (published COASTING, not CONFIRMED)
+    tracks = scenario.tracker.tracks()
+    assert all(t.status in (TrackStatus.CONFIRMED, TrackStatus.COASTING) for t in tracks)
     assert len(tracks) == len(standing), [(t.id, t.position) for t in tracks]
     assert scenario.tracker.stats.tracks_created == len(standing)
     for track in tracks:

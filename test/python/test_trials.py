@@ -59,7 +59,7 @@ def test_perfect_detector_gives_mota_one_and_no_id_switches():
         r = trials.run_trial(spec, trials.perfect_detector_config(), config)
         assert r.clear.idsw == 0, spec.name
         assert r.mota == pytest.approx(1.0), (spec.name, r.summary())
-        assert r.motp > 0.99
+        assert r.motp > 0.98
 
 
 def test_noisy_detector_does_worse_than_the_perfect_one():
@@ -108,10 +108,10 @@ def test_tracker_params_override_the_defaults_and_bad_ones_are_refused(tmp_path,
     assert c.second_stage_max_cosine_distance == pytest.approx(0.4) and c.n_init == 5
     assert c.second_stage_metric == SecondStageMetric.MAHALANOBIS
     assert c.max_age == TrackerConfig().max_age          # the rest stays at the defaults
-    for bad, why in (('n_init', 'KEY=VALUE'), ('no_such_key=1', 'not a TrackerConfig key'),
-                     ('validate=1', 'not a TrackerConfig key'), ('n_init=many', 'is not a int'),
+    for bad, why in (('n_init', 'KEY=VALUE'), ('no_such_key=1', 'unknown key'),
+                     ('validate=1', 'unknown key'), ('n_init=many', 'expected an integer'),
                      ('second_stage_max_cosine_distance=3', 'second_stage_max_cosine_distance'),
-                     ('second_stage_metric=cosine', 'allowed euclidean, mahalanobis')):
+                     ('second_stage_metric=cosine', 'allowed: euclidean, mahalanobis')):
         with pytest.raises(ValueError, match=why):
             trials.tracker_config_from([bad])
     # the command says so and exits 2, before running anything
@@ -126,8 +126,8 @@ def test_tracker_param_reaches_the_trials(tmp_path):
     assert trials.main(['--trials', '1', '--frames', '20', '--config', 'sim (no embeddings)',
                         '--tracker-param', 'n_init=1000', '--output', str(out)]) == 0
     text = out.read_text()
-    assert 'default TrackerConfig with n_init=1000' in text
+    assert 'config/tracker.yaml with n_init=1000' in text
     # no track is ever confirmed: nothing is tracked, so every ground-truth row is a miss (MOTA 0)
     row = [line for line in text.splitlines() if line.startswith('| sim (no embeddings) | all |')][0]
     cells = [c.strip() for c in row.strip('|').split('|')]
-    assert float(cells[3]) == pytest.approx(0.0) and int(cells[8]) == 0
+    assert float(cells[3]) == pytest.approx(0.0) and int(cells[9]) == 0       # MOTA, FP

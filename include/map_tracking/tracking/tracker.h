@@ -23,7 +23,10 @@
 //  4. matching cascade over confirmed tracks, level = floor(time_since_update / cascade_step),
 //     on appearance cost (smallest cosine distance to the track's gallery) <= max_cosine_distance,
 //     for detections with embeddings and tracks with a non-empty gallery; each level is an
-//     optimal assignment (linear_assignment.h) against the detections still unmatched;
+//     optimal assignment (linear_assignment.h) against the detections still unmatched. With
+//     re-identification on (reid_max_age > 0) a track unseen for coast_after or longer also admits
+//     detections within reid_max_speed x the time unseen of its last position, outside the gate: a
+//     person who turned or stopped while hidden is re-found by appearance at once;
 //  5. second stage over every track left (tentative ones included) and the detections left, on
 //     metric distance (Euclidean distance in m <= max_euclidean_distance, or the squared
 //     Mahalanobis distance), also level by level (a recently seen track first), gated by a wider
@@ -134,13 +137,13 @@ struct TrackerConfig
   /// and a few frames of clutter seen by both must not become a person. It is still deleted at its
   /// first miss. 0: n_init hits alone.
   double n_init_time = 0.0;
-  double max_age = 2.5;   ///< s without an update before a confirmed track is deleted
+  double max_age = 3.0;   ///< s without an update before a confirmed track is deleted
   /// s (>= 0; a value >= max_age never coasts): a confirmed track not updated for longer than this
   /// is reported TrackStatus::Coasting -- held and predicted, not seen now (the output rule).
-  double coast_after = 0.5;
+  double coast_after = 0.3;
   /// 0..1 (0 = off, every detection may start a track): detections scoring below this only
   /// continue confirmed tracks, in stage 5b (ByteTrack), and never start one.
-  double new_track_min_score = 0.0;
+  double new_track_min_score = 0.2;
   /// s (>= 0; 0 = off): a track re-found after at least this long without an update is
   /// re-filtered along the straight path between its last detection and the new one (OC-SORT).
   double reupdate_min_gap = 0.0;
@@ -148,7 +151,7 @@ struct TrackerConfig
   /// CameraView) ages this many times faster towards max_age (step 6).
   double in_view_miss_aging = 1.0;
   // Re-identification (step 8b).
-  double reid_max_age = 0.0;               ///< s after a track's last update (>= 0; 0 = off)
+  double reid_max_age = 2.0;               ///< s after a track's last update (>= 0; 0 = off)
   double reid_max_cosine_distance = 0.2;   ///< 0..2, mean over the new track's gallery
   double reid_max_speed = 2.0;             ///< m/s (> 0), plus max_euclidean_distance of slack
   // Multiple cameras (rule 7 above).
