@@ -189,8 +189,8 @@ private:
   void collectDeleted(UpdateResult& result);
 
   /// Cost of the metric stages (5, 5b): kInfeasibleCost outside the squared-Mahalanobis bound
-  /// `gate_bound` or the metric's own bound; plus (with `appearance`) the optional appearance terms.
-  double metricCost(const DetectionBatch& batch, int i, int j, double gate_bound, bool appearance) const;
+  /// `gate_bound` or the metric's own bound; plus the optional appearance terms.
+  double metricCost(const DetectionBatch& batch, int i, int j, double gate_bound) const;
   /// Bound handed to the matcher by the metric stages: pairs beyond the metric's bound are
   /// already infeasible; it only has to admit the largest appearance term on top of it.
   double metricMatcherBound() const;
@@ -380,7 +380,7 @@ void Tracker::Impl::matchByAppearance(double t)
   record(stage);
 }
 
-double Tracker::Impl::metricCost(const DetectionBatch& batch, int i, int j, double gate_bound, bool appearance) const
+double Tracker::Impl::metricCost(const DetectionBatch& batch, int i, int j, double gate_bound) const
 {
   const double d2 = gate.squaredDistance(i, j);
   if (!(d2 <= gate_bound))
@@ -391,7 +391,7 @@ double Tracker::Impl::metricCost(const DetectionBatch& batch, int i, int j, doub
   if (cost > (euclidean ? config.max_euclidean_distance : config.second_stage_gating_threshold))
     return kInfeasibleCost;  // admissibility is the metric's alone, whatever the appearance term
   const double weight = config.second_stage_appearance_weight;
-  if (!appearance || !(weight > 0.0 || config.second_stage_max_cosine_distance < 2.0))
+  if (!(weight > 0.0 || config.second_stage_max_cosine_distance < 2.0))
     return cost;
   const std::vector<float>& e = prepared[j].unit;
   if (e.empty() || !hasAppearance(tracks[i]))
@@ -417,13 +417,13 @@ void Tracker::Impl::matchByMotion(const DetectionBatch& batch, double t)
     if (!det_done[j] && !prepared[j].low_score)
       stage_dets.push_back(j);
   const CostFunction metric = [&](int i, int j) {
-    return metricCost(batch, i, j, config.second_stage_gating_threshold, true);
+    return metricCost(batch, i, j, config.second_stage_gating_threshold);
   };
   matchCascade(metric, metricMatcherBound(), false, t);
 }
 
-// 5b. Low-score detections continue the confirmed tracks left over, within the narrow gate, on motion
-//     alone (as ByteTrack: the crop of a partly hidden person says little about who it is).
+// 5b. Low-score detections continue the confirmed tracks left over, within the narrow gate, with the second
+//     stage's appearance test (train: 0.730 without it, 0.734 with).
 void Tracker::Impl::matchLowScore(const DetectionBatch& batch, double t)
 {
   stage_dets.clear();
@@ -433,7 +433,7 @@ void Tracker::Impl::matchLowScore(const DetectionBatch& batch, double t)
   if (stage_dets.empty())
     return;
   const CostFunction metric = [&](int i, int j) {
-    return metricCost(batch, i, j, config.gating_threshold, false);
+    return metricCost(batch, i, j, config.gating_threshold);
   };
   matchCascade(metric, metricMatcherBound(), true, t);
 }

@@ -38,8 +38,8 @@
 //     people walking side by side, each keeps the detection that looks like it when the motion
 //     alone cannot tell them apart (the cascade's tight appearance gate leaves such pairs here);
 //  5b. low-score stage (ByteTrack's second association): the confirmed tracks still unmatched and
-//     the low-score detections, on the metric cost alone within the narrow gate (a low score is
-//     weaker evidence, the crop of a partly hidden person says little); one that matches nothing is dropped
+//     the low-score detections, on the second stage's cost within the narrow gate (a low score is
+//     weaker evidence); one that matches nothing is dropped
 //     (AssociationOutcome::LowScore): it never starts a track;
 //  6. matched tracks are updated (a track re-found after at least reupdate_min_gap seconds is
 //     first re-filtered along a straight path from its last detection to this one: OC-SORT's

@@ -120,9 +120,8 @@ TEST(LowScoreStage, ALowScoreDetectionContinuesAConfirmedTrackButStartsNone)
   Tracker tracker(c);
   for (int k = 0; k < 3; ++k)
     tracker.update(batch(0.1 * k, {at(3.0, 0.0, 0, 0.9f)}));
-  // The person, partly hidden, scores 0.3 (its crop looks unlike it: the stage is motion only); clutter far
-  // away scores 0.3 too.
-  UpdateResult r = tracker.update(batch(0.3, {at(3.05, 0.0, 1, 0.3f), at(6.0, 2.0, 2, 0.3f)}));
+  // The person, partly hidden, scores 0.3; clutter far away scores 0.3 too.
+  UpdateResult r = tracker.update(batch(0.3, {at(3.05, 0.0, 0, 0.3f), at(6.0, 2.0, 2, 0.3f)}));
   ASSERT_EQ(r.detections.size(), 2u);
   EXPECT_EQ(r.detections[0].outcome, AssociationOutcome::Matched);
   EXPECT_EQ(r.detections[0].track_id, 1u);
@@ -130,15 +129,14 @@ TEST(LowScoreStage, ALowScoreDetectionContinuesAConfirmedTrackButStartsNone)
   EXPECT_EQ(tracker.numTracks(), 1u);
   EXPECT_EQ(tracker.stats().detections_low_score_dropped, 1u);
   EXPECT_DOUBLE_EQ(tracker.tracks()[0].time_since_update, 0.0);
-  // Negative control: without the threshold the clutter starts a track (and the unlike crop is vetoed from
-  // the person's track by the second stage's appearance test: a track of its own too).
+  // Negative control: without the threshold the clutter starts a track.
   Tracker any(plain());
   for (int k = 0; k < 3; ++k)
     any.update(batch(0.1 * k, {at(3.0, 0.0, 0, 0.9f)}));
-  r = any.update(batch(0.3, {at(3.05, 0.0, 1, 0.3f), at(6.0, 2.0, 2, 0.3f)}));
-  EXPECT_EQ(r.detections[0].outcome, AssociationOutcome::NewTrack);
+  r = any.update(batch(0.3, {at(3.05, 0.0, 0, 0.3f), at(6.0, 2.0, 2, 0.3f)}));
+  EXPECT_EQ(r.detections[0].outcome, AssociationOutcome::Matched);
   EXPECT_EQ(r.detections[1].outcome, AssociationOutcome::NewTrack);
-  EXPECT_EQ(any.numTracks(), 3u);
+  EXPECT_EQ(any.numTracks(), 2u);
 }
 
 TEST(LowScoreStage, ALowScoreDetectionNeverContinuesATentativeTrack)
