@@ -287,3 +287,25 @@ def test_coupled_keys_move_together_where_one_at_a_time_cannot(monkeypatch):
     gain['value'] = 0.002                                          # under the 0.003 margin
     assert tune_mod.coordinate_descent([], base, coupled=pair, **quiet) == base
     assert all(a in tune_mod.TRACKER_GRID and b in tune_mod.TRACKER_GRID for a, b in tune_mod.COUPLED_KEYS)
+
+
+def test_ablation_switches_each_feature_against_the_yaml(monkeypatch):
+    """`tune --ablation`: the yaml's values, without views, and each FEATURES entry switched -- every row is the
+    objective of the values it names (a fake objective records what it was given)."""
+    from map_tracking.benchmark import tune as tune_mod
+    from map_tracking.tracking.config import tracker_values
+    seen = []
+
+    def fake_objective(sets, config, metric='world', trials=()):
+        seen.append((config.views, dict(config.tracker)))
+        return {'MOTA': 0.5, 'IDF1': 0.5, 'score': 0.5 + 0.01 * len(seen)}
+    monkeypatch.setattr(tune_mod, 'objective', fake_objective)
+    monkeypatch.setattr(tune_mod, 'train_sets', lambda *a, **k: [])
+    monkeypatch.setattr(tune_mod, 'train_trials', lambda *a, **k: [])
+    rows = tune_mod.ablation(None, None, {}, {}, log=lambda *_: None)
+    assert len(rows) == 2 + len(tune_mod.FEATURES)
+    assert seen[0] == (True, {}) and seen[1] == (False, {})
+    values = tracker_values()
+    assert seen[2] == (True, {'coast_after': values['max_age']})
+    assert {'reid_max_age': 0.0} in [t for _, t in seen]
+    assert rows[3]['score'] == pytest.approx(0.54)          # the 4th objective the fake was asked for

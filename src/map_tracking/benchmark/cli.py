@@ -488,6 +488,12 @@ def cmd_tune(args) -> int:
                                int(cfg['detector'].get('input_size', 384)), metric=args.objective)
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
+    elif args.ablation:
+        from .tune import ablation
+        report = {'config': str(args.config), 'rows': ablation(data, embedder, min_scores, scales,
+                                                               metric=args.objective,
+                                                               synthetic=not args.no_synthetic,
+                                                               trials=not args.no_trials)}
     elif args.score_only:
         from .tune import score_config
         report = {'config': str(args.config), 'rows': score_config(
@@ -589,6 +595,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--single-keys', action='store_true',
                    help='the descent moves one key at a time only; by default the coupled key pairs of '
                         'tune.COUPLED_KEYS also move jointly')
+    t.add_argument('--ablation', action='store_true',
+                   help="no search: the train objective of config/tracker.yaml's values and with each tracker "
+                        "feature switched the other way (tune.FEATURES), and without the camera views")
     t.add_argument('--score-only', action='store_true',
                    help="no search: the train objective of config/tracker.yaml's values (with --decimate)")
     t.add_argument('--decimate', type=int, nargs='+', default=[1],

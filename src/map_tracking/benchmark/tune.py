@@ -390,6 +390,42 @@ def score_config(data_root, embedder, config: RunConfig, min_scores: Dict[str, f
     return rows
 
 
+# What each tracker feature of issue 24 buys on train: the yaml's values with the feature switched the other way
+# (off where the yaml has it on; on, at a reasoned value, where the tune left it off). Each entry: a name and the
+# tracker values that replace the yaml's.
+FEATURES = (
+    ('output rule: coast_after -> max_age (every held track published as here)', lambda v: {'coast_after': v['max_age']}),
+    ('low-score stage (ByteTrack) off', lambda v: {'new_track_min_score': 0.0}),
+    ('re-identification off', lambda v: {'reid_max_age': 0.0}),
+    ('re-update after a gap (OC-SORT) on, 0.5 s', lambda v: {'reupdate_min_gap': 0.5}),
+    ('in-view miss aging on, 2x', lambda v: {'in_view_miss_aging': 2.0}),
+    ('confirmation span n_init_time 0.2 s', lambda v: {'n_init_time': 0.2}),
+    ('same-source duplicate rule off', lambda v: {'same_source_duplicate_distance': 0.0}),
+)
+
+
+def ablation(data_root, embedder, min_scores: Dict[str, float], score_scales: Dict[str, float], log=print,
+             metric: str = 'world', synthetic: bool = True, trials: bool = True) -> List[Dict[str, object]]:
+    """The train objective of config/tracker.yaml's values, of the same without the camera views, and with each
+    entry of FEATURES switched (the negative control of every feature: what it buys, or would cost, on train)."""
+    from ..tracking.config import tracker_values
+    sets = train_sets(data_root, embedder, min_scores, score_scales, synthetic)
+    sim = train_trials() if trials else []
+    values = tracker_values()
+    rows = [{'name': 'config/tracker.yaml', 'tracker': {}, **objective(sets, RunConfig(), metric, sim)}]
+    rows.append({'name': 'without camera views (batches say nothing of what the camera saw)', 'tracker': {},
+                 **objective(sets, RunConfig(views=False), metric, sim)})
+    for name, change in FEATURES:
+        over = change(values)
+        rows.append({'name': name, 'tracker': over, **objective(sets, RunConfig(tracker=over), metric, sim)})
+    base = rows[0]['score']
+    for r in rows:
+        parts = ''.join(f' {k} {r["score_" + k]:.4f}' for k in ('real', 'synthetic', 'trials') if 'score_' + k in r)
+        log(f'{r["name"]:<78} {r["score"]:.4f} ({r["score"] - base:+.4f}); MOTA {r["MOTA"]:.3f} IDF1 '
+            f'{r["IDF1"]:.3f};{parts}')
+    return rows
+
+
 def _rate(fps: float, frames) -> float:
     """Frames per second of a prepared frame list (a sequence may keep only every n-th frame number)."""
     steps = np.diff([fd.frame for fd in frames])
