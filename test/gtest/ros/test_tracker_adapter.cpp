@@ -137,6 +137,37 @@ TEST(TrackerConversions, TrackMessageLayout)
   EXPECT_DOUBLE_EQ(1.5, t.age);
   EXPECT_DOUBLE_EQ(0.25, t.time_since_update);
   EXPECT_EQ("back", t.last_camera);
+  // The output rule's three states.
+  s.status = tracking::TrackStatus::Confirmed;
+  EXPECT_EQ(map_tracking::Track::CONFIRMED, map_tracking::toTrackMsg(s).state);
+  s.status = tracking::TrackStatus::Coasting;
+  EXPECT_EQ(map_tracking::Track::COASTING, map_tracking::toTrackMsg(s).state);
+}
+
+TEST(TrackerConversions, TheMessagesViewBecomesTheBatchsCameraView)
+{
+  map_tracking::Detections msg;
+  EXPECT_FALSE(map_tracking::toDetectionBatch(msg).view.valid) << "width 0: no view";
+  msg.view.width = 640;
+  msg.view.height = 480;
+  msg.view.fx = msg.view.fy = 500.0;
+  msg.view.cx = 320.0;
+  msg.view.cy = 240.0;
+  msg.view.min_range = 0.3f;
+  msg.view.max_range = 6.0f;
+  msg.view.pose.position.x = 1.0;
+  msg.view.pose.orientation.z = 1.0;  // 180 deg about z
+  const tracking::CameraView v = map_tracking::toDetectionBatch(msg).view;
+  ASSERT_TRUE(v.valid);
+  EXPECT_EQ(640, v.width);
+  EXPECT_DOUBLE_EQ(6.0, v.max_range);
+  EXPECT_NEAR(-1.0, v.camera_to_frame.linear()(0, 0), 1e-12);
+  EXPECT_DOUBLE_EQ(1.0, v.camera_to_frame.translation().x());
+  msg.view.fx = -1.0;  // broken intrinsics say nothing
+  EXPECT_FALSE(map_tracking::toDetectionBatch(msg).view.valid);
+  msg.view.fx = 500.0;
+  msg.view.pose.orientation.z = 0.0;  // zero quaternion
+  EXPECT_FALSE(map_tracking::toDetectionBatch(msg).view.valid);
 }
 
 TEST(TrackMarkers, MarkersPerTrackAndDeleteWhenGone)

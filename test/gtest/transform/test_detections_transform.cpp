@@ -168,3 +168,33 @@ TEST(DetectionsTransform, ZeroQuaternionInTransformThrows)
   geometry_msgs::Transform t;  // all zero
   EXPECT_THROW(map_tracking::toRigidTransform(t), std::invalid_argument);
 }
+
+TEST(DetectionsTransform, TheCameraViewMovesWithTheDetections)
+{
+  map_tracking::Detections in;
+  in.header.frame_id = "cam";
+  in.view.width = 640;
+  in.view.height = 480;
+  in.view.fx = in.view.fy = 500.0;
+  in.view.pose.orientation.w = 1.0;  // the detector's view: the optical frame itself
+  const geometry_msgs::Transform t = opticalInMap();
+  map_tracking::Detections out;
+  map_tracking::transformDetections(in, map_tracking::toRigidTransform(t), "map", out);
+  EXPECT_EQ(640u, out.view.width);
+  EXPECT_DOUBLE_EQ(500.0, out.view.fx);
+  EXPECT_NEAR(2.0, out.view.pose.position.x, 1e-12);  // the camera's origin in map
+  EXPECT_NEAR(1.2, out.view.pose.position.y, 1e-12);
+  EXPECT_NEAR(1.1, out.view.pose.position.z, 1e-12);
+  EXPECT_NEAR(t.rotation.w, out.view.pose.orientation.w, 1e-12);  // its orientation: the transform's
+  EXPECT_NEAR(t.rotation.x, out.view.pose.orientation.x, 1e-12);
+
+  // No view stays no view; a view with a broken pose becomes none rather than a wrong one.
+  in.view.width = 0;
+  map_tracking::transformDetections(in, map_tracking::toRigidTransform(t), "map", out);
+  EXPECT_EQ(0u, out.view.width);
+  in.view.width = 640;
+  in.view.pose.orientation.w = 0.0;
+  map_tracking::transformDetections(in, map_tracking::toRigidTransform(t), "map", out);
+  EXPECT_EQ(0u, out.view.width);
+  EXPECT_EQ(0u, out.view.height);
+}
