@@ -46,6 +46,10 @@ add_service_files(FILES
 )
 generate_messages(DEPENDENCIES geometry_msgs sensor_msgs std_msgs)
 
+# setup.bash puts <workspace>/pydeps (onnxruntime, onnx: tools/install_pydeps.sh, run by `make build`) on
+# PYTHONPATH; before catkin_package(), which writes the hooks.
+catkin_add_env_hooks(50.map_tracking_pydeps SHELLS sh DIRECTORY ${PROJECT_SOURCE_DIR}/env-hooks)
+
 catkin_package(
   INCLUDE_DIRS include
   CATKIN_DEPENDS
@@ -117,6 +121,7 @@ catkin_install_python(PROGRAMS
   # CenterNet person detector (issue 6, sections 1-2): training and AP@0.5 evaluation
   scripts/train_detector
   scripts/eval_detector
+  scripts/quantize_detector
   # real-data MOT benchmark (issue 7): PETS09-S2L1, TUD-Stadtmitte, Wildtrack vs SORT / DeepSORT
   scripts/benchmark_mot
   DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION}

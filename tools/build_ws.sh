@@ -15,6 +15,8 @@ find "$pkg" -mindepth 1 -maxdepth 1 -type l -delete
 for entry in "$repo"/*; do
   [[ "$(basename "$entry")" == build ]] || ln -s "$entry" "$pkg/"
 done
+# onnxruntime and onnx (not Debian packages) into the private folder $ws/pydeps; a no-op when up to date.
+"$repo/tools/install_pydeps.sh" "$ws"
 cd "$ws"
 start=$(date +%s)
 catkin_make -DPYTHON_EXECUTABLE=/usr/bin/python3 -DPython3_EXECUTABLE=/usr/bin/python3 \

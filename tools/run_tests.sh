@@ -11,6 +11,8 @@ source "$repo/tools/ros_env.sh"
 export ROS_HOME="$ws/ros_home"
 export ROS_LOG_DIR="$ROS_HOME/log"
 mkdir -p "$ROS_HOME"
+# The detector's exported ONNX networks go to the workspace, not ~/.cache.
+export MAP_TRACKING_CACHE="$ws/cache"
 results="$ws/build/test_results/map_tracking"
 rm -rf "$results"
 start=$(date +%s)

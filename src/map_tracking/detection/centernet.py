@@ -3,6 +3,12 @@
 ``CenterNetDetector(config).detect(images)`` runs ``preprocess -> infer -> postprocess`` on a list of
 RGB uint8 frames of any sizes as ONE forward pass and returns, per frame, the detections in original
 pixels. The model is built and loaded once, in eval mode, and run under ``torch.no_grad()``.
+
+The forward pass runs in torch (``runtime`` eager or torchscript) or in onnxruntime (``onnxruntime``: the
+loaded model exported to ONNX, cached; ``onnxruntime_int8``: a statically quantised network made by
+``quantize_detector`` from the same weights). Where onnxruntime cannot run the model (not installed, an op
+it lacks, no int8 file for these weights) the detector falls back -- to torchscript, or from int8 to fp32
+-- and says why in ``runtime_note``; ``runtime`` is then what actually runs.
 """
 import os
 import time
@@ -44,12 +50,26 @@ class CenterNetConfig:
     num_threads: Optional[int] = None
     dcn_backend: str = 'auto'        # auto | torchvision | torch (pure-torch DCNv2 sampling)
     # How the forward pass runs (bench_detector --runtime/--channels-last/--fp16 measure each):
-    runtime: str = 'eager'           # eager | torchscript (torch.jit.trace + freeze, one trace per batch shape)
-    channels_last: bool = False      # NHWC memory format for the convolutions
+    # eager | torchscript (torch.jit.trace + freeze, one trace per batch shape) | onnxruntime (fp32, exported
+    # at start-up into onnx_cache) | onnxruntime_int8 (the int8 network int8_model); onnxruntime: CPU only.
+    runtime: str = 'eager'
+    channels_last: bool = False      # NHWC memory format for the convolutions (torch runtimes)
     fp16: bool = False               # half precision; CUDA only
+    onnx_cache: Optional[str] = None   # folder of the exported networks; None = onnx_backend.cache_dir()
+    # int8 network (quantize_detector's output); None = int8_model_path(weights, input_size) beside the weights
+    int8_model: Optional[str] = None
 
 
-RUNTIMES = ('eager', 'torchscript')
+RUNTIMES = ('eager', 'torchscript', 'onnxruntime', 'onnxruntime_int8')
+ORT_RUNTIMES = ('onnxruntime', 'onnxruntime_int8')
+
+
+def int8_model_path(weights: Optional[str], input_size: int) -> Optional[str]:
+    """Where quantize_detector writes, and the detector looks for, the int8 network of `weights`:
+    models/x.pth -> models/x.int8_<input_size>.onnx."""
+    if not weights:
+        return None
+    return f'{os.path.splitext(weights)[0]}.int8_{int(input_size)}.onnx'
 
 
 class ConfigError(ValueError):
@@ -83,6 +103,9 @@ def validate_config(config: CenterNetConfig) -> None:
         raise ConfigError(f'device {config.device!r}: expected cpu, cuda or cuda:N')
     if config.runtime not in RUNTIMES:
         raise ConfigError(f'runtime {config.runtime!r}: expected one of {RUNTIMES}')
+    if config.runtime in ORT_RUNTIMES and config.device != 'cpu':
+        raise ConfigError(f'runtime {config.runtime}: onnxruntime runs on the CPU here (its CPU provider); use '
+                          f'torchscript on {config.device}')
     if config.fp16 and not config.device.startswith('cuda'):
         raise ConfigError('fp16: half precision is for CUDA devices only (CPU half convolutions are slow or '
                           'missing); set device cuda or fp16 false')
@@ -125,14 +148,63 @@ class CenterNetDetector:
                 raise FileNotFoundError(missing_weights_message(config))
             self.load_report = ckpt.load_checkpoint(self.model, config.weights)
         self.model.to(self.device).eval()
+        # What runs the forward pass: config.runtime, or what it fell back to (runtime_note says why).
+        self.runtime = config.runtime
+        self.runtime_note = ''
+        self.onnx_path: Optional[str] = None
+        self.onnx_cached = False
+        self._ort = None
+        if config.runtime in ORT_RUNTIMES:
+            self._setup_onnxruntime()   # before channels_last: the export wants the plain NCHW model
         if config.fp16:
             self.model.half()
-        if config.channels_last:
+        if config.channels_last and self._ort is None:
             self.model.to(memory_format=torch.channels_last)
         self._traced: Dict[Tuple[int, ...], torch.nn.Module] = {}
         if self.keep_classes is not None:
             self.keep_classes = self.keep_classes.to(self.device)
         self.last_timing: Dict[str, float] = {'preprocess': 0.0, 'inference': 0.0, 'postprocess': 0.0}
+
+    def _setup_onnxruntime(self) -> None:
+        from . import onnx_backend as ob
+        cfg = self.config
+        threads = 0 if cfg.num_threads == 0 else (cfg.num_threads or os.cpu_count() or 1)
+        heads = list(self.model.heads)
+        notes = []
+        try:
+            ob.import_onnxruntime()
+            digest = ob.weights_digest(self.model)
+            if cfg.runtime == 'onnxruntime_int8':
+                path = cfg.int8_model or int8_model_path(cfg.weights, cfg.input_size)
+                try:
+                    self._ort = self._int8_session(path, digest, threads, heads)
+                    self.onnx_path = path
+                    return
+                except ob.OrtUnavailable as e:
+                    notes.append(f'{e}; running the fp32 network in onnxruntime instead')
+                    self.runtime = 'onnxruntime'
+            self.onnx_path, self.onnx_cached = ob.cached_export(
+                self.model, cfg.model, cfg.task, self.num_classes, cfg.input_size, cfg.onnx_cache, digest)
+            self._ort = ob.OrtForward(self.onnx_path, threads, heads)
+        except ob.OrtUnavailable as e:
+            notes.append(f'runtime {cfg.runtime}: {e}; running the model in torch (torchscript) instead')
+            self.runtime = 'torchscript'
+            self._ort = None
+        self.runtime_note = '; '.join(notes)
+
+    def _int8_session(self, path: Optional[str], digest: str, threads: int, heads):
+        from . import onnx_backend as ob
+        if not path or not os.path.isfile(path):
+            raise ob.OrtUnavailable(f'no int8 network {path!r} for these weights (make it with quantize_detector)')
+        session = ob.OrtForward(path, threads, heads)
+        made_from = session.metadata.get('weights_sha256')
+        size = session.metadata.get('input_size')
+        if made_from != digest or size != str(self.config.input_size):
+            raise ob.OrtUnavailable(
+                f'int8 network {path} was made from other weights or another input size (weights sha256 '
+                f'{str(made_from)[:12]}..., input {size}; these weights {digest[:12]}..., input '
+                f'{self.config.input_size}): run quantize_detector again')
+        return session
 
     @property
     def output_size(self) -> int:
@@ -163,9 +235,12 @@ class CenterNetDetector:
 
     def forward(self, batch: torch.Tensor) -> Dict[str, torch.Tensor]:
         """Raw head outputs (logits, float32) for a normalised NCHW batch."""
+        if self._ort is not None:
+            out = self._ort.forward(batch.detach().cpu().numpy())
+            return {k: torch.from_numpy(v) for k, v in out.items()}
         with torch.no_grad():
             x = self._input(batch)
-            out = self._scripted(x)(x) if self.config.runtime == 'torchscript' else self.model(x)
+            out = self._scripted(x)(x) if self.runtime == 'torchscript' else self.model(x)
             return {k: v.float() for k, v in out.items()} if self.config.fp16 else out
 
     def detect(self, images: Sequence[np.ndarray]) -> List[List[Detection2D]]:

@@ -23,6 +23,9 @@ from .ground_plane import GroundPlaneConfig, GroundPlaneError, lift_boxes
 from .lift import DEPTH_ENCODINGS, DepthLifter, LiftConfig, LiftError, depth_to_metres, Intrinsics
 from .pose import TorsoConfig, torso_direction
 
+# The detector's forward-pass runtimes (centernet.RUNTIMES; not imported from there: it imports torch).
+RUNTIMES = ('eager', 'torchscript', 'onnxruntime', 'onnxruntime_int8')
+
 COLOR_ENCODINGS = ('rgb8', 'bgr8')
 # depth: the median depth around the box centre (the paper's lift; frames without depth are dropped);
 # ground_plane: the foot point on the floor (ground_plane.py), for every frame, depth or not;
@@ -410,8 +413,8 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
             raise ConfigError(f'~{key}: got {params[key]!r}, expected a string')
     threads = _number(params, 'num_threads', 0, low=0, integer=True)
     runtime = params.get('runtime', 'torchscript')
-    if runtime not in ('eager', 'torchscript'):
-        raise ConfigError(f'~runtime: got {runtime!r}, allowed: eager, torchscript')
+    if runtime not in RUNTIMES:
+        raise ConfigError(f"~runtime: got {runtime!r}, allowed: {', '.join(RUNTIMES)}")
     flags = {}
     for key, default in (('channels_last', True), ('fp16', False)):
         flags[key] = params.get(key, default)

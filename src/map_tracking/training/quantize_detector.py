@@ -1,0 +1,264 @@
+"""int8 static quantisation of a CenterNet detector for onnxruntime: `rosrun map_tracking quantize_detector`.
+
+The fp32 network is exported from the weights (detection.onnx_backend), calibrated on frames of the *train*
+MOT sequences (every ``calib_step``-th frame) and on simulator renders of training worlds (seeds from
+``calib_sim_seed``), and quantised with onnxruntime's static quantiser (QDQ, int8 weights per channel,
+uint8 activations). The output carries, as ONNX metadata, the digest of the weights it was made from and its
+input size: the detector's ``~runtime: onnxruntime_int8`` loads it only for those weights and that size.
+
+``--compare`` then scores torch (torchscript), onnxruntime fp32 and onnxruntime int8 side by side on a
+*validation split of the train data*: the train sequences' frames between the calibration frames (offset
+``calib_step // 2``) and renders of other worlds (seeds from ``val_sim_seed``). The shipped weights were
+trained on all train frames, so that AP measures what quantisation loses, not how well the detector
+generalises; the held-out sequences are for eval_detector, once, at the end. Never the held-out sequences
+here: the code refuses them.
+"""
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Dict, List, Optional, Sequence
+
+import numpy as np
+
+from map_tracking.training.data import HELDOUT_SEQUENCES, TRAIN_SEQUENCES, Sample, data_root, mot_samples, sim_samples
+
+METHODS = ('minmax', 'entropy', 'percentile')
+
+
+@dataclass
+class QuantConfig:
+    weights: str = 'models/centernet_mobilenetv2_person.pth'
+    model: str = 'mobilenetv2'
+    task: str = 'ctdet'
+    input_size: int = 384
+    out: str = ''                        # '' = centernet.int8_model_path(weights, input_size)
+    data: str = ''                       # shared data folder ('' = $MAP_TRACKING_DATA or ../shared/data)
+    sequences: Sequence[str] = TRAIN_SEQUENCES
+    calib_step: int = 8                  # every calib_step-th frame of each train sequence calibrates
+    calib_sim: int = 40                  # simulator renders in the calibration set
+    calib_sim_seed: int = 1000           # the training renders' worlds (train_detector's sim_seed)
+    method: str = 'minmax'               # minmax | entropy | percentile (99.999)
+    per_channel: bool = True
+    reduce_range: bool = False           # 7-bit weights (against u8s8 saturation on AVX2 without VNNI)
+    fp32_heads: bool = False             # keep the heads' last convolutions in fp32
+    threads: int = 0                     # onnxruntime/torch threads; 0 = all cores
+    val_sim: int = 40                    # validation renders (--compare)
+    val_sim_seed: int = 5000
+
+
+def _sequence_frames(cfg: QuantConfig, seq: str) -> List[Sample]:
+    return mot_samples(data_root(cfg.data), [seq], step=1)
+
+
+def calibration_samples(cfg: QuantConfig) -> List[Sample]:
+    """Every calib_step-th stored frame of each train sequence (by position: the half sequences' frame numbers
+    skip) and calib_sim renders of the training worlds."""
+    _refuse_heldout(cfg.sequences)
+    out: List[Sample] = []
+    for seq in cfg.sequences:
+        out += _sequence_frames(cfg, seq)[::cfg.calib_step]
+    if cfg.calib_sim > 0:
+        out += sim_samples(cfg.calib_sim, cfg.calib_sim_seed)
+    return out
+
+
+def validation_samples(cfg: QuantConfig) -> Dict[str, List[Sample]]:
+    """{set name: samples}: per train sequence the frames half-way between calibration frames, and renders of
+    other worlds."""
+    _refuse_heldout(cfg.sequences)
+    sets: Dict[str, List[Sample]] = {}
+    for seq in cfg.sequences:
+        sets[seq] = _sequence_frames(cfg, seq)[cfg.calib_step // 2::cfg.calib_step]
+    if cfg.val_sim > 0:
+        sets[f'sim (seeds {cfg.val_sim_seed}..)'] = sim_samples(cfg.val_sim, cfg.val_sim_seed)
+    return sets
+
+
+def _refuse_heldout(sequences: Sequence[str]) -> None:
+    bad = [s for s in sequences if s in HELDOUT_SEQUENCES]
+    if bad:
+        raise ValueError(f'sequences {bad} are held-out (data README): never calibrate or choose on them')
+
+
+class _Reader:
+    """onnxruntime CalibrationDataReader over pre-processed frames, one per batch."""
+
+    def __init__(self, samples: Sequence[Sample], input_size: int, input_name: str = 'input'):
+        from map_tracking.detection.preprocess import preprocess
+        self._it = iter([{input_name: preprocess([s.load_rgb()], input_size)[0]} for s in samples])
+
+    def get_next(self):
+        return next(self._it, None)
+
+    def rewind(self):   # the quantiser calls it with some versions; one pass is all it needs
+        pass
+
+
+def _head_output_convs(path: str) -> List[str]:
+    import onnx
+    m = onnx.load(path)
+    outs = {o.name for o in m.graph.output}
+    return [n.name for n in m.graph.node if n.op_type == 'Conv' and set(n.output) & outs]
+
+
+def quantize(cfg: QuantConfig, calib: Optional[List[Sample]] = None, detector=None) -> Dict:
+    """Write the int8 network; returns a summary (paths, calibration, options, times)."""
+    try:
+        import onnx
+        from onnxruntime.quantization import CalibrationMethod, QuantFormat, QuantType, quantize_static
+        from onnxruntime.quantization.shape_inference import quant_pre_process
+    except ImportError as e:
+        raise SystemExit(f'quantize_detector needs onnxruntime and onnx ({e}): make build installs them into the '
+                         f'workspace (tools/install_pydeps.sh), then source devel/setup.bash')
+    from map_tracking.detection import onnx_backend as ob
+    from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector, int8_model_path
+    if cfg.method not in METHODS:
+        raise ValueError(f'method {cfg.method!r}: expected one of {METHODS}')
+    t0 = time.time()
+    if detector is None:
+        detector = CenterNetDetector(CenterNetConfig(model=cfg.model, task=cfg.task, weights=cfg.weights,
+                                                     input_size=cfg.input_size, num_threads=cfg.threads or None))
+    digest = ob.weights_digest(detector.model)
+    out = cfg.out or int8_model_path(cfg.weights, cfg.input_size)
+    if calib is None:
+        calib = calibration_samples(cfg)
+    with tempfile.TemporaryDirectory(prefix='quantize_detector_') as tmp:
+        fp32 = os.path.join(tmp, 'fp32.onnx')
+        ob.export_onnx(detector.model, cfg.input_size, fp32)
+        pre = os.path.join(tmp, 'pre.onnx')
+        quant_pre_process(fp32, pre, skip_symbolic_shape=True)
+        method = {'minmax': CalibrationMethod.MinMax, 'entropy': CalibrationMethod.Entropy,
+                  'percentile': CalibrationMethod.Percentile}[cfg.method]
+        exclude = _head_output_convs(pre) if cfg.fp32_heads else []
+        q = os.path.join(tmp, 'int8.onnx')
+        quantize_static(pre, q, _Reader(calib, cfg.input_size), quant_format=QuantFormat.QDQ,
+                        per_channel=cfg.per_channel, reduce_range=cfg.reduce_range,
+                        activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8, calibrate_method=method,
+                        nodes_to_exclude=exclude, extra_options={'WeightSymmetric': True,
+                                                                 'ActivationSymmetric': False})
+        model = onnx.load(q)
+        sources = sorted({s.source.split('/')[0] for s in calib})
+        meta = {'weights_sha256': digest, 'input_size': str(cfg.input_size), 'arch': cfg.model, 'task': cfg.task,
+                'weights_file': os.path.basename(cfg.weights or ''),
+                'calibration': f'{len(calib)} frames: {", ".join(sources)}',
+                'options': json.dumps({k: v for k, v in asdict(cfg).items()
+                                       if k in ('method', 'per_channel', 'reduce_range', 'fp32_heads', 'calib_step',
+                                                'calib_sim', 'calib_sim_seed')}, sort_keys=True),
+                'made_with': f'quantize_detector, onnxruntime quantize_static (QDQ, QUInt8 activations, QInt8 weights)'}
+        for k, v in meta.items():
+            p = model.metadata_props.add()
+            p.key, p.value = k, v
+        os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
+        onnx.save(model, out)
+    return {'out': out, 'bytes': os.path.getsize(out), 'calibration_frames': len(calib), 'seconds': round(time.time() - t0, 1),
+            **{k: v for k, v in meta.items() if k not in ('options',)}, 'options': json.loads(meta['options'])}
+
+
+def _ap(detector, samples: Sequence[Sample]) -> Dict[str, float]:
+    from map_tracking.training.eval_detector import eval_model
+    ap, fwd = eval_model(detector, list(samples))
+    return {**ap, 'forward_s': fwd}
+
+
+def compare(cfg: QuantConfig, int8_path: str, sets: Optional[Dict[str, List[Sample]]] = None,
+            repeats: int = 7, cameras: Sequence[int] = (1, 2, 3, 4)) -> Dict:
+    """AP of torch, onnxruntime fp32 and onnxruntime int8 on the validation split, and their forward times on
+    the same frames (interleaved, median of `repeats`) for each batch size."""
+    from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
+    if sets is None:
+        sets = validation_samples(cfg)
+    common = dict(model=cfg.model, task=cfg.task, weights=cfg.weights, input_size=cfg.input_size,
+                  num_classes=1, score_threshold=0.01, max_detections=100, num_threads=cfg.threads or None)
+    dets = {'torchscript': CenterNetDetector(CenterNetConfig(runtime='torchscript', channels_last=True, **common)),
+            'onnxruntime': CenterNetDetector(CenterNetConfig(runtime='onnxruntime', **common)),
+            'onnxruntime_int8': CenterNetDetector(CenterNetConfig(runtime='onnxruntime_int8', int8_model=int8_path,
+                                                                  **common))}
+    for name, d in dets.items():
+        if d.runtime != name:
+            raise SystemExit(f'{name}: {d.runtime_note}')
+    report: Dict = {'sets': {}, 'timing_ms': {}}
+    everything = [s for smp in sets.values() for s in smp]
+    for set_name, smp in list(sets.items()) + [('all', everything)]:
+        report['sets'][set_name] = {'frames': len(smp), **{n: _ap(d, smp)['ap'] for n, d in dets.items()}}
+    from map_tracking.detection.preprocess import preprocess
+    import torch
+    frames = [s.load_rgb() for s in everything[:max(cameras)]]
+    for n in cameras:
+        x = torch.from_numpy(preprocess(frames[:n], cfg.input_size)[0])
+        times = {k: [] for k in dets}
+        for d in dets.values():
+            d.forward(x), d.forward(x)   # warm-up (a torchscript trace per batch shape)
+        for _ in range(repeats):
+            for k, d in dets.items():   # interleaved: every runtime sees the same machine load
+                t = time.perf_counter()
+                d.forward(x)
+                times[k].append(time.perf_counter() - t)
+        report['timing_ms'][n] = {k: 1e3 * statistics.median(v) for k, v in times.items()}
+    return report
+
+
+def format_compare(report: Dict) -> str:
+    names = ('torchscript', 'onnxruntime', 'onnxruntime_int8')
+    lines = ['AP@0.5 (COCO 101-point) on the validation split of the train data',
+             '| set | frames | torch (torchscript) | onnxruntime fp32 | onnxruntime int8 | int8 - fp32 |',
+             '|---|---:|---:|---:|---:|---:|']
+    for s, r in report['sets'].items():
+        lines.append(f"| {s} | {r['frames']} | " + ' | '.join(f'{r[n]:.3f}' for n in names)
+                     + f" | {r['onnxruntime_int8'] - r['onnxruntime']:+.3f} |")
+    lines += ['', 'forward pass per batch (ms, median, interleaved)',
+              '| batch | torchscript | onnxruntime fp32 | onnxruntime int8 | fp32 speed-up | int8 speed-up |',
+              '|---:|---:|---:|---:|---:|---:|']
+    for n, t in report['timing_ms'].items():
+        lines.append(f"| {n} | {t['torchscript']:.1f} | {t['onnxruntime']:.1f} | {t['onnxruntime_int8']:.1f} | "
+                     f"{t['torchscript'] / t['onnxruntime']:.2f}x | {t['torchscript'] / t['onnxruntime_int8']:.2f}x |")
+    return '\n'.join(lines)
+
+
+def main(argv=None) -> int:
+    d = QuantConfig()
+    p = argparse.ArgumentParser(prog='quantize_detector', description=__doc__.split('\n\n')[0],
+                                epilog='Calibrates on train data only; the held-out sequences are refused.')
+    p.add_argument('--weights', default=d.weights, help='checkpoint (relative: to the package folder)')
+    p.add_argument('--model', default=d.model)
+    p.add_argument('--task', default=d.task)
+    p.add_argument('--input-size', type=int, default=d.input_size)
+    p.add_argument('--out', default='', help='int8 network (default: beside the weights, <name>.int8_<size>.onnx)')
+    p.add_argument('--data', default='', help='shared data folder (default $MAP_TRACKING_DATA or ../shared/data)')
+    p.add_argument('--sequences', nargs='*', default=list(d.sequences), help='train sequences to calibrate on')
+    p.add_argument('--calib-step', type=int, default=d.calib_step)
+    p.add_argument('--calib-sim', type=int, default=d.calib_sim, help='simulator renders to calibrate on')
+    p.add_argument('--method', default=d.method, choices=METHODS, help='activation range calibration')
+    p.add_argument('--no-per-channel', action='store_true', help='one weight scale per tensor')
+    p.add_argument('--reduce-range', action='store_true', help='7-bit weights')
+    p.add_argument('--fp32-heads', action='store_true', help="keep the heads' last convolutions in fp32")
+    p.add_argument('--threads', type=int, default=0)
+    p.add_argument('--compare', action='store_true',
+                   help='then score torch, onnxruntime fp32 and int8 on the validation split of the train data')
+    p.add_argument('--val-sim', type=int, default=d.val_sim)
+    p.add_argument('--json', default='', help='also write the summary (and comparison) here')
+    a = p.parse_args(argv)
+    from map_tracking.detection.pipeline import package_dir, resolve_weights_path
+    weights = resolve_weights_path(a.weights, package_dir())
+    cfg = QuantConfig(weights=weights, model=a.model, task=a.task, input_size=a.input_size, out=a.out, data=a.data,
+                      sequences=tuple(a.sequences), calib_step=a.calib_step, calib_sim=a.calib_sim, method=a.method,
+                      per_channel=not a.no_per_channel, reduce_range=a.reduce_range, fp32_heads=a.fp32_heads,
+                      threads=a.threads, val_sim=a.val_sim)
+    summary = quantize(cfg)
+    print(json.dumps(summary, indent=1))
+    result = {'quantize': summary}
+    if a.compare:
+        result['compare'] = compare(cfg, summary['out'])
+        print(format_compare(result['compare']))
+    if a.json:
+        with open(a.json, 'w') as f:
+            json.dump(result, f, indent=1)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
