@@ -316,3 +316,58 @@ def test_eval_run_scores_public_detections_and_a_model_on_a_fake_folder(tmp_path
     assert any(k.startswith('sim') for k in rep['sets'])
     table = format_table(rep)
     assert 'COCO 101-point' in table and 'public det' in table and 'forward time' in table
+
+
+# ---------------------------------------------------------------- long runs: checkpoints, resume, validation
+def test_scale_choices_and_wider_scales_shrink_the_boxes():
+    from map_tracking.training.augment import SCALES, scale_choices
+    np.testing.assert_allclose(scale_choices(0.6, 1.4), SCALES)
+    np.testing.assert_allclose(scale_choices(0.5, 2.5)[[0, -1]], [0.5, 2.4])
+    with pytest.raises(ValueError, match='0 < low < high'):
+        scale_choices(1.5, 1.0)
+    img = np.zeros((120, 160, 3), np.uint8)
+    box = np.array([[60, 20, 100, 100]], np.float32)
+    heights = {}
+    for name, scales in (('narrow', np.array([1.0])), ('wide', np.array([2.5]))):
+        _, b, _ = augment(img, box, 128, np.random.default_rng(0), train=True, color=False, flip=False,
+                          scales=scales)
+        heights[name] = float(b[0, 3] - b[0, 1])
+    assert heights['wide'] == pytest.approx(heights['narrow'] / 2.5, rel=1e-3)   # people 2.5 x smaller
+
+
+def test_validation_split_is_the_end_of_each_sequence():
+    from map_tracking.training.train_detector import split_validation
+    smp = [tdata.Sample(boxes=np.zeros((0, 4), np.float32), source=f'{seq}/{i:06d}')
+           for seq in ('A', 'B') for i in range(10)]
+    train_s, val_s = split_validation(smp, 0.2)
+    assert [s.source for s in val_s] == ['A/000008', 'A/000009', 'B/000008', 'B/000009']
+    assert len(train_s) == 16 and not {s.source for s in train_s} & {s.source for s in val_s}
+    assert split_validation(smp, 0.0) == (smp, [])
+
+
+def _run(tmp_path, name, **kw):
+    cfg = TrainConfig(out_dir=str(tmp_path / name), input_size=64, batch_size=2, sim_frames=0, sequences=(),
+                      imagenet='none', seed=3, log_every=1, progress=False, fp16=False, **kw)
+    return train(cfg, samples=_fake_samples(6), val_samples=_fake_samples(3, seed=9))
+
+
+def test_resumed_run_equals_the_uninterrupted_one_and_keeps_the_best_by_validation(tmp_path):
+    whole = _run(tmp_path, 'whole', iters=6, checkpoint_every=2)
+    assert [r['iter'] for r in whole['validation']] == [2, 4, 6]
+    best = max(whole['validation'], key=lambda r: r['val_ap'])
+    assert whole['best_iter'] == best['iter'] and whole['best_val_ap'] == pytest.approx(best['val_ap'])
+    assert (tmp_path / 'whole' / 'model_best.pth').is_file()
+    first = _run(tmp_path, 'parts', iters=6, checkpoint_every=2, stop_after=3)
+    assert first['iterations'] == 3 and 'stop_after' in first['stopped_by']
+    second = _run(tmp_path, 'parts', iters=6, checkpoint_every=2, resume=True)
+    assert second['iterations'] == 6 and [r['iter'] for r in second['validation']] == [2, 3, 4, 6]
+    a = torch.load(tmp_path / 'whole' / 'model_last.pth', weights_only=True)['state_dict']
+    b = torch.load(tmp_path / 'parts' / 'model_last.pth', weights_only=True)['state_dict']
+    assert all(torch.equal(a[k], b[k]) for k in a)       # bit-identical: optimizer and random states restored
+    log = json.loads((tmp_path / 'parts' / 'train_log.json').read_text())['log']
+    assert [r['iter'] for r in log] == list(range(1, 7))
+    # a finished run extended: more iterations from where it ended
+    longer = _run(tmp_path, 'parts', iters=8, resume=True)
+    assert longer['iterations'] == 8
+    with pytest.raises(FileNotFoundError, match='no .*checkpoint.pth'):
+        _run(tmp_path, 'never_started', iters=2, resume=True)

@@ -97,6 +97,8 @@ class DetectorNode:
         if not p.random_weights and not os.path.isfile(config.weights):
             raise FileNotFoundError(missing_weights_message(config))   # before building the model
         self.detector = CenterNetDetector(config)
+        if self.detector.runtime_note:   # ~runtime onnxruntime* fell back (not installed, no int8 file, ...)
+            rospy.logwarn('%s: %s', self.name, self.detector.runtime_note)
         embedder = make_embedder(p.embedder, p.embedder_weights, p.centernet['device'])
         self.pipeline = DetectionPipeline(self.detector, p.pipeline, embedder)
 
@@ -130,9 +132,10 @@ class DetectorNode:
         rospy.on_shutdown(self._join_worker)
         self._update_subscription()
         self.diag_timer = rospy.Timer(rospy.Duration(p.diagnostics_period), self._publish_diagnostics, reset=True)
-        rospy.loginfo('%s: %s/%s on %s, input %d, batch window %.3f s, embedder %s, listening on %s', self.name,
-                      p.centernet['model'], p.centernet['task'], p.centernet['device'], p.centernet['input_size'],
-                      p.batch_timeout, p.embedder, rospy.resolve_name('~rgbd'))
+        rospy.loginfo('%s: %s/%s on %s (%s), input %d, batch window %.3f s, embedder %s, listening on %s',
+                      self.name, p.centernet['model'], p.centernet['task'], p.centernet['device'],
+                      self.detector.runtime, p.centernet['input_size'], p.batch_timeout, p.embedder,
+                      rospy.resolve_name('~rgbd'))
 
     def _update_subscription(self, peers: Optional[Dict[str, int]] = None) -> None:
         """(Un)subscribe ~rgbd after a subscriber of our outputs came or went; peers: topic -> count left."""

@@ -72,12 +72,42 @@ def default_setups() -> Dict[str, DetectorSetup]:
         'reid': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN embeddings)', 'mobilenetv2', 384,
                               'models/centernet_mobilenetv2_person.pth', 'cnn', 'models/reid_mot.pt',
                               extra={'labels': ['person']}),
+        # The runtimes side by side (--configs torchscript onnxruntime onnxruntime_int8), whatever the yaml's default.
+        'torchscript': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), torchscript + channels_last',
+                                     'mobilenetv2', 384, 'models/centernet_mobilenetv2_person.pth',
+                                     extra={'labels': ['person'], 'runtime': 'torchscript', 'channels_last': True}),
+        'onnxruntime': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), onnxruntime fp32', 'mobilenetv2',
+                                     384, 'models/centernet_mobilenetv2_person.pth',
+                                     extra={'labels': ['person'], 'runtime': 'onnxruntime'}),
+        'onnxruntime_int8': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), onnxruntime int8',
+                                          'mobilenetv2', 384, 'models/centernet_mobilenetv2_person.pth',
+                                          extra={'labels': ['person'], 'runtime': 'onnxruntime_int8'}),
         'resdcn18': DetectorSetup('resdcn18 512 (random weights: timing only)', 'resdcn18', 512, 'random'),
         'dla34': DetectorSetup('dla34 512 (random weights: timing only)', 'dla34', 512, 'random'),
     }
 
 
 # -- pure helpers (tested without ROS) -----------------------------------------------------------------------
+def runtime_problem(setup: DetectorSetup) -> str:
+    """Why the detector would not run the setup's onnxruntime runtime ('' when it would): a row must show
+    the runtime it is labelled with, not the torch fallback."""
+    runtime = setup.extra.get('runtime', '')
+    if not str(runtime).startswith('onnxruntime'):
+        return ''
+    try:
+        import onnxruntime  # noqa: F401
+    except ImportError:
+        return ('onnxruntime is not importable here (make build installs it into the workspace; source '
+                'devel/setup.bash): the detector would fall back to torch')
+    if runtime == 'onnxruntime_int8':
+        from map_tracking.detection.centernet import int8_model_path
+        from map_tracking.detection.pipeline import package_dir, resolve_weights_path
+        path = int8_model_path(resolve_weights_path(setup.weights, package_dir()), setup.input_size)
+        if not os.path.isfile(path):
+            return f'no int8 network {path} (quantize_detector makes it): the detector would run fp32'
+    return ''
+
+
 def header_stamp(raw: bytes) -> float:
     """The header stamp (s) of a serialised message whose first field is std_msgs/Header (seq, secs, nsecs)."""
     if len(raw) < 12:
@@ -612,6 +642,11 @@ def main(argv=None) -> int:
         player = CameraPlayer(frames, args.rate)
         probe = Probe()
         setups = default_setups()
+        for key in args.configs:
+            problem = runtime_problem(setups[key])
+            if problem:
+                print(f'bench_pipeline: {key}: {problem}', file=sys.stderr)
+                return 2
         if args.soak > 0:
             key = args.configs[0]
             samples = soak(port, tmp, key, setups[key], cams_all, player, probe, args)
@@ -626,8 +661,10 @@ def main(argv=None) -> int:
                 with open(args.output, 'w') as f:
                     f.write(text + '\n')
             return 0
-        for key in args.configs:
-            for n in args.cameras:
+        # Camera count outer, configuration inner: the configurations of one camera count run one after the
+        # other, minutes apart at most, so a drift of the machine's speed does not favour one of them.
+        for n in args.cameras:
+            for key in args.configs:
                 r = run_cell(port, tmp, key, setups[key], cams_all[:n], player, probe, args)
                 if r is None:
                     continue

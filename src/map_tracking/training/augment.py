@@ -1,9 +1,9 @@
 """Seeded training augmentation in the style of the official ctdet sampler (no rospy).
 
 One affine warp (no rotation) of the image into the square network input: random scale of the
-crop window (s = max(h, w) * U{0.6 .. 1.4}), random crop centre inside the image away from a border,
-horizontal flip with probability 0.5, then colour jitter (brightness, contrast, saturation in random
-order, +-0.4, as the official ``color_aug``) on the warped image. Boxes follow the same map and are
+crop window (s = max(h, w) * U{0.6 .. 1.3} by default, ``scales``), random crop centre inside the image
+away from a border, horizontal flip with probability 0.5, then colour jitter (brightness, contrast,
+saturation in random order, +-0.4, as the official ``color_aug``) on the warped image. Boxes follow the same map and are
 clipped to the input; boxes left with less than ``min_size`` pixels of width or height are dropped.
 ``augment(..., train=False)`` is the evaluation warp (centre, s = max(h, w): identical to
 ``detection.preprocess``).
@@ -16,6 +16,14 @@ import numpy as np
 from map_tracking.detection.preprocess import MEAN_BGR, STD_BGR, get_affine_transform
 
 SCALES = np.arange(0.6, 1.4, 0.1)
+
+
+def scale_choices(low: float, high: float, step: float = 0.1) -> np.ndarray:
+    """The crop-window scales drawn from: low, low + step, ... below high (SCALES = scale_choices(0.6, 1.4)).
+    Scales above 1 shrink the people (a window larger than the image: small, far people); below 1 enlarge."""
+    if not 0.0 < low < high:
+        raise ValueError(f'scale range [{low}, {high}): expected 0 < low < high')
+    return np.arange(low, high - 1e-9, step) if high - low > step else np.array([low])
 
 
 def _border(border: int, size: int) -> int:
@@ -49,8 +57,8 @@ def color_jitter(img: np.ndarray, rng: np.random.Generator, var: float = 0.4) ->
 
 
 def augment(img: np.ndarray, boxes: np.ndarray, input_size: int, rng: Optional[np.random.Generator] = None,
-            train: bool = True, flip: bool = True, color: bool = True, min_size: float = 2.0
-            ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+            train: bool = True, flip: bool = True, color: bool = True, min_size: float = 2.0,
+            scales: np.ndarray = SCALES) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """RGB uint8 image + boxes [N, 4] -> (warped RGB uint8 [S, S, 3], boxes in input pixels, kept index)."""
     h, w = img.shape[:2]
     c = np.array([w / 2.0, h / 2.0], np.float64)
@@ -59,7 +67,7 @@ def augment(img: np.ndarray, boxes: np.ndarray, input_size: int, rng: Optional[n
     if train:
         if rng is None:
             raise ValueError('augment(train=True) needs a numpy Generator (seeded) as rng')
-        s *= float(rng.choice(SCALES))
+        s *= float(rng.choice(scales))
         wb, hb = _border(128, w), _border(128, h)
         c[0] = rng.integers(wb, max(wb + 1, w - wb))
         c[1] = rng.integers(hb, max(hb + 1, h - hb))

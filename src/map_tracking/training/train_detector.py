@@ -9,23 +9,32 @@ at 80 % of the iterations. Everything random (model init, sample order, augmenta
 Outputs in `out_dir`: model_last.pth ({'epoch', 'state_dict'}, the official layout, fp16 tensors
 unless fp16=False: loads with detection.checkpoint / CenterNetDetector), train_log.csv (one row per
 logged iteration), train_log.json (config, data, summary) and loss_curve.png.
+
+Long runs: every `checkpoint_every` iterations (and at the end, on Ctrl-C or SIGTERM) the whole state --
+weights, Adam's moments, the numpy and torch random states, the sample order, the log -- goes to
+checkpoint.pth, and `resume` continues from it exactly as if the run had not stopped (same seed, same
+data; a larger `iters` extends a finished run, and moves the learning-rate drop to 80 % of the new total).
+With a validation split (`val_split`: the last fraction of each train sequence's frames, which are then not
+trained on; `val_sim` renders of other worlds) each checkpoint also scores AP@0.5 on it and keeps the best
+weights as model_best.pth. The validation split is train data: the held-out sequences are never used here.
 """
 import argparse
 import csv
 import json
 import math
 import os
+import signal
 import sys
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Dict, List, Optional, Sequence
+from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
 from map_tracking.detection.models.registry import DOWN_RATIO, build_model
-from map_tracking.training.augment import augment, normalize
+from map_tracking.training.augment import augment, normalize, scale_choices
 from map_tracking.training.data import TRAIN_SEQUENCES, HELDOUT_SEQUENCES, Sample, data_root, mot_samples, sim_samples
 from map_tracking.training.targets import ctdet_targets
 
@@ -53,23 +62,30 @@ class TrainConfig:
     fp16: bool = True
     log_every: int = 10
     progress: bool = True
+    scale_range: Sequence[float] = (0.6, 1.4)   # crop-window scales [low, high) in steps of 0.1 (augment)
+    checkpoint_every: int = 0            # iterations between checkpoints (+ validation); 0 = at the end only
+    resume: bool = False                 # continue from out_dir/checkpoint.pth
+    stop_after: int = 0                  # stop this run after so many iterations (resume later); 0 = no
+    val_split: float = 0.0               # last fraction of each train sequence held out for validation
+    val_sim: int = 0                     # simulator renders in the validation split
+    val_sim_seed: int = 5000             # their first world seed (disjoint from sim_seed's training worlds)
 
 
 class ProgressBar:
     """A minimal tqdm-like bar on a stream (stderr): ``[####....] 120/1000 12% 3.1 it/s ETA 04:43 loss 1.23``."""
 
-    def __init__(self, total: int, stream=None, width: int = 30, enabled: bool = True):
+    def __init__(self, total: int, stream=None, width: int = 30, enabled: bool = True, start: int = 0):
         self.total, self.width, self.enabled = max(1, int(total)), width, enabled
         self.stream = stream if stream is not None else sys.stderr
         self.t0 = time.time()
-        self.n = 0
+        self.n = self.start = int(start)   # start: iterations done before this process (a resumed run)
 
     def update(self, n: int, postfix: str = '') -> None:
         self.n = n
         if not self.enabled:
             return
         el = time.time() - self.t0
-        rate = n / el if el > 0 else 0.0
+        rate = (n - self.start) / el if el > 0 else 0.0
         eta = (self.total - n) / rate if rate > 0 else 0.0
         fill = int(self.width * n / self.total)
         self.stream.write(f'\r[{"#" * fill}{"." * (self.width - fill)}] {n}/{self.total} '
@@ -112,12 +128,13 @@ def ctdet_loss(out: Dict[str, torch.Tensor], batch: Dict[str, torch.Tensor]) -> 
     return {'loss': HM_WEIGHT * hm + WH_WEIGHT * wh + OFF_WEIGHT * off, 'hm': hm, 'wh': wh, 'off': off}
 
 
-def make_batch(samples: Sequence[Sample], input_size: int, rng: np.random.Generator, train: bool = True
-               ) -> Dict[str, torch.Tensor]:
+def make_batch(samples: Sequence[Sample], input_size: int, rng: np.random.Generator, train: bool = True,
+               scales: Optional[np.ndarray] = None) -> Dict[str, torch.Tensor]:
     out = input_size // DOWN_RATIO
     imgs, tg = [], []
+    extra = {} if scales is None else {'scales': scales}
     for s in samples:
-        img, boxes, _ = augment(s.load_rgb(), s.boxes, input_size, rng, train=train)
+        img, boxes, _ = augment(s.load_rgb(), s.boxes, input_size, rng, train=train, **extra)
         imgs.append(normalize(img))
         tg.append(ctdet_targets(boxes / DOWN_RATIO, out, out))
     batch = {'input': torch.from_numpy(np.stack(imgs))}
@@ -126,56 +143,156 @@ def make_batch(samples: Sequence[Sample], input_size: int, rng: np.random.Genera
     return batch
 
 
+def split_validation(samples: Sequence[Sample], fraction: float) -> Tuple[List[Sample], List[Sample]]:
+    """(train, validation): the last `fraction` of each sequence's frames (in the given order) validate.
+    A block at the end, not every n-th frame: neighbouring video frames are nearly the same image."""
+    if not 0.0 <= fraction < 1.0:
+        raise ValueError(f'val_split {fraction}: expected 0 <= fraction < 1')
+    groups: Dict[str, List[Sample]] = {}
+    for smp in samples:
+        groups.setdefault(smp.source.split('/')[0], []).append(smp)
+    train_s, val_s = [], []
+    for group in groups.values():
+        n_val = int(math.ceil(fraction * len(group))) if fraction > 0 else 0
+        train_s += group[:len(group) - n_val]
+        val_s += group[len(group) - n_val:]
+    return train_s, val_s
+
+
 def build_samples(cfg: TrainConfig) -> List[Sample]:
+    return build_split(cfg)[0]
+
+
+def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
+    """(training samples, validation samples) of the config, both from train data only."""
     bad = [s for s in cfg.sequences if s in HELDOUT_SEQUENCES]
     if bad:
         raise ValueError(f'sequences {bad} are held-out (data README): never train on them')
-    samples = mot_samples(data_root(cfg.data), cfg.sequences, cfg.min_visibility) if cfg.sequences else []
+    real = mot_samples(data_root(cfg.data), cfg.sequences, cfg.min_visibility) if cfg.sequences else []
+    samples, val = split_validation(real, cfg.val_split)
     if cfg.sim_frames > 0:
         samples += sim_samples(cfg.sim_frames, cfg.sim_seed)
+    if cfg.val_sim > 0:
+        val += sim_samples(cfg.val_sim, cfg.val_sim_seed)
     if not samples:
         raise ValueError('no training samples (no sequences and sim_frames 0)')
-    return samples
+    return samples, val
 
 
-def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None) -> Dict:
+def validation_ap(model, samples: Sequence[Sample], input_size: int) -> float:
+    """AP@0.5 (eval_detector's COCO 101-point) of `model` on `samples`, eager, at input_size."""
+    from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
+    from map_tracking.training.eval_detector import eval_model
+    det = CenterNetDetector(CenterNetConfig(model=getattr(model, 'arch_name', 'mobilenetv2'), num_classes=1,
+                                            input_size=input_size, score_threshold=0.01, num_threads=0))
+    was_training = model.training
+    det.model = model.eval()
+    try:
+        return float(eval_model(det, list(samples))[0]['ap'])
+    finally:
+        model.train(was_training)
+
+
+CHECKPOINT = 'checkpoint.pth'
+
+
+def save_checkpoint(path: str, state: Dict) -> None:
+    """Write the training state atomically (a crash while writing keeps the previous checkpoint)."""
+    tmp = path + '.tmp'
+    torch.save(state, tmp)
+    os.replace(tmp, path)
+
+
+def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None,
+          val_samples: Optional[List[Sample]] = None) -> Dict:
     """Run the training; returns the summary (also written to train_log.json)."""
     if cfg.threads > 0:
         torch.set_num_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     rng = np.random.default_rng(cfg.seed)
     if samples is None:
-        samples = build_samples(cfg)
+        samples, val_built = build_split(cfg)
+        val_samples = val_built if val_samples is None else val_samples
+    val_samples = list(val_samples or [])
     if model is None:
         model = build_model(cfg.model, 'ctdet', 1)
+    os.makedirs(cfg.out_dir, exist_ok=True)
+    ckpt_path = os.path.join(cfg.out_dir, CHECKPOINT)
+    resume = None
+    if cfg.resume:
+        if not os.path.isfile(ckpt_path):
+            raise FileNotFoundError(f'--resume: no {ckpt_path} (start the run without --resume first)')
+        # Our own file, with the optimizer state and random states: not a weights-only checkpoint.
+        resume = torch.load(ckpt_path, map_location='cpu', weights_only=False)
+        if resume['samples'] != len(samples) or resume['model'] != cfg.model or \
+                resume['input_size'] != cfg.input_size:
+            raise ValueError(f'--resume: {ckpt_path} is a run of {resume["model"]} at {resume["input_size"]} on '
+                             f'{resume["samples"]} samples, not of this config ({cfg.model} at {cfg.input_size} on '
+                             f'{len(samples)} samples)')
     n_init = 0
-    if cfg.init:
+    if resume is not None:
+        model.load_state_dict(resume['model_state'])
+        n_init = resume['init_tensors']
+    elif cfg.init:
         from map_tracking.detection.checkpoint import load_checkpoint
         n_init = load_checkpoint(model, cfg.init).num_tensors
     elif cfg.imagenet and cfg.imagenet != 'none':
         from map_tracking.training.imagenet_init import init_backbone
         n_init = init_backbone(model, cfg.imagenet)
-    os.makedirs(cfg.out_dir, exist_ok=True)
     opt = torch.optim.Adam(model.parameters(), cfg.lr)
     drop_at = int(0.8 * cfg.iters)
+    scales = scale_choices(*cfg.scale_range)
+    rows, val_rows, order, pos, epoch, done = [], [], rng.permutation(len(samples)), 0, 0, 0
+    best = {'ap': -1.0, 'iter': 0}
+    wall_before = 0.0
+    if resume is not None:
+        opt.load_state_dict(resume['optimizer'])
+        rng.bit_generator.state = resume['numpy_rng']
+        torch.set_rng_state(resume['torch_rng'])
+        order, pos, epoch, done = np.asarray(resume['order']), resume['pos'], resume['epoch'], resume['iter']
+        rows, val_rows, best, wall_before = resume['rows'], resume['val_rows'], resume['best'], resume['wall_s']
     model.train()
-    rows, order, pos, epoch = [], rng.permutation(len(samples)), 0, 0
-    bar = ProgressBar(cfg.iters, enabled=cfg.progress)
+    bar = ProgressBar(cfg.iters, enabled=cfg.progress, start=done)
     t0 = time.time()
-    it = 0
+    it = done
+    saved = [done if resume is not None else -1]   # iteration of the last checkpoint written
     stopped = 'iters'
+
+    def state() -> Dict:
+        return {'iter': it, 'model_state': model.state_dict(), 'optimizer': opt.state_dict(),
+                'numpy_rng': rng.bit_generator.state, 'torch_rng': torch.get_rng_state(), 'order': order.tolist(),
+                'pos': pos, 'epoch': epoch, 'rows': rows, 'val_rows': val_rows, 'best': best,
+                'wall_s': wall_before + time.time() - t0, 'samples': len(samples), 'model': cfg.model,
+                'input_size': cfg.input_size, 'init_tensors': n_init,
+                'config': {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()}}
+
+    def checkpoint() -> None:
+        if saved[0] == it:
+            return
+        saved[0] = it
+        if val_samples:
+            ap = validation_ap(model, val_samples, cfg.input_size)
+            val_rows.append({'iter': it, 'val_ap': ap, 'time_s': round(wall_before + time.time() - t0, 1)})
+            if ap > best['ap']:
+                best.update(ap=ap, iter=it)
+                save_weights(model, os.path.join(cfg.out_dir, 'model_best.pth'), epoch, cfg.fp16)
+        save_checkpoint(ckpt_path, state())
+
+    def on_term(signum, frame):   # a `kill` of a background run: stop like Ctrl-C, keeping the state
+        raise KeyboardInterrupt
+    old_term = signal.signal(signal.SIGTERM, on_term) if threading_main() else None
     try:
-        for it in range(1, cfg.iters + 1):
-            if it == drop_at + 1:
-                for g in opt.param_groups:
-                    g['lr'] = cfg.lr * 0.1
+        for it in range(done + 1, cfg.iters + 1):
+            lr = cfg.lr * (0.1 if it > drop_at else 1.0)
+            for g in opt.param_groups:
+                g['lr'] = lr
             idx = []
             while len(idx) < cfg.batch_size:
                 if pos >= len(order):
                     order, pos, epoch = rng.permutation(len(samples)), 0, epoch + 1
                 idx.append(order[pos])
                 pos += 1
-            batch = make_batch([samples[i] for i in idx], cfg.input_size, rng)
+            batch = make_batch([samples[i] for i in idx], cfg.input_size, rng, scales=scales)
             out = model(batch['input'])
             losses = ctdet_loss(out, batch)
             opt.zero_grad()
@@ -184,31 +301,51 @@ def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None) 
             vals = {k: float(v) for k, v in losses.items()}
             if it % cfg.log_every == 0 or it == 1 or it == cfg.iters:
                 rows.append({'iter': it, 'epoch': epoch, **vals, 'lr': opt.param_groups[0]['lr'],
-                             'time_s': round(time.time() - t0, 2)})
+                             'time_s': round(wall_before + time.time() - t0, 2)})
             bar.update(it, f'loss {vals["loss"]:.3f} (hm {vals["hm"]:.3f} wh {vals["wh"]:.2f} off {vals["off"]:.3f})')
+            if cfg.checkpoint_every > 0 and it % cfg.checkpoint_every == 0 and it != cfg.iters:
+                checkpoint()
+            if cfg.stop_after > 0 and it - done >= cfg.stop_after and it != cfg.iters:
+                stopped = f'stop_after {cfg.stop_after} iterations (resume with --resume)'
+                break
             if cfg.time_limit > 0 and time.time() - t0 > cfg.time_limit:
                 stopped = f'time_limit {cfg.time_limit} s'
                 if rows[-1]['iter'] != it:
                     rows.append({'iter': it, 'epoch': epoch, **vals, 'lr': opt.param_groups[0]['lr'],
-                                 'time_s': round(time.time() - t0, 2)})
+                                 'time_s': round(wall_before + time.time() - t0, 2)})
                 break
-    except KeyboardInterrupt:   # Ctrl-C: keep what was learnt so far
+    except KeyboardInterrupt:   # Ctrl-C or SIGTERM: keep what was learnt so far, resumable
         stopped = f'interrupted at iteration {it}'
+        # The interrupted iteration may not have stepped: a resume repeats it (with other random draws, so
+        # unlike a resume after stop_after, time_limit or a checkpoint this one is not bit-identical).
+        it = max(done, it - 1)
+    finally:
+        if old_term is not None:
+            signal.signal(signal.SIGTERM, old_term)
     bar.close()
-    wall = time.time() - t0
+    checkpoint()
+    wall = wall_before + time.time() - t0
     model.eval()
     path = os.path.join(cfg.out_dir, 'model_last.pth')
     save_weights(model, path, epoch, cfg.fp16)
     write_log(cfg.out_dir, rows)
     summary = {'config': {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()},
-               'samples': len(samples), 'imagenet_tensors': n_init, 'iterations': it, 'epochs_done': epoch,
-               'stopped_by': stopped, 'wall_s': round(wall, 1), 'first_loss': rows[0]['loss'] if rows else None,
-               'last_loss': rows[-1]['loss'] if rows else None, 'weights': path,
-               'weights_bytes': os.path.getsize(path), 'torch': torch.__version__}
+               'samples': len(samples), 'val_samples': len(val_samples), 'imagenet_tensors': n_init,
+               'iterations': it, 'epochs_done': epoch, 'stopped_by': stopped, 'wall_s': round(wall, 1),
+               'first_loss': rows[0]['loss'] if rows else None, 'last_loss': rows[-1]['loss'] if rows else None,
+               'weights': path, 'weights_bytes': os.path.getsize(path), 'torch': torch.__version__,
+               'best_val_ap': best['ap'] if val_samples else None, 'best_iter': best['iter'] if val_samples else None,
+               'validation': val_rows}
     with open(os.path.join(cfg.out_dir, 'train_log.json'), 'w') as f:
         json.dump({'summary': summary, 'log': rows}, f, indent=1)
     plot_loss(rows, os.path.join(cfg.out_dir, 'loss_curve.png'))
     return summary
+
+
+def threading_main() -> bool:
+    """Signal handlers can be set from the main thread only."""
+    import threading
+    return threading.current_thread() is threading.main_thread()
 
 
 def save_weights(model, path: str, epoch: int, fp16: bool = True) -> None:
@@ -269,9 +406,19 @@ def main(argv=None) -> int:
     p.add_argument('--no-progress', action='store_true')
     p.add_argument('--init', default='', help='fine-tune: start from this checkpoint (e.g. the shipped weights) '
                                               'instead of ImageNet')
+    p.add_argument('--scale-range', nargs=2, type=float, default=list(d.scale_range), metavar=('LOW', 'HIGH'),
+                   help='crop-window scales drawn from [LOW, HIGH) in steps of 0.1 (> 1: smaller people)')
+    p.add_argument('--checkpoint-every', type=int, default=d.checkpoint_every,
+                   help='iterations between checkpoints and validations (0 = at the end only)')
+    p.add_argument('--resume', action='store_true', help='continue the run in --out from its checkpoint.pth')
+    p.add_argument('--stop-after', type=int, default=0, help='stop after so many iterations of this run '
+                                                             '(resume later with --resume)')
+    p.add_argument('--val-split', type=float, default=d.val_split,
+                   help='last fraction of each train sequence kept for validation (model_best.pth by its AP)')
+    p.add_argument('--val-sim', type=int, default=d.val_sim, help='simulator renders in the validation split')
     a = p.parse_args(argv)
     imagenet = a.imagenet
-    if a.init:
+    if a.init or a.resume:
         imagenet = 'none'
     elif not imagenet:
         from map_tracking.training.imagenet_init import FETCH_HINT, find_wheel
@@ -283,7 +430,9 @@ def main(argv=None) -> int:
     cfg = TrainConfig(out_dir=a.out, data=a.data, sequences=tuple(a.sequences), sim_frames=a.sim_frames,
                       model=a.model, input_size=a.input_size, batch_size=a.batch_size, lr=a.lr, iters=a.iters,
                       time_limit=a.time_limit, seed=a.seed, imagenet=imagenet, init=a.init, threads=a.threads,
-                      fp16=not a.fp32, progress=not a.no_progress)
+                      fp16=not a.fp32, progress=not a.no_progress, scale_range=tuple(a.scale_range),
+                      checkpoint_every=a.checkpoint_every, resume=a.resume, stop_after=a.stop_after,
+                      val_split=a.val_split, val_sim=a.val_sim)
     if cfg.input_size % 32:
         p.error(f'--input-size {cfg.input_size}: expected a multiple of 32')
     s = train(cfg)
