@@ -55,7 +55,10 @@ cameras:
     x: 0.2              # m, mount position of <name>_link on base_link. Default: 0.2 (back: -0.2)
     y: 0.0              # m. Default: 0
     z: 0.82             # m above the floor (the paper's 82 cm). Default: 0.82
-    yaw: 0.0            # rad about base_link z (level camera: no pitch, no roll). Default: 0 (back: pi)
+    yaw: 0.0            # rad about base_link z (no roll). Default: 0 (back: pi)
+    pitch: 0.0          # rad, > 0 looks down (e.g. a camera high on a wall); |pitch| + half the vertical
+                        #   field of view < 80 deg. Rendered level on a larger virtual sensor and resampled
+                        #   (render.py). Default: 0
     width: 640          # pixels. Default: 640
     height: 480         # pixels. Default: 480
     fx: 0.0             # pixels; 0 = from hfov_deg (fx = width / (2 tan(hfov / 2))). Default: 0

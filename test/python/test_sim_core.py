@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from map_tracking.sim.render import (BODY_RADIUS, TORSO_RADIUS, CameraConfig, Renderer, camera_pose,
-                                     optical_frame)
+                                     optical_frame, pitch_rotation)
 from map_tracking.sim.simulator import ConfigError, SimConfig, Simulator
 from map_tracking.sim.world import (Appearance, PeopleConfig, PersonState, WorldConfig, default_data_dir,
                                     load_obsmat)
@@ -291,3 +291,44 @@ def test_camera_overlay_keeps_the_default_mounts_of_front_and_back():
     assert (front.x, front.yaw, front.z, front.render_scale) == (0.2, 0.0, 0.82, 0.5)
     assert back.x == -0.2 and back.yaw == pytest.approx(math.pi)
     assert (side.x, side.yaw) == (0.0, 1.5)
+
+
+def test_pitched_camera_high_up_sees_the_known_point_at_its_pixel_with_its_depth():
+    # 3 m up, pitched 30 deg down; a person 4 m ahead: in the pitched optical frame the body centre (map
+    # (4.2, 0, 0.9)) is at y_level = 3 - 0.9 = 2.1 below, z_level = 4 ahead -> rotate by the pitch
+    pitch = math.radians(30.0)
+    cam = exact_camera(z=3.0, pitch=pitch, max_range=12.0)
+    f = render(cam, [person(1, 4.2, 0.0)])
+    (ob,) = f.objects
+    c, s = math.cos(pitch), math.sin(pitch)
+    y_p, z_p = c * 2.1 - s * 4.0, s * 2.1 + c * 4.0
+    assert np.allclose(ob.position, (0.0, y_p, z_p), atol=1e-9)
+    fx, fy, cx, cy = cam.intrinsics()
+    u, v = cx, fy * y_p / z_p + cy
+    assert f.labels[int(round(v)), int(round(u))] == 1
+    # depth there: the torso's front, 0.2 m (its radius) nearer than the axis horizontally, so the point is
+    # (4 - 0.2) / 4 of the way to the centre; depth is its pitched z
+    d = f.depth[int(round(v)), int(round(u))] / 1000.0
+    assert d == pytest.approx(z_p * (4.0 - TORSO_RADIUS) / 4.0, abs=0.01)
+    # a floor pixel: its ray, turned into the level frame, meets the floor (3 m below) at pitched depth t
+    uf, vf = 20, 230
+    x_v, y_v, _ = pitch_rotation(pitch) @ np.array([(uf - cx) / fx, (vf - cy) / fy, 1.0])
+    assert f.depth[vf, uf] / 1000.0 == pytest.approx(3.0 / y_v, abs=0.01)
+    ys, xs = np.nonzero(f.labels == 1)
+    # the ground-truth box (pitched projection of the enclosing cylinder) holds the person's pixels
+    assert ob.x1 - 1 <= xs.min() and xs.max() <= ob.x2 + 1 and ob.y1 - 1 <= ys.min() and ys.max() <= ob.y2 + 1
+    assert ob.visible_fraction > 0.8
+    # tf convention: the optical axis points 30 deg below the horizon
+    T = camera_pose(cam, (0.0, 0.0, 0.0))
+    assert np.allclose(T[:3, 2], [c, 0.0, -s]) and np.allclose(T[:3, 0], [0, -1, 0])
+
+
+def test_pitched_camera_sees_people_smaller_and_farther_and_pitch_has_a_limit():
+    level = render(exact_camera(), [person(1, 3.2, 0.0)])
+    high = render(exact_camera(z=4.0, pitch=math.radians(35.0), max_range=15.0), [person(1, 8.2, 0.0)])
+    (a,), (b,) = level.objects, high.objects
+    assert (b.y2 - b.y1) < 0.6 * (a.y2 - a.y1)
+    # the floor fills the pitched view's lower part: depth there is the distance to the floor, not a wall
+    assert 0 < high.depth[230, 160] < 8000
+    with pytest.raises(ValueError, match='pitch'):
+        Renderer(exact_camera(pitch=math.radians(70.0)), WORLD, APPEAR)

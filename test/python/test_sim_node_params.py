@@ -27,3 +27,16 @@ def test_shipped_yaml_gives_the_documented_defaults():
 def test_bad_values_name_the_key(params, key):
     with pytest.raises(ConfigError, match=key):
         simulator_node.parse_params(params)
+
+
+def test_camera_link_tf_carries_the_renderers_pitch():
+    import math
+    import numpy as np
+    from scipy.spatial.transform import Rotation
+    from map_tracking.sim.render import R_LINK_OPTICAL, CameraConfig, camera_pose
+    cam = CameraConfig(yaw=0.7, pitch=0.4, x=0.0, y=0.0)
+    q = simulator_node._yaw_pitch_q(cam.yaw, cam.pitch)
+    R_link = Rotation.from_quat([q.x, q.y, q.z, q.w]).as_matrix()
+    # base_link -> link (published) then link -> optical (static): the pose the renderer draws with
+    assert np.allclose(R_link @ R_LINK_OPTICAL, camera_pose(cam, (0.0, 0.0, 0.0))[:3, :3])
+    assert R_link[2, 0] == pytest.approx(-math.sin(0.4))   # the link's forward axis points down

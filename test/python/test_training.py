@@ -371,3 +371,24 @@ def test_resumed_run_equals_the_uninterrupted_one_and_keeps_the_best_by_validati
     assert longer['iterations'] == 8
     with pytest.raises(FileNotFoundError, match='no .*checkpoint.pth'):
         _run(tmp_path, 'never_started', iters=2, resume=True)
+
+
+def test_varied_sim_views_render_high_pitched_cameras_with_smaller_people_and_crowds():
+    level = tdata.sim_samples(6, 1000)
+    varied = tdata.sim_samples(6, 1000, views=tdata.SimViews(height=(3.5, 3.5), pitch_deg=(30.0, 30.0),
+                                                            people=(20, 20), max_range=20.0, world_length=30.0,
+                                                            world_width=12.0))
+    for smp in level + varied:
+        h, w = smp.image.shape[:2]
+        b = smp.boxes
+        assert np.all((b[:, 0] >= 0) & (b[:, 2] <= w) & (b[:, 1] >= 0) & (b[:, 3] <= h))
+
+    def median_height(samples):
+        return float(np.median(np.concatenate([s.boxes[:, 3] - s.boxes[:, 1] for s in samples])))
+    assert sum(len(s.boxes) for s in varied) > 2 * sum(len(s.boxes) for s in level)     # a crowd
+    assert median_height(varied) < 0.7 * median_height(level)                          # small, far people
+    # feet stand below the horizon: on the centre row for the level camera, 30 deg higher up when pitched
+    # down (fy tan 30 deg = 145 px above the centre for the 65 deg lens), so far people's feet come up there
+    feet = {name: np.concatenate([s.boxes[:, 3] for s in smp]) for name, smp in (('level', level),
+                                                                                  ('varied', varied))}
+    assert feet['level'].min() > 240 and feet['varied'].min() < 240 - 100

@@ -1,9 +1,15 @@
 """ROS-free RGB-D cameras of the simulator: vectorised numpy ray casting of a hallway with people.
 
-Cameras are level (no pitch or roll), so every image column is one vertical plane of rays: the
-intersection with a vertical surface (wall, body cylinder) depends on the column only, and a body
+Rendering assumes a level camera (no pitch or roll), so every image column is one vertical plane of rays:
+the intersection with a vertical surface (wall, body cylinder) depends on the column only, and a body
 part covers one row interval per column. Rendering costs a few column-vector solves and, per body
 part, boolean work over its own bounding columns; the floor and ceiling are one solve per row.
+
+A camera pitched down (``pitch``, e.g. a camera high on a wall looking at a crowd) is a rotation about
+its optical x axis, so its image is a homography of a level image from the same point: the level image is
+rendered on a virtual sensor large enough to hold every pitched ray, then resampled (colour bilinear,
+depth and labels nearest; depth converted to the pitched z). Ground-truth boxes are projected with the
+pitched camera itself.
 
 Optical frame convention (REP 103): x right, y down, z forward; depth is the z coordinate (m), as a
 RealSense reports it. Pixel (u, v) has its centre at integer coordinates; K = [fx 0 cx; 0 fy cy; 0 0 1].
@@ -28,11 +34,12 @@ Q_LINK_OPTICAL = (-0.5, 0.5, -0.5, 0.5)
 @dataclass
 class CameraConfig:
     name: str = 'front'
-    # Mount pose of <name>_link on base_link: m and rad (level camera: no pitch, no roll).
+    # Mount pose of <name>_link on base_link: m and rad (no roll).
     x: float = 0.0
     y: float = 0.0
     z: float = 0.82
     yaw: float = 0.0
+    pitch: float = 0.0          # rad, > 0 looks down; |pitch| + half the vertical field of view < 80 deg
     width: int = 640
     height: int = 480
     # Intrinsics in pixels; 0 = derived: fx = fy from hfov_deg, cx, cy at the image centre.
@@ -99,14 +106,23 @@ def optical_frame(camera: str) -> str:
     return f'{camera}_color_optical_frame'
 
 
-def camera_pose(cam: CameraConfig, base: Tuple[float, float, float]) -> np.ndarray:
-    """T_map_optical (4x4) of `cam` for base_link at (x, y, yaw) in map."""
+def pitch_rotation(pitch: float) -> np.ndarray:
+    """R (3x3) taking a pitched optical frame's vectors into the level optical frame at the same point: a
+    rotation about optical x; the pitched optical axis is (0, sin p, cos p) in the level frame (down for p > 0)."""
+    c, s = math.cos(pitch), math.sin(pitch)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, s], [0.0, -s, c]])
+
+
+def camera_pose(cam: CameraConfig, base: Tuple[float, float, float], level: bool = False) -> np.ndarray:
+    """T_map_optical (4x4) of `cam` for base_link at (x, y, yaw) in map; level: as if cam.pitch were 0."""
     bx, by, byaw = base
     c, s = math.cos(byaw), math.sin(byaw)
     yaw = byaw + cam.yaw
     R = np.array([[math.cos(yaw), -math.sin(yaw), 0.0], [math.sin(yaw), math.cos(yaw), 0.0], [0.0, 0.0, 1.0]])
     T = np.eye(4)
     T[:3, :3] = R @ R_LINK_OPTICAL
+    if cam.pitch and not level:
+        T[:3, :3] = T[:3, :3] @ pitch_rotation(cam.pitch)
     T[:3, 3] = [bx + c * cam.x - s * cam.y, by + s * cam.x + c * cam.y, cam.z]
     return T
 
@@ -153,6 +169,9 @@ class Renderer:
             raise ValueError(f'cameras/{cam.name}/render_scale: {cam.render_scale}; allowed: 0 < s <= 1')
         self.cam, self.world = cam, world
         self.fx, self.fy, self.cx, self.cy = cam.intrinsics()
+        self._level: Optional['Renderer'] = None
+        if cam.pitch:
+            self._setup_pitch(appearances)
         s = cam.render_scale
         self.rw, self.rh = max(1, int(round(cam.width * s))), max(1, int(round(cam.height * s)))
         sx, sy = self.rw / cam.width, self.rh / cam.height
@@ -178,6 +197,29 @@ class Renderer:
         bank_rng = np.random.default_rng([cam.width, cam.height, 17])
         self._normal_bank = bank_rng.standard_normal(4 * n, dtype=np.float32)
         self._uniform_bank = bank_rng.random(4 * n, dtype=np.float32)
+
+    def _setup_pitch(self, appearances) -> None:
+        """The level renderer on a virtual sensor that holds every ray of the pitched image, and the
+        resampling maps (pitched pixel -> virtual pixel) with the depth factor."""
+        import dataclasses
+        cam = self.cam
+        half_vfov = math.atan(max(self.cy, cam.height - 1 - self.cy) / self.fy)
+        if abs(cam.pitch) + half_vfov >= math.radians(80.0):
+            raise ValueError(f'cameras/{cam.name}/pitch: {cam.pitch} rad; allowed: |pitch| + half the vertical field '
+                             f'of view ({math.degrees(half_vfov):.0f} deg) < 80 deg')
+        R = pitch_rotation(cam.pitch)
+        uu, vv = np.meshgrid(np.arange(cam.width, dtype=np.float64), np.arange(cam.height, dtype=np.float64))
+        rays = np.stack([(uu - self.cx) / self.fx, (vv - self.cy) / self.fy, np.ones_like(uu)], -1) @ R.T
+        a, b = rays[..., 0] / rays[..., 2], rays[..., 1] / rays[..., 2]   # level x/z, y/z of each pitched pixel
+        # The virtual sensor also holds the principal point (CameraConfig reads cx, cy <= 0 as "centre").
+        u_min, u_max = min(-1, math.floor(self.fx * a.min()) - 2), max(1, math.ceil(self.fx * a.max()) + 2)
+        v_min, v_max = min(-1, math.floor(self.fy * b.min()) - 2), max(1, math.ceil(self.fy * b.max()) + 2)
+        virtual = dataclasses.replace(cam, pitch=0.0, width=int(u_max - u_min + 1), height=int(v_max - v_min + 1),
+                                      fx=self.fx, fy=self.fy, cx=float(-u_min), cy=float(-v_min))
+        self._level = Renderer(virtual, self.world, appearances)
+        self._map_u = (self.fx * a - u_min).astype(np.float32)
+        self._map_v = (self.fy * b - v_min).astype(np.float32)
+        self._depth_factor = (1.0 / rays[..., 2]).astype(np.float32)   # pitched z = level z / (level ray z)
 
     def _row_of(self, v_full):
         """Fractional render row of a full-resolution row coordinate."""
@@ -230,8 +272,24 @@ class Renderer:
 
     def render(self, base_pose, people, rng: np.random.Generator) -> CameraFrame:
         """people: list of (PersonState, Appearance index). Returns the frame (objects filled)."""
+        if self._level is not None:
+            color_v, depth_v, labels_v, records, counts = self._level._draw(base_pose, people)
+            nearest = dict(interpolation=cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+            color = cv2.remap(color_v, self._map_u, self._map_v, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+            depth_m = cv2.remap(depth_v, self._map_u, self._map_v, **nearest) * self._depth_factor
+            labels = cv2.remap(labels_v, self._map_u, self._map_v, **nearest)
+            # occlusion from the virtual image (it holds the whole pitched view), truncation from the pitched box
+            return self._frame(camera_pose(self.cam, base_pose), color, self._sense(depth_m, rng), labels, records,
+                               counts)
+        color, depth_m, labels, records, counts = self._draw(base_pose, people)
+        return self._frame(camera_pose(self.cam, base_pose), color, self._sense(depth_m, rng), labels, records,
+                           counts)
+
+    def _draw(self, base_pose, people):
+        """Colour, depth (m) and person labels at full resolution of a level camera, with (person, own pixel
+        count) records and the visible pixel count per person id."""
         cam = self.cam
-        T = camera_pose(cam, base_pose)
+        T = camera_pose(cam, base_pose, level=True)
         o = T[:2, 3].copy()
         pz = cam.z
         fwd = T[:2, 2].copy()       # optical z in map (horizontal, level camera)
@@ -326,11 +384,13 @@ class Renderer:
             labels = _upsample(L, cam.width, cam.height)
         else:
             color, depth_m, labels = color_r, D, L
-        depth = self._sense(depth_m, rng)
-
-        # --- ground truth
-        objects = []
         counts = np.bincount(L.ravel(), minlength=1 + max([st.id for st, _ in records] + [0]))
+        return color, depth_m, labels, records, counts
+
+    def _frame(self, T, color, depth, labels, records, counts) -> CameraFrame:
+        """The frame with its ground truth: boxes projected with T (this camera's pose)."""
+        cam = self.cam
+        objects = []
         T_opt_map = np.linalg.inv(T)
         for st, own_px in records:
             p = T_opt_map @ np.array([st.position[0], st.position[1], st.position[2], 1.0])

@@ -38,6 +38,12 @@ def _yaw_q(yaw):
     return Quaternion(0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
+def _yaw_pitch_q(yaw, pitch):
+    """Rz(yaw) Ry(pitch): pitch > 0 tilts the link's x axis (forward) down."""
+    cy, sy, cp, sp = math.cos(yaw / 2.0), math.sin(yaw / 2.0), math.cos(pitch / 2.0), math.sin(pitch / 2.0)
+    return Quaternion(-sy * sp, cy * sp, sy * cp, cy * cp)
+
+
 def _tf(stamp, parent, child, x, y, z, q):
     t = TransformStamped()
     t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, parent, child
@@ -100,7 +106,8 @@ class SimulatorNode:
         stamp = self.stamp(0.0)
         out = []
         for cam in self.sim.config.cameras:
-            out.append(_tf(stamp, 'base_link', f'{cam.name}_link', cam.x, cam.y, cam.z, _yaw_q(cam.yaw)))
+            out.append(_tf(stamp, 'base_link', f'{cam.name}_link', cam.x, cam.y, cam.z,
+                           _yaw_pitch_q(cam.yaw, cam.pitch)))
             out.append(_tf(stamp, f'{cam.name}_link', optical_frame(cam.name), 0.0, 0.0, 0.0,
                            Quaternion(*Q_LINK_OPTICAL)))
         self._static.sendTransform(out)

@@ -14,6 +14,7 @@ MOT ground-truth filtering (``read_gt``):
 The split (data README): train on ``TRAIN_SEQUENCES``, report on ``HELDOUT_SEQUENCES`` only.
 """
 import configparser
+import math
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -158,13 +159,34 @@ def mot_samples(root, sequences: Sequence[str] = TRAIN_SEQUENCES, min_visibility
     return out
 
 
+@dataclass(frozen=True)
+class SimViews:
+    """Where the training renders' cameras are and how many people they see, drawn per world (seeded by the
+    world's seed): the real sequences have cameras high up and pitched down, small far people and crowds,
+    which the robot's level 0.82 m cameras in a hallway never show."""
+    height: Tuple[float, float] = (0.82, 0.82)     # m, camera height above the floor, uniform
+    pitch_deg: Tuple[float, float] = (0.0, 0.0)    # degrees down, uniform
+    people: Tuple[int, int] = (6, 6)               # people in the world, uniform integer
+    max_range: float = 6.0                          # m: people farther are not ground truth (nor ignore boxes)
+    world_length: float = 14.0                      # m, hallway size: room for far people
+    world_width: float = 5.0
+
+
+# level: the robot's cameras (the renders of the shipped weights); varied: high, pitched cameras, crowds, far
+SIM_VIEWS = {'level': SimViews(),
+             'varied': SimViews(height=(0.8, 4.5), pitch_deg=(0.0, 35.0), people=(4, 30), max_range=20.0,
+                                world_length=30.0, world_width=12.0)}
+
+
 def sim_samples(count: int, seed: int, min_visible: float = 0.3, people: int = 6,
-                cameras: Sequence[str] = ('front', 'back'), dt: float = 0.7) -> List[Sample]:
+                cameras: Sequence[str] = ('front', 'back'), dt: float = 0.7,
+                views: Optional[SimViews] = None) -> List[Sample]:
     """`count` simulator renders (RGB in memory) with person boxes from the per-camera ground truth.
 
     Objects with visible_fraction >= min_visible are people to detect; less visible ones (but > 0) are
     ignore boxes. Renders come from worlds seeded seed, seed+1, ... (10 frames each, `dt` s apart, both
-    cameras), so disjoint seed ranges give disjoint train/eval renders.
+    cameras), so disjoint seed ranges give disjoint train/eval renders. `views` (SimViews) draws each world's
+    camera height, pitch and people count and sets its size and range; None: level cameras, `people` people.
     """
     from map_tracking.sim.simulator import SimConfig, Simulator
     out: List[Sample] = []
@@ -172,6 +194,15 @@ def sim_samples(count: int, seed: int, min_visible: float = 0.3, people: int = 6
     while len(out) < count:
         cfg = SimConfig(seed=seed + world)
         cfg.people.count = people
+        if views is not None:
+            rng = np.random.default_rng([seed + world, 7])
+            height = float(rng.uniform(*views.height))
+            pitch = math.radians(float(rng.uniform(*views.pitch_deg)))
+            cfg.people.count = int(rng.integers(views.people[0], views.people[1] + 1))
+            cfg.world.length, cfg.world.width = views.world_length, views.world_width
+            cfg.world.wall_height = max(cfg.world.wall_height, height + 0.5)   # the camera below the ceiling
+            for c in cfg.cameras:
+                c.z, c.pitch, c.max_range = height, pitch, views.max_range
         sim = Simulator(cfg)
         for k in range(10):
             t = 1.0 + k * dt

@@ -35,7 +35,8 @@ import torch.nn.functional as F
 
 from map_tracking.detection.models.registry import DOWN_RATIO, build_model
 from map_tracking.training.augment import augment, normalize, scale_choices
-from map_tracking.training.data import TRAIN_SEQUENCES, HELDOUT_SEQUENCES, Sample, data_root, mot_samples, sim_samples
+from map_tracking.training.data import (HELDOUT_SEQUENCES, SIM_VIEWS, TRAIN_SEQUENCES, Sample, data_root, mot_samples,
+                                       sim_samples)
 from map_tracking.training.targets import ctdet_targets
 
 HM_WEIGHT, WH_WEIGHT, OFF_WEIGHT = 1.0, 0.1, 1.0
@@ -48,6 +49,7 @@ class TrainConfig:
     sequences: Sequence[str] = TRAIN_SEQUENCES
     sim_frames: int = 200                # simulator renders added to the training set (0 = none)
     sim_seed: int = 1000                 # first simulator world seed of the training renders
+    sim_views: str = 'level'             # data.SIM_VIEWS: level (robot cameras) | varied (high, pitched, crowds)
     model: str = 'mobilenetv2'
     input_size: int = 320
     batch_size: int = 8
@@ -170,10 +172,13 @@ def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
         raise ValueError(f'sequences {bad} are held-out (data README): never train on them')
     real = mot_samples(data_root(cfg.data), cfg.sequences, cfg.min_visibility) if cfg.sequences else []
     samples, val = split_validation(real, cfg.val_split)
+    if cfg.sim_views not in SIM_VIEWS:
+        raise ValueError(f'sim_views {cfg.sim_views!r}: expected one of {tuple(SIM_VIEWS)}')
+    views = None if cfg.sim_views == 'level' else SIM_VIEWS[cfg.sim_views]
     if cfg.sim_frames > 0:
-        samples += sim_samples(cfg.sim_frames, cfg.sim_seed)
+        samples += sim_samples(cfg.sim_frames, cfg.sim_seed, views=views)
     if cfg.val_sim > 0:
-        val += sim_samples(cfg.val_sim, cfg.val_sim_seed)
+        val += sim_samples(cfg.val_sim, cfg.val_sim_seed, views=views)
     if not samples:
         raise ValueError('no training samples (no sequences and sim_frames 0)')
     return samples, val
@@ -416,6 +421,8 @@ def main(argv=None) -> int:
     p.add_argument('--val-split', type=float, default=d.val_split,
                    help='last fraction of each train sequence kept for validation (model_best.pth by its AP)')
     p.add_argument('--val-sim', type=int, default=d.val_sim, help='simulator renders in the validation split')
+    p.add_argument('--sim-views', default=d.sim_views, choices=sorted(SIM_VIEWS),
+                   help='camera placement of the renders: level (robot) or varied (high, pitched down, crowds)')
     a = p.parse_args(argv)
     imagenet = a.imagenet
     if a.init or a.resume:
@@ -432,7 +439,7 @@ def main(argv=None) -> int:
                       time_limit=a.time_limit, seed=a.seed, imagenet=imagenet, init=a.init, threads=a.threads,
                       fp16=not a.fp32, progress=not a.no_progress, scale_range=tuple(a.scale_range),
                       checkpoint_every=a.checkpoint_every, resume=a.resume, stop_after=a.stop_after,
-                      val_split=a.val_split, val_sim=a.val_sim)
+                      val_split=a.val_split, val_sim=a.val_sim, sim_views=a.sim_views)
     if cfg.input_size % 32:
         p.error(f'--input-size {cfg.input_size}: expected a multiple of 32')
     s = train(cfg)
