@@ -59,12 +59,26 @@ device: cpu
 # num_threads: torch CPU threads (process-wide). 0 = all cores. Default: 0.
 num_threads: 0
 
-# runtime: how the forward pass runs: eager (plain PyTorch) or torchscript (torch.jit.trace + freeze, one trace
-#   per batch shape, made on the first batch of that shape: about 0.4-1.2 s once). Default: torchscript (with
-#   channels_last it halves the CPU forward time of mobilenetv2 at 384: 63 -> 31 ms per frame, bench_detector
-#   --runtime eager torchscript --channels-last off on; README "Runtime").
+# runtime: how the forward pass runs:
+#   eager            plain PyTorch;
+#   torchscript      torch.jit.trace + freeze, one trace per batch shape, made on the first batch of that shape
+#                    (about 0.4-1.2 s once); with channels_last it halves mobilenetv2's CPU forward time at 384
+#                    against eager (63 -> 31 ms per frame);
+#   onnxruntime      the loaded weights exported to ONNX at start-up (a few seconds, once: the file is cached in
+#                    $MAP_TRACKING_CACHE/onnx, default ~/.cache/map_tracking/onnx, keyed by the weights, the
+#                    input size and the versions) and run by onnxruntime's CPU provider; the same detections as
+#                    torch within rounding. The DCN models (resdcn18, dla34) use onnxruntime's DeformConv.
+#                    CPU only (device cpu);
+#   onnxruntime_int8 the int8 network made by `rosrun map_tracking quantize_detector` from the same weights
+#                    (models/<weights name>.int8_<input_size>.onnx beside the weights file; it is checked to
+#                    belong to ~weights and ~input_size); an approximation: its AP is in docs/runtime.md.
+#   onnxruntime is not a Debian package: `make build` installs it into the workspace (docs/runtime.md; by hand
+#   for a ~/catkin_ws). Where it is missing, or cannot run the model, the node says so once at start-up and
+#   runs torchscript (onnxruntime_int8 without its int8 file: onnxruntime fp32). Speed of each:
+#   bench_detector --runtime torchscript onnxruntime onnxruntime_int8 (docs/runtime.md). Default: torchscript.
 runtime: torchscript
-# channels_last: NHWC memory format for the convolutions (faster with oneDNN on CPUs). Default: true.
+# channels_last: NHWC memory format for the convolutions (faster with oneDNN on CPUs; torch runtimes only).
+#   Default: true.
 channels_last: true
 # fp16: half-precision forward pass; CUDA only (the node stops with a clear error on cpu). Default: false.
 fp16: false

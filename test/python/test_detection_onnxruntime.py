@@ -180,6 +180,8 @@ def test_onnxruntime_is_cpu_only_and_the_node_accepts_its_names(tmp_path):
         assert p.centernet['runtime'] == runtime
     with pytest.raises(ParamError, match='runtime'):
         detector_params({'weights': 'random', 'runtime': 'tensorrt'}, str(tmp_path))
+    from map_tracking.detection import centernet, pipeline
+    assert pipeline.RUNTIMES == centernet.RUNTIMES      # the node's list (no torch import) is the core's
     assert int8_model_path('/a/models/x.pth', 384) == '/a/models/x.int8_384.onnx'
     assert int8_model_path(None, 384) is None
 
@@ -225,3 +227,40 @@ def test_int8_network_loads_only_for_its_weights_and_size(tmp_path):
     # other weights (the random init of a new detector) or another input size: fp32 instead, with the reason
     other = CenterNetDetector(CenterNetConfig(runtime='onnxruntime_int8', int8_model=out, **base))
     assert other.runtime == 'onnxruntime' and 'other weights' in other.runtime_note
+
+
+@needs_ort
+def test_bench_detector_puts_the_runtimes_side_by_side(capsys):
+    from map_tracking.detection.bench import main
+    assert main(['--configs', 'mobilenetv2', '--input-size', '64', '--repeats', '1', '--cameras', '1', '2',
+                 '--threads', '1', '--runtime', 'torchscript', 'onnxruntime', '--channels-last', 'on']) == 0
+    out = capsys.readouterr().out
+    rows = [line.split('|') for line in out.splitlines() if line.startswith('| mobilenetv2 ctdet [')]
+    detail = [r for r in rows if len(r) > 12]
+    assert [r[1].strip() for r in detail] == ['mobilenetv2 ctdet [torchscript channels_last]',
+                                              'mobilenetv2 ctdet [onnxruntime]'] * 2
+    assert 'onnxruntime ' in out.splitlines()[0]          # the version in the header
+    for r in detail:
+        assert float(r[11].strip().rstrip('x')) > 0 and float(r[12]) < 1e-3   # speed-up; max |difference|
+    assert [float(r[11].strip().rstrip('x')) for r in detail][::2] == [1.0, 1.0]   # the reference row
+
+
+def test_bench_pipeline_refuses_an_onnxruntime_row_that_would_run_torch(monkeypatch, tmp_path):
+    from map_tracking.runtime.bench_pipeline import default_setups, runtime_problem
+    setups = default_setups()
+    assert runtime_problem(setups['torchscript']) == ''
+    real_import = builtins.__import__
+
+    def no_ort(name, *args, **kwargs):
+        if name == 'onnxruntime':
+            raise ImportError('No module named onnxruntime (test)')
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, '__import__', no_ort)
+    assert 'fall back to torch' in runtime_problem(setups['onnxruntime'])
+    monkeypatch.setattr(builtins, '__import__', real_import)
+    if HAVE_ORT:
+        missing = setups['onnxruntime_int8']
+        missing.weights = str(tmp_path / 'w.pth')
+        assert 'no int8 network' in runtime_problem(missing)
+        assert runtime_problem(setups['onnxruntime']) == ''

@@ -193,8 +193,10 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     for model, task in args.configs:
         size = args.input_size or arch_spec(model).bench_input_size
         t0 = time.perf_counter()
-        variants = [(runtime, cl == 'on', half == 'on') for runtime in args.runtime for cl in args.channels_last
-                    for half in args.fp16 if not (runtime in ORT_RUNTIMES and (cl == 'on' or half == 'on'))]
+        # channels_last and fp16 are torch's: an onnxruntime runtime is one variant, whatever they say
+        variants = list(dict.fromkeys(
+            (runtime, False, False) if runtime in ORT_RUNTIMES else (runtime, cl == 'on', half == 'on')
+            for runtime in args.runtime for cl in args.channels_last for half in args.fp16))
         rows += measure_side_by_side(model, task, size, args.cameras, args.repeats, args.device, threads,
                                      args.dcn_backend, variants, args.weights)
         print(f'  {model} {task} @ {size}: done in {time.perf_counter() - t0:.0f} s', file=sys.stderr, flush=True)

@@ -145,7 +145,8 @@ def forward_time(detector, input_size: int, reps: int = 10) -> float:
 
 def run(data: str = '', weights: Optional[str] = None, model: str = 'mobilenetv2', input_size: int = 256,
         sequences: Sequence[str] = HELDOUT_SEQUENCES, sim_frames: int = 100, sim_seed: int = 1,
-        public: bool = True, step: int = 1, threads: int = 1, score_threshold: float = 0.01) -> Dict:
+        public: bool = True, step: int = 1, threads: int = 1, score_threshold: float = 0.01,
+        runtime: str = 'eager', int8_model: Optional[str] = None) -> Dict:
     root = data_root(data)
     report: Dict = {'metric': 'AP@0.5, COCO 101-point interpolation (ap_voc: VOC all-point, for comparison)',
                     'sets': {}}
@@ -154,8 +155,11 @@ def run(data: str = '', weights: Optional[str] = None, model: str = 'mobilenetv2
         from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
         detector = CenterNetDetector(CenterNetConfig(model=model, weights=weights, input_size=input_size,
                                                      num_classes=1, score_threshold=score_threshold,
-                                                     max_detections=100, num_threads=threads))
-        report.update(weights=weights, model=model, input_size=input_size,
+                                                     max_detections=100, num_threads=threads, runtime=runtime,
+                                                     int8_model=int8_model))
+        if detector.runtime_note:
+            print(f'eval_detector: {detector.runtime_note}', file=sys.stderr)
+        report.update(weights=weights, model=model, input_size=input_size, runtime=detector.runtime,
                       forward_s_batch1=forward_time(detector, input_size), threads=threads)
     for seq in sequences:
         seq_dir = root / 'mot' / seq
@@ -184,8 +188,9 @@ def format_table(report: Dict) -> str:
                 lines.append(f'{name:24s} {e["frames"]:6d} {lab:12s} {r["ap"]:7.3f} {r["ap_voc"]:7.3f} '
                              f'{r["recall"]:6.3f} {r["num_gt"]:6d} {r["num_det"]:6d}')
     if 'forward_s_batch1' in report:
-        lines.append(f'forward time ({report["model"]}, input {report["input_size"]}x{report["input_size"]}, batch 1, '
-                     f'{report["threads"]} CPU thread(s)): {1000 * report["forward_s_batch1"]:.1f} ms')
+        size = report['input_size']
+        lines.append(f'forward time ({report["model"]}, {report.get("runtime", "eager")}, input {size}x{size}, '
+                     f'batch 1, {report["threads"]} CPU thread(s)): {1000 * report["forward_s_batch1"]:.1f} ms')
     return '\n'.join(lines)
 
 
@@ -203,9 +208,12 @@ def main(argv=None) -> int:
     p.add_argument('--threads', type=int, default=1)
     p.add_argument('--no-public', action='store_true')
     p.add_argument('--json', default='', help='also write the report here')
+    p.add_argument('--runtime', default='eager', choices=('eager', 'torchscript', 'onnxruntime', 'onnxruntime_int8'),
+                   help='forward-pass runtime (onnxruntime_int8: the int8 network beside the weights, or --int8-model)')
+    p.add_argument('--int8-model', default=None, help='int8 network of quantize_detector (default: beside the weights)')
     a = p.parse_args(argv)
     rep = run(a.data, a.weights, a.model, a.input_size, a.sequences, a.sim_frames, a.sim_seed,
-              not a.no_public, a.step, a.threads)
+              not a.no_public, a.step, a.threads, runtime=a.runtime, int8_model=a.int8_model)
     print(format_table(rep))
     if a.json:
         with open(a.json, 'w') as f:

@@ -139,8 +139,11 @@ def quantize(cfg: QuantConfig, calib: Optional[List[Sample]] = None, detector=No
         quantize_static(pre, q, _Reader(calib, cfg.input_size), quant_format=QuantFormat.QDQ,
                         per_channel=cfg.per_channel, reduce_range=cfg.reduce_range,
                         activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8, calibrate_method=method,
-                        nodes_to_exclude=exclude, extra_options={'WeightSymmetric': True,
-                                                                 'ActivationSymmetric': False})
+                        nodes_to_exclude=exclude,
+                        # CalibMaxIntermediateOutputs: the calibrator otherwise keeps every activation of every
+                        # frame (the histogram methods took > 20 GB for 130 frames at 384 px); chunks of 8 frames
+                        extra_options={'WeightSymmetric': True, 'ActivationSymmetric': False,
+                                       'CalibMaxIntermediateOutputs': 8})
         model = onnx.load(q)
         sources = sorted({s.source.split('/')[0] for s in calib})
         meta = {'weights_sha256': digest, 'input_size': str(cfg.input_size), 'arch': cfg.model, 'task': cfg.task,
