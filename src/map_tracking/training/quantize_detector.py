@@ -46,6 +46,10 @@ class QuantConfig:
     per_channel: bool = True
     reduce_range: bool = False           # 7-bit weights (against u8s8 saturation on AVX2 without VNNI)
     fp32_heads: bool = False             # keep the heads' last convolutions in fp32
+    fp32_depthwise: bool = False         # keep the depthwise (grouped) convolutions in fp32
+    # Keep Relu/Clip as nodes. By default the quantiser removes them and lets the next QuantizeLinear's range
+    # clip; a consumer kept in fp32 then gets unclipped values (ReLU6 lost), so exclusions force this on.
+    keep_activations: bool = False
     threads: int = 0                     # onnxruntime/torch threads; 0 = all cores
     val_sim: int = 40                    # validation renders (--compare)
     val_sim_seed: int = 5000
@@ -95,6 +99,9 @@ class _Reader:
     def get_next(self):
         return next(self._it, None)
 
+    def __iter__(self):   # qdq_loss_debug.collect_activations iterates
+        return self._it
+
     def rewind(self):   # the quantiser calls it with some versions; one pass is all it needs
         pass
 
@@ -104,6 +111,13 @@ def _head_output_convs(path: str) -> List[str]:
     m = onnx.load(path)
     outs = {o.name for o in m.graph.output}
     return [n.name for n in m.graph.node if n.op_type == 'Conv' and set(n.output) & outs]
+
+
+def _depthwise_convs(path: str) -> List[str]:
+    import onnx
+    m = onnx.load(path)
+    return [n.name for n in m.graph.node if n.op_type == 'Conv'
+            and any(a.name == 'group' and a.i > 1 for a in n.attribute)]
 
 
 def quantize(cfg: QuantConfig, calib: Optional[List[Sample]] = None, detector=None) -> Dict:
@@ -134,7 +148,8 @@ def quantize(cfg: QuantConfig, calib: Optional[List[Sample]] = None, detector=No
         quant_pre_process(fp32, pre, skip_symbolic_shape=True)
         method = {'minmax': CalibrationMethod.MinMax, 'entropy': CalibrationMethod.Entropy,
                   'percentile': CalibrationMethod.Percentile}[cfg.method]
-        exclude = _head_output_convs(pre) if cfg.fp32_heads else []
+        exclude = (_head_output_convs(pre) if cfg.fp32_heads else []) + \
+            (_depthwise_convs(pre) if cfg.fp32_depthwise else [])
         q = os.path.join(tmp, 'int8.onnx')
         quantize_static(pre, q, _Reader(calib, cfg.input_size), quant_format=QuantFormat.QDQ,
                         per_channel=cfg.per_channel, reduce_range=cfg.reduce_range,
@@ -143,15 +158,17 @@ def quantize(cfg: QuantConfig, calib: Optional[List[Sample]] = None, detector=No
                         # CalibMaxIntermediateOutputs: the calibrator otherwise keeps every activation of every
                         # frame (the histogram methods took > 20 GB for 130 frames at 384 px); chunks of 8 frames
                         extra_options={'WeightSymmetric': True, 'ActivationSymmetric': False,
-                                       'CalibMaxIntermediateOutputs': 8})
+                                       'CalibMaxIntermediateOutputs': 8,
+                                       'QDQKeepRemovableActivations': bool(cfg.keep_activations or exclude)})
         model = onnx.load(q)
         sources = sorted({s.source.split('/')[0] for s in calib})
         meta = {'weights_sha256': digest, 'input_size': str(cfg.input_size), 'arch': cfg.model, 'task': cfg.task,
                 'weights_file': os.path.basename(cfg.weights or ''),
                 'calibration': f'{len(calib)} frames: {", ".join(sources)}',
                 'options': json.dumps({k: v for k, v in asdict(cfg).items()
-                                       if k in ('method', 'per_channel', 'reduce_range', 'fp32_heads', 'calib_step',
-                                                'calib_sim', 'calib_sim_seed')}, sort_keys=True),
+                                       if k in ('method', 'per_channel', 'reduce_range', 'fp32_heads', 'fp32_depthwise',
+                                                'keep_activations', 'calib_step', 'calib_sim', 'calib_sim_seed')},
+                                      sort_keys=True),
                 'made_with': f'quantize_detector, onnxruntime quantize_static (QDQ, QUInt8 activations, QInt8 weights)'}
         for k, v in meta.items():
             p = model.metadata_props.add()
@@ -239,6 +256,7 @@ def main(argv=None) -> int:
     p.add_argument('--no-per-channel', action='store_true', help='one weight scale per tensor')
     p.add_argument('--reduce-range', action='store_true', help='7-bit weights')
     p.add_argument('--fp32-heads', action='store_true', help="keep the heads' last convolutions in fp32")
+    p.add_argument('--fp32-depthwise', action='store_true', help='keep the depthwise convolutions in fp32')
     p.add_argument('--threads', type=int, default=0)
     p.add_argument('--compare', action='store_true',
                    help='then score torch, onnxruntime fp32 and int8 on the validation split of the train data')
@@ -250,6 +268,7 @@ def main(argv=None) -> int:
     cfg = QuantConfig(weights=weights, model=a.model, task=a.task, input_size=a.input_size, out=a.out, data=a.data,
                       sequences=tuple(a.sequences), calib_step=a.calib_step, calib_sim=a.calib_sim, method=a.method,
                       per_channel=not a.no_per_channel, reduce_range=a.reduce_range, fp32_heads=a.fp32_heads,
+                      fp32_depthwise=a.fp32_depthwise,
                       threads=a.threads, val_sim=a.val_sim)
     summary = quantize(cfg)
     print(json.dumps(summary, indent=1))
