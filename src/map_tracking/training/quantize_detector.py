@@ -44,7 +44,8 @@ class QuantConfig:
     calib_sim_seed: int = 1000           # the training renders' worlds (train_detector's sim_seed)
     method: str = 'minmax'               # minmax | entropy | percentile (99.999)
     per_channel: bool = True
-    reduce_range: bool = False           # 7-bit weights (against u8s8 saturation on AVX2 without VNNI)
+    reduce_range: bool = True            # 7-bit weights (u8s8 saturation on AVX2 without VNNI; chosen on validation)
+    weight_type: str = 'int8'            # int8 (symmetric) | uint8 (asymmetric: the u8u8 kernels, no saturation)
     fp32_heads: bool = False             # keep the heads' last convolutions in fp32
     fp32_depthwise: bool = False         # keep the depthwise (grouped) convolutions in fp32
     # Keep Relu/Clip as nodes. By default the quantiser removes them and lets the next QuantizeLinear's range
@@ -151,25 +152,31 @@ def quantize(cfg: QuantConfig, calib: Optional[List[Sample]] = None, detector=No
         exclude = (_head_output_convs(pre) if cfg.fp32_heads else []) + \
             (_depthwise_convs(pre) if cfg.fp32_depthwise else [])
         q = os.path.join(tmp, 'int8.onnx')
+        extra = {'WeightSymmetric': cfg.weight_type != 'uint8', 'ActivationSymmetric': False,
+                 'QDQKeepRemovableActivations': bool(cfg.keep_activations or exclude)}
+        if cfg.method != 'minmax':
+            # The histogram calibrators otherwise keep every activation of every frame (> 20 GB for 130 frames
+            # at 384 px): chunks of 8 frames. Not for minmax: with chunks onnxruntime 1.32's min/max came out
+            # different and the validation AP fell by 0.16 instead of 0.05.
+            extra['CalibMaxIntermediateOutputs'] = 8
         quantize_static(pre, q, _Reader(calib, cfg.input_size), quant_format=QuantFormat.QDQ,
                         per_channel=cfg.per_channel, reduce_range=cfg.reduce_range,
-                        activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8, calibrate_method=method,
-                        nodes_to_exclude=exclude,
-                        # CalibMaxIntermediateOutputs: the calibrator otherwise keeps every activation of every
-                        # frame (the histogram methods took > 20 GB for 130 frames at 384 px); chunks of 8 frames
-                        extra_options={'WeightSymmetric': True, 'ActivationSymmetric': False,
-                                       'CalibMaxIntermediateOutputs': 8,
-                                       'QDQKeepRemovableActivations': bool(cfg.keep_activations or exclude)})
+                        activation_type=QuantType.QUInt8,
+                        weight_type=QuantType.QUInt8 if cfg.weight_type == 'uint8' else QuantType.QInt8,
+                        calibrate_method=method,
+                        nodes_to_exclude=exclude, extra_options=extra)
         model = onnx.load(q)
         sources = sorted({s.source.split('/')[0] for s in calib})
         meta = {'weights_sha256': digest, 'input_size': str(cfg.input_size), 'arch': cfg.model, 'task': cfg.task,
                 'weights_file': os.path.basename(cfg.weights or ''),
                 'calibration': f'{len(calib)} frames: {", ".join(sources)}',
                 'options': json.dumps({k: v for k, v in asdict(cfg).items()
-                                       if k in ('method', 'per_channel', 'reduce_range', 'fp32_heads', 'fp32_depthwise',
-                                                'keep_activations', 'calib_step', 'calib_sim', 'calib_sim_seed')},
+                                       if k in ('method', 'per_channel', 'reduce_range', 'weight_type', 'fp32_heads',
+                                                'fp32_depthwise', 'keep_activations', 'calib_step', 'calib_sim',
+                                                'calib_sim_seed')},
                                       sort_keys=True),
-                'made_with': f'quantize_detector, onnxruntime quantize_static (QDQ, QUInt8 activations, QInt8 weights)'}
+                'made_with': f'quantize_detector, onnxruntime quantize_static (QDQ, uint8 activations, {cfg.weight_type} '
+                             f'weights)'}
         for k, v in meta.items():
             p = model.metadata_props.add()
             p.key, p.value = k, v
@@ -254,7 +261,8 @@ def main(argv=None) -> int:
     p.add_argument('--calib-sim', type=int, default=d.calib_sim, help='simulator renders to calibrate on')
     p.add_argument('--method', default=d.method, choices=METHODS, help='activation range calibration')
     p.add_argument('--no-per-channel', action='store_true', help='one weight scale per tensor')
-    p.add_argument('--reduce-range', action='store_true', help='7-bit weights')
+    p.add_argument('--full-range', action='store_true', help='8-bit weights (default: 7-bit, --reduce-range)')
+    p.add_argument('--weight-type', default=d.weight_type, choices=('int8', 'uint8'))
     p.add_argument('--fp32-heads', action='store_true', help="keep the heads' last convolutions in fp32")
     p.add_argument('--fp32-depthwise', action='store_true', help='keep the depthwise convolutions in fp32')
     p.add_argument('--threads', type=int, default=0)
@@ -267,8 +275,8 @@ def main(argv=None) -> int:
     weights = resolve_weights_path(a.weights, package_dir())
     cfg = QuantConfig(weights=weights, model=a.model, task=a.task, input_size=a.input_size, out=a.out, data=a.data,
                       sequences=tuple(a.sequences), calib_step=a.calib_step, calib_sim=a.calib_sim, method=a.method,
-                      per_channel=not a.no_per_channel, reduce_range=a.reduce_range, fp32_heads=a.fp32_heads,
-                      fp32_depthwise=a.fp32_depthwise,
+                      per_channel=not a.no_per_channel, reduce_range=not a.full_range, fp32_heads=a.fp32_heads,
+                      fp32_depthwise=a.fp32_depthwise, weight_type=a.weight_type,
                       threads=a.threads, val_sim=a.val_sim)
     summary = quantize(cfg)
     print(json.dumps(summary, indent=1))
