@@ -682,10 +682,16 @@ def main(argv=None) -> int:
         return 1
     import torch
     from map_tracking.detection.bench import cpu_model
-    header = (f'bench_pipeline on {cpu_model()} ({os.cpu_count()} cores), torch {torch.__version__}, '
+    try:
+        import onnxruntime
+        ort = f', onnxruntime {onnxruntime.__version__}'
+    except ImportError:
+        ort = ''
+    header = (f'bench_pipeline on {cpu_model()} ({os.cpu_count()} cores), torch {torch.__version__}{ort}, '
               f'{args.duration:.0f} s per cell after {args.warmup:.0f} s warm-up, cameras at {args.rate:g} Hz '
               f'(640x480 rgb8 + 16UC1), {args.people} simulated people, detector batch_timeout '
-              f'{args.batch_timeout} s, num_threads {args.threads or "all"}')
+              f'{args.batch_timeout} s, num_threads {args.threads or "all"}; load average at the end '
+              f'{os.getloadavg()[0]:.2f}')
     text = '\n\n'.join([header, '### Table 2: Hz per camera (images per second)',
                         format_table2(rows, args.cameras),
                         '### Time per detector batch (ms) by stage; CNN share of the compute; mean latency',

@@ -20,10 +20,8 @@ import statistics
 import sys
 import tempfile
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from typing import Dict, List, Optional, Sequence
-
-import numpy as np
 
 from map_tracking.training.data import HELDOUT_SEQUENCES, TRAIN_SEQUENCES, Sample, data_root, mot_samples, sim_samples
 
@@ -175,15 +173,16 @@ def quantize(cfg: QuantConfig, calib: Optional[List[Sample]] = None, detector=No
                                                 'fp32_depthwise', 'keep_activations', 'calib_step', 'calib_sim',
                                                 'calib_sim_seed')},
                                       sort_keys=True),
-                'made_with': f'quantize_detector, onnxruntime quantize_static (QDQ, uint8 activations, {cfg.weight_type} '
-                             f'weights)'}
+                'made_with': 'quantize_detector, onnxruntime quantize_static (QDQ, uint8 activations, '
+                             f'{cfg.weight_type} weights)'}
         for k, v in meta.items():
             p = model.metadata_props.add()
             p.key, p.value = k, v
         os.makedirs(os.path.dirname(os.path.abspath(out)), exist_ok=True)
         onnx.save(model, out)
-    return {'out': out, 'bytes': os.path.getsize(out), 'calibration_frames': len(calib), 'seconds': round(time.time() - t0, 1),
-            **{k: v for k, v in meta.items() if k not in ('options',)}, 'options': json.loads(meta['options'])}
+    return {'out': out, 'bytes': os.path.getsize(out), 'calibration_frames': len(calib),
+            'seconds': round(time.time() - t0, 1), **{k: v for k, v in meta.items() if k != 'options'},
+            'options': json.loads(meta['options'])}
 
 
 def _ap(detector, samples: Sequence[Sample]) -> Dict[str, float]:
