@@ -47,7 +47,7 @@ class QuantConfig:
     fp32_heads: bool = False             # keep the heads' last convolutions in fp32
     fp32_depthwise: bool = False         # keep the depthwise (grouped) convolutions in fp32
     # Keep Relu/Clip as nodes. By default the quantiser removes them and lets the next QuantizeLinear's range
-    # clip; a consumer kept in fp32 then gets unclipped values (ReLU6 lost), so exclusions force this on.
+    # do the clipping, which a consumer left in fp32 has not got: exclusions force this on.
     keep_activations: bool = False
     threads: int = 0                     # onnxruntime/torch threads; 0 = all cores
     val_sim: int = 40                    # validation renders (--compare)
