@@ -126,8 +126,9 @@ coast_after: 0.3
 # ---- Multiple cameras ------------------------------------------------------------------------------------
 # duplicate_time_window: an unmatched detection does not start a new track when a track of its label was
 #   updated by another camera / detector within this many seconds and lies within duplicate_distance
-#   (s, >= 0; 0 disables the rule). Default 0.05.
-duplicate_time_window: 0.05
+#   (s, >= 0; 0 disables the rule). 0.1: one frame at 15 Hz, so that two cameras that are not synchronised
+#   still see each other's view of a person (the train sets have no overlapping cameras to choose it on).
+duplicate_time_window: 0.1
 # duplicate_distance: see duplicate_time_window (m, >= 0). Default 0.75.
 duplicate_distance: 0.75
 # same_source_duplicate_distance: the same rule within one camera and detector: an unmatched detection does

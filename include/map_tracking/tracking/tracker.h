@@ -155,7 +155,7 @@ struct TrackerConfig
   double reid_max_cosine_distance = 0.2;   ///< 0..2, mean over the new track's gallery
   double reid_max_speed = 2.0;             ///< m/s (> 0), plus max_euclidean_distance of slack
   // Multiple cameras (rule 7 above).
-  double duplicate_time_window = 0.05;  ///< s; 0 disables the rule
+  double duplicate_time_window = 0.1;   ///< s; 0 disables the rule
   double duplicate_distance = 0.75;     ///< m
   /// m (>= 0; 0 = off): rule 7 for one source too -- an unmatched detection does not
   /// start a new track when a confirmed track was updated by the same batch within this distance of
