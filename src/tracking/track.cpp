@@ -105,6 +105,14 @@ void Track::reupdateAlongGap(const KalmanFilter& kf, const Eigen::Vector3d& z, c
   kf.predict(mean_, covariance_, t1 - (t0 + gap * (n - 1) / n));
 }
 
+bool Track::isCoastingAt(double t) const
+{
+  if (!(t - last_update_ > params_.coast_after))
+    return false;
+  const bool missed = first_miss_ >= last_update_ && t - first_miss_ > params_.coast_after;
+  return missed || t - last_update_ > params_.coast_after + kSilentSource;
+}
+
 void Track::continueIdentityOf(uint64_t id, double first_stamp, uint32_t hits)
 {
   id_ = id;
@@ -156,7 +164,7 @@ TrackState Track::stateAt(const KalmanFilter& kf, double t) const
   s.hits = hits_;
   s.age = stamp - first_stamp_;
   s.time_since_update = stamp - last_update_;
-  if (status_ == TrackStatus::Confirmed && s.time_since_update > params_.coast_after)
+  if (status_ == TrackStatus::Confirmed && isCoastingAt(stamp))
     s.status = TrackStatus::Coasting;
   s.last_camera = last_camera_;
   s.last_detector = last_detector_;

@@ -315,10 +315,10 @@ void Tracker::Impl::gateTracks(const DetectionBatch& batch)
     GateTrack& g = gate_tracks[i];
     g = {track.mean().head<3>(), track.covariance().topLeftCorner<3, 3>(), track_label[i], Eigen::Vector3d::Zero(),
          0.0};
-    // A confirmed track unseen for coast_after or longer may be re-found by the cascade wherever it could have
-    // walked since (its prediction goes on straight; the person may have turned or stopped).
+    // A coasting track may be re-found by the cascade wherever it could have walked since (its prediction goes
+    // on straight; the person may have turned or stopped).
     const double unseen = t - track.lastUpdateStamp();
-    if (config.reid_max_age > 0.0 && track.isConfirmed() && hasAppearance(track) && unseen >= config.coast_after &&
+    if (config.reid_max_age > 0.0 && track.isConfirmed() && hasAppearance(track) && track.isCoastingAt(t) &&
         unseen > 0.0)
     {
       g.anchor = track.lastUpdatePosition();
@@ -508,8 +508,11 @@ void Tracker::Impl::handleMisses(const DetectionBatch& batch)
     {
       if (own_source || seen)
         track.markMissed();
+      continue;
     }
-    else if (seen && config.in_view_miss_aging > 1.0)
+    if (own_source || seen)
+      track.markMissedAt(t);
+    if (seen && config.in_view_miss_aging > 1.0)
       track.addMissPenalty((config.in_view_miss_aging - 1.0) * dt_source);
   }
 }

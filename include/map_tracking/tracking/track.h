@@ -24,7 +24,7 @@ enum class TrackStatus : uint8_t
 {
   Tentative = 0,  ///< fewer than n_init hits, or hits spanning < n_init_time s; deleted at its first miss
   Confirmed = 1,  ///< at least n_init hits; deleted after max_age seconds without an update
-  /// Reported only (TrackState): a confirmed track not updated for more than coast_after seconds.
+  /// Reported only (TrackState): a confirmed track missed for more than coast_after seconds (isCoastingAt).
   Coasting = 2,
   Deleted = 3,    ///< removed at the end of the update (never reported by the tracker)
 };
@@ -64,7 +64,7 @@ struct TrackParams
   std::size_t history_length = 50;
   double yaw_process_noise = 0.5;  ///< rad/sqrt(s)
   double max_yaw_std = 0.8;        ///< rad
-  /// s; a confirmed track not updated for longer is reported Coasting.
+  /// s; a confirmed track missed for longer is reported Coasting (isCoastingAt).
   double coast_after = std::numeric_limits<double>::infinity();
   /// s; > 0: an update after at least this long without one re-filters along the straight path
   /// from the last detection (OC-SORT's observation-centric re-update).
@@ -100,6 +100,19 @@ public:
 
   /// A camera saw the track and missed it: it ages `seconds` more towards max_age.
   void addMissPenalty(double seconds) { miss_penalty_ += seconds; }
+  /// A batch that should have contained the track did not (its source, or a camera that saw its
+  /// place): the first such stamp since the last update starts the coasting clock.
+  void markMissedAt(double t)
+  {
+    if (!(first_miss_ >= last_update_))
+      first_miss_ = t;
+  }
+  /// Confirmed but not "here now" at time t: missed (markMissedAt) more than coast_after seconds ago,
+  /// or not updated for coast_after plus kSilentSource seconds (no batch says anything: a camera
+  /// or detector that stopped). A slow detector's next frame is waited for: at 2.5 Hz a person is
+  /// not dropped between two of its frames.
+  bool isCoastingAt(double t) const;
+  static constexpr double kSilentSource = 1.0;  ///< s
   /// Seconds of evidence against the track at time t: time since its last update plus the
   /// in-view miss penalty collected since then.
   double ageWithoutUpdate(double t) const { return t - last_update_ + miss_penalty_; }
@@ -147,6 +160,7 @@ private:
   double stamp_;
   double first_stamp_;
   double last_update_;
+  double first_miss_ = -std::numeric_limits<double>::infinity();
   double miss_penalty_ = 0.0;
   // At the last update: the filter state (for the re-update after a gap) and the detection.
   StateVector update_mean_;

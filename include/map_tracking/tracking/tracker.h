@@ -24,8 +24,8 @@
 //     on appearance cost (smallest cosine distance to the track's gallery) <= max_cosine_distance,
 //     for detections with embeddings and tracks with a non-empty gallery; each level is an
 //     optimal assignment (linear_assignment.h) against the detections still unmatched. With
-//     re-identification on (reid_max_age > 0) a track unseen for coast_after or longer also admits
-//     detections within reid_max_speed x the time unseen of its last position, outside the gate: a
+//     re-identification on (reid_max_age > 0) a coasting track also admits detections within
+//     reid_max_speed x the time unseen of its last position, outside the gate: a
 //     person who turned or stopped while hidden is re-found by appearance at once;
 //  5. second stage over every track left (tentative ones included) and the detections left, on
 //     metric distance (Euclidean distance in m <= max_euclidean_distance, or the squared
@@ -70,8 +70,11 @@
 //     now - reorder_latency when no batch comes.
 //
 // What a consumer should take for "this object is here now" (the published output rule): a
-// track reported Confirmed, i.e. confirmed and updated within coast_after seconds. A confirmed
-// track not updated for longer is reported Coasting until it is re-found or deleted.
+// track reported Confirmed, i.e. confirmed and not missed for more than coast_after seconds: the
+// first batch that should have contained it and did not (its source's, or one of a camera that saw
+// its place) starts the clock, so a slow detector's next frame is waited for. A confirmed track
+// missed for longer (or not updated for coast_after + 1 s: its sources went silent) is reported
+// Coasting until it is re-found or deleted.
 #pragma once
 
 #include <cstddef>
@@ -138,8 +141,8 @@ struct TrackerConfig
   /// first miss. 0: n_init hits alone.
   double n_init_time = 0.0;
   double max_age = 3.0;   ///< s without an update before a confirmed track is deleted
-  /// s (>= 0; a value >= max_age never coasts): a confirmed track not updated for longer than this
-  /// is reported TrackStatus::Coasting -- held and predicted, not seen now (the output rule).
+  /// s (>= 0; a value >= max_age never coasts): a confirmed track missed for longer than this is
+  /// reported TrackStatus::Coasting -- held and predicted, not seen now (the output rule above).
   double coast_after = 0.3;
   /// 0..1 (0 = off, every detection may start a track): detections scoring below this only
   /// continue confirmed tracks, in stage 5b (ByteTrack), and never start one.

@@ -86,7 +86,7 @@ std::vector<uint64_t> confirmedIds(const Tracker& tracker)
 }
 }  // namespace
 
-TEST(OutputRule, AConfirmedTrackNotSeenForCoastAfterIsReportedCoastingUntilSeenAgain)
+TEST(OutputRule, AConfirmedTrackMissedForCoastAfterIsReportedCoastingUntilSeenAgain)
 {
   TrackerConfig c = plain();
   c.coast_after = 0.3;
@@ -94,15 +94,15 @@ TEST(OutputRule, AConfirmedTrackNotSeenForCoastAfterIsReportedCoastingUntilSeenA
   for (int k = 0; k < 3; ++k)
     tracker.update(batch(0.1 * k, {at(3.0, 0.0)}));
   EXPECT_EQ(confirmedIds(tracker), std::vector<uint64_t>{1});
-  tracker.update(batch(0.4, {}));  // 0.2 s without it: still here
+  tracker.update(batch(0.3, {}));  // the first frame that misses it starts the clock
+  tracker.update(batch(0.5, {}));  // missed 0.2 s: still here
   EXPECT_EQ(confirmedIds(tracker), std::vector<uint64_t>{1});
-  tracker.update(batch(0.6, {}));  // 0.4 s: coasting, held but not reported as here
+  tracker.update(batch(0.7, {}));  // missed 0.4 s: coasting, held but not reported as here
   ASSERT_EQ(tracker.tracks().size(), 1u);
   EXPECT_EQ(tracker.tracks()[0].status, TrackStatus::Coasting);
   EXPECT_TRUE(confirmedIds(tracker).empty());
-  EXPECT_EQ(tracker.predict(0.6, true).size(), 0u);
-  EXPECT_EQ(tracker.predict(0.4, false)[0].status, TrackStatus::Coasting) << "the state at 0.6 s, not rolled back";
-  tracker.update(batch(0.7, {at(3.0, 0.0)}));
+  EXPECT_EQ(tracker.predict(0.7, true).size(), 0u);
+  tracker.update(batch(0.8, {at(3.0, 0.0)}));
   EXPECT_EQ(confirmedIds(tracker), std::vector<uint64_t>{1}) << "seen again: confirmed, the same id";
   // Negative control: coast_after >= max_age never reports Coasting.
   c.coast_after = 2.0;
@@ -111,6 +111,34 @@ TEST(OutputRule, AConfirmedTrackNotSeenForCoastAfterIsReportedCoastingUntilSeenA
     never.update(batch(0.1 * k, {at(3.0, 0.0)}));
   never.update(batch(1.9, {}));
   EXPECT_EQ(confirmedIds(never), std::vector<uint64_t>{1});
+}
+
+TEST(OutputRule, ASlowDetectorsNextFrameIsWaitedForAndASilentOneIsNot)
+{
+  TrackerConfig c = plain();
+  c.coast_after = 0.3;
+  // 2.5 Hz: the frame at 1.2 s misses the person (0.4 s after its last update): still here in that frame's
+  // tracks; the next frame misses it too (0.4 s after the first miss): coasting.
+  Tracker slow(c);
+  for (int k = 0; k < 3; ++k)
+    slow.update(batch(0.4 * k, {at(3.0, 0.0)}));
+  slow.update(batch(1.2, {}));
+  EXPECT_EQ(confirmedIds(slow), std::vector<uint64_t>{1});
+  slow.update(batch(1.6, {}));
+  EXPECT_TRUE(confirmedIds(slow).empty());
+  // No batch at all: coasting coast_after + 1 s after the last update (the detector stopped).
+  Tracker silent(c);
+  for (int k = 0; k < 3; ++k)
+    silent.update(batch(0.1 * k, {at(3.0, 0.0)}));
+  EXPECT_EQ(silent.predict(1.4, true).size(), 1u);
+  EXPECT_EQ(silent.predict(1.6, true).size(), 0u);
+  // Another camera that does not see its place is no miss.
+  Tracker other(c);
+  for (int k = 0; k < 3; ++k)
+    other.update(batch(0.1 * k, {at(3.0, 0.0)}));
+  for (int k = 3; k < 9; ++k)
+    other.update(batch(0.1 * k, {}, "back"));
+  EXPECT_EQ(confirmedIds(other), std::vector<uint64_t>{1});
 }
 
 TEST(LowScoreStage, ALowScoreDetectionContinuesAConfirmedTrackButStartsNone)
