@@ -109,7 +109,7 @@ bool Track::isCoastingAt(double t) const
 {
   if (!(t - last_update_ > params_.coast_after))
     return false;
-  const bool missed = first_miss_ >= last_update_ && t - first_miss_ > params_.coast_after;
+  const bool missed = first_miss_ >= last_update_ && t - first_miss_ >= params_.coast_after;
   return missed || t - last_update_ > params_.coast_after + kSilentSource;
 }
 

@@ -256,11 +256,11 @@ def test_runner_perfect_detections_give_mota_1(tmp_path):
 def test_runner_loses_points_with_a_removed_detection(tmp_path):
     _bindings()
     seq, g = _synthetic_sequence(tmp_path, remove=(15, 2))
-    world, iou, _ = _run(seq, g, {'n_init': 1, 'coast_after': 0.05})
+    world, iou, _ = _run(seq, g, {'n_init': 1, 'coast_after': 0.0})
     assert world.clear.fn == 1 and world.mota < 1.0 and iou.mota < 1.0
     # the confirmed track missed for one frame (0.1 s) is still published CONFIRMED, at its predicted position,
     # while coast_after allows it
-    world_c, _, out_c = _run(seq, g, {'n_init': 1, 'coast_after': 0.15})
+    world_c, _, out_c = _run(seq, g, {'n_init': 1, 'coast_after': 0.05})
     assert world_c.clear.fn == 0 and world_c.mota == pytest.approx(1.0)
     assert len(out_c.table) == 90
 

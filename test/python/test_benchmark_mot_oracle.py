@@ -239,15 +239,16 @@ def _walk_with_a_miss():
 
 
 def test_the_published_output_rule_decides_what_a_row_holds():
-    """A confirmed track missed for one frame (1 s at 1 fps) is in the row only when coast_after reaches 1 s: the
-    benchmark writes what the node publishes as CONFIRMED, nothing filled in afterwards."""
+    """A confirmed track missed for one frame (at 1 fps) is in that frame's row only when coast_after allows the
+    missed frame itself (> 0): the benchmark writes what the node publishes as CONFIRMED, nothing filled in
+    afterwards."""
     from map_tracking.benchmark.mot_benchmark import RunConfig
     from map_tracking.benchmark.tune import objective
     sets = _walk_with_a_miss()
     quick = {'n_init': 1, 'n_init_time': 0.0}
-    assert objective(sets, RunConfig(appearance=False, tracker={**quick, 'coast_after': 0.5}))['MOTA'] == \
+    assert objective(sets, RunConfig(appearance=False, tracker={**quick, 'coast_after': 0.0}))['MOTA'] == \
         pytest.approx(5 / 6)
-    assert objective(sets, RunConfig(appearance=False, tracker={**quick, 'coast_after': 1.0}))['MOTA'] == \
+    assert objective(sets, RunConfig(appearance=False, tracker={**quick, 'coast_after': 0.5}))['MOTA'] == \
         pytest.approx(1.0)
 
 
@@ -255,10 +256,10 @@ def test_coordinate_descent_moves_tracker_keys_of_its_grid_only():
     from map_tracking.benchmark.mot_benchmark import RunConfig
     from map_tracking.benchmark.tune import coordinate_descent, objective
     sets = _walk_with_a_miss()
-    base = RunConfig(appearance=False, tracker={'n_init': 1, 'n_init_time': 0.0, 'coast_after': 0.5})
+    base = RunConfig(appearance=False, tracker={'n_init': 1, 'n_init_time': 0.0, 'coast_after': 0.0})
     grid = {'coast_after': [0.0, 0.5, 1.0], 'n_init': [1, 2]}
     end = coordinate_descent(sets, base, passes=1, log=lambda *_: None, grid=grid)
-    assert end.tracker == {'n_init': 1, 'n_init_time': 0.0, 'coast_after': 1.0}
+    assert end.tracker == {'n_init': 1, 'n_init_time': 0.0, 'coast_after': 0.5}
     assert objective(sets, end)['MOTA'] == pytest.approx(1.0)
     assert (end.appearance, end.score_scale) == (base.appearance, base.score_scale)
 

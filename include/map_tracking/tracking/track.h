@@ -107,7 +107,7 @@ public:
     if (!(first_miss_ >= last_update_))
       first_miss_ = t;
   }
-  /// Confirmed but not "here now" at time t: missed (markMissedAt) more than coast_after seconds ago,
+  /// Confirmed but not "here now" at time t: missed (markMissedAt) coast_after seconds ago or more,
   /// or not updated for coast_after plus kSilentSource seconds (no batch says anything: a camera
   /// or detector that stopped). A slow detector's next frame is waited for: at 2.5 Hz a person is
   /// not dropped between two of its frames.
