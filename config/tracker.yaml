@@ -92,8 +92,10 @@ n_init: 3
 #   0: n_init hits alone.
 n_init_time: 0.0
 # max_age: seconds (stamp time, not frames: cameras run at different rates) a confirmed track survives
-#   without an update, > 0 (train).
-max_age: 3.0
+#   without an update, > 0. 5 s: a person walking past the robot through the blind spot between its cameras,
+#   seen again by a detector running at a few Hz (the simulated demo, CNN on rendered frames: MOTA 0.756 at
+#   3 s, 0.805 at 5 s; train objective 0.7381 and 0.7370).
+max_age: 5.0
 # in_view_miss_aging: >= 1. A confirmed track that a camera saw and missed -- its position inside that camera's
 #   view (the Detections message's `view`) and no nearer detection hiding it -- ages this many times faster
 #   towards max_age; a track out of every camera's view (a blind spot, behind the robot) ages at the normal
@@ -112,8 +114,10 @@ new_track_min_score: 0.2
 #   still held or deleted at most reid_max_age seconds after its last update -- when it looks like it and could
 #   have reached it walking at reid_max_speed (m/s, > 0, plus max_euclidean_distance of slack); its own id is
 #   retired (reported deleted). Appearance: the mean over the new track's embeddings of their smallest cosine
-#   distance to the old track's gallery, at most reid_max_cosine_distance (0..2). 0: off.
-reid_max_age: 2.0
+#   distance to the old track's gallery, at most reid_max_cosine_distance (0..2). 0: off. 10 s: long enough for
+#   a walk through the blind spot between the robot's cameras at a detector's few Hz (the simulated demo: IDF1
+#   0.60 at 2 or 5 s, 0.86 at 10 s; train objective 0.7360 at 2 s, 0.7381 at 5 and at 10 s).
+reid_max_age: 10.0
 reid_max_cosine_distance: 0.2
 reid_max_speed: 2.0
 

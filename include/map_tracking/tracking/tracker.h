@@ -140,7 +140,7 @@ struct TrackerConfig
   /// and a few frames of clutter seen by both must not become a person. It is still deleted at its
   /// first miss. 0: n_init hits alone.
   double n_init_time = 0.0;
-  double max_age = 3.0;   ///< s without an update before a confirmed track is deleted
+  double max_age = 5.0;   ///< s without an update before a confirmed track is deleted
   /// s (>= 0; a value >= max_age never coasts): a confirmed track missed for longer than this is
   /// reported TrackStatus::Coasting -- held and predicted, not seen now (the output rule above).
   double coast_after = 0.3;
@@ -154,7 +154,7 @@ struct TrackerConfig
   /// CameraView) ages this many times faster towards max_age (step 6).
   double in_view_miss_aging = 1.0;
   // Re-identification (step 8b).
-  double reid_max_age = 2.0;               ///< s after a track's last update (>= 0; 0 = off)
+  double reid_max_age = 10.0;              ///< s after a track's last update (>= 0; 0 = off)
   double reid_max_cosine_distance = 0.2;   ///< 0..2, mean over the new track's gallery
   double reid_max_speed = 2.0;             ///< m/s (> 0), plus max_euclidean_distance of slack
   // Multiple cameras (rule 7 above).
