@@ -422,11 +422,12 @@ class TestReliabilityTracker(unittest.TestCase):
                         self.rosout.dump('/map_transformer', mark))
         self.assertEqual(self.diag.status(TR)[0], 1, 'map_transformer diagnostics must be WARN while dropping')
         self._resume_tf()
-        # tf is back: tracking recovers, new tracks in the right places.
+        # tf is back: tracking recovers in the right places; the tracks deleted during the gap were lost less than
+        # reid_max_age ago, so the people, who look as before, take their ids back (re-identification).
         self.assertTrue(wait_for(lambda: self._people_tracked() is not None, timeout=10),
                         f'tracking did not recover after tf came back: {self._confirmed()}')
         new_ids = self._people_tracked()
-        self.assertGreater(min(new_ids), max(old_ids), 'tracks deleted during the gap must come back as new ones')
+        self.assertEqual(sorted(new_ids), sorted(old_ids), 'the people were re-identified after the gap')
         print(f'tf missing 5 s: tracks deleted {gone_after:.2f} s after tf stopped (max_age {MAX_AGE} s), '
               f'{self.counter(TR, "messages_dropped_no_transform") - dropped} messages dropped', flush=True)
         self.assert_alive()
