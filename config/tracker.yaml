@@ -140,6 +140,12 @@ duplicate_distance: 0.75
 #   (both with appearance) within max_cosine_distance of its gallery -- a second box on a person already
 #   tracked (m, >= 0; 0 disables). (train)
 same_source_duplicate_distance: 0.5
+# same_source_duplicate_max_cosine_distance: 0 .. 2. Where the second box and the track both have appearance,
+#   the box is a duplicate only within this cosine distance of the track's gallery (a part of a person looks
+#   less like the whole than max_cosine_distance asks). 0.2: the simulated trials with our CNN on rendered
+#   images, where it puts two or three boxes on one person, keep one track per person (moving/1p/crossing MOTA
+#   0.74 / 0.87 at 0.1, 0.98 / 0.96 at 0.2); train objective 0.7370 at 0.1, 0.7363 at 0.2, 0.7326 at 0.4.
+same_source_duplicate_max_cosine_distance: 0.2
 
 # ---- Input order -----------------------------------------------------------------------------------------
 # reorder_latency: a batch waits until ROS time is this many seconds past its stamp, so batches from other

@@ -270,6 +270,8 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readwrite("duplicate_time_window", &TrackerConfig::duplicate_time_window)
       .def_readwrite("duplicate_distance", &TrackerConfig::duplicate_distance)
       .def_readwrite("same_source_duplicate_distance", &TrackerConfig::same_source_duplicate_distance)
+      .def_readwrite("same_source_duplicate_max_cosine_distance",
+                     &TrackerConfig::same_source_duplicate_max_cosine_distance)
       .def_readwrite("reorder_latency", &TrackerConfig::reorder_latency)
       .def_readwrite("max_buffered_batches", &TrackerConfig::max_buffered_batches)
       .def_readwrite("history_length", &TrackerConfig::history_length)

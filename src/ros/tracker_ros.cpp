@@ -76,6 +76,8 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   t.duplicate_distance = p.getDouble("duplicate_distance", t.duplicate_distance, 0.0, 100.0);
   t.same_source_duplicate_distance =
       p.getDouble("same_source_duplicate_distance", t.same_source_duplicate_distance, 0.0, 100.0);
+  t.same_source_duplicate_max_cosine_distance = p.getDouble(
+      "same_source_duplicate_max_cosine_distance", t.same_source_duplicate_max_cosine_distance, 0.0, 2.0);
   // Input order.
   t.reorder_latency = p.getDouble("reorder_latency", t.reorder_latency, 0.0, 10.0);
   t.max_buffered_batches =

@@ -70,6 +70,8 @@ std::string TrackerConfig::validate() const
     return bad("duplicate_time_window", duplicate_time_window, "finite, >= 0 s; 0 disables");
   if (!nonNegativeFinite(duplicate_distance))
     return bad("duplicate_distance", duplicate_distance, "finite, >= 0 m");
+  if (!(same_source_duplicate_max_cosine_distance >= 0.0 && same_source_duplicate_max_cosine_distance <= 2.0))
+    return bad("same_source_duplicate_max_cosine_distance", same_source_duplicate_max_cosine_distance, "0 .. 2");
   if (!nonNegativeFinite(same_source_duplicate_distance))
     return bad("same_source_duplicate_distance", same_source_duplicate_distance, "finite, >= 0 m; 0 disables");
   if (!(coast_after >= 0.0)) return bad("coast_after", coast_after, ">= 0 s; >= max_age: never coasting");
@@ -534,7 +536,8 @@ int Tracker::Impl::duplicateOf(const DetectionBatch& batch, int j) const
     if (track.isDeleted() || track_label[i] != p.label)
       continue;
     const double distance = (d.position - track.mean().head<3>()).norm();
-    if (track.lastCamera() == batch.camera && track.lastDetector() == batch.detector)
+    const bool same_source = track.lastCamera() == batch.camera && track.lastDetector() == batch.detector;
+    if (same_source)
     {
       // the same source: only a confirmed track this very batch updated, near the detection
       if (!(config.same_source_duplicate_distance > 0.0 && track.lastUpdateStamp() == t && track.isConfirmed() &&
@@ -547,9 +550,10 @@ int Tracker::Impl::duplicateOf(const DetectionBatch& batch, int j) const
       continue;
     if (distance >= best)
       continue;
-    // Appearance veto: a detection that does not look like the track is another object.
-    if (!p.unit.empty() && hasAppearance(track) &&
-        track.gallery().minCosineDistance(p.unit.data()) > config.max_cosine_distance)
+    // Appearance veto: a detection that does not look like the track is another object. A second box on a
+    // person in one frame is often a part of it, whose crop looks less like the whole: a bound of its own.
+    const double veto = same_source ? config.same_source_duplicate_max_cosine_distance : config.max_cosine_distance;
+    if (!p.unit.empty() && hasAppearance(track) && track.gallery().minCosineDistance(p.unit.data()) > veto)
       continue;
     best = distance;
     duplicate_of = i;

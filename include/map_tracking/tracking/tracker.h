@@ -166,6 +166,9 @@ struct TrackerConfig
   /// a person already tracked (a part of the person, a missed non-maximum suppression) that would
   /// otherwise become a second track beside the first.
   double same_source_duplicate_distance = 0.5;
+  /// 0..2: where both have appearance, the second box must also lie within this cosine distance of the
+  /// track's gallery (a part of a person looks less like the whole than the cascade asks).
+  double same_source_duplicate_max_cosine_distance = 0.2;
   // Input order.
   double reorder_latency = 0.1;             ///< s (stamp time) a batch waits for older ones
   std::size_t max_buffered_batches = 1000;  ///< bound of the reorder buffer

@@ -53,6 +53,8 @@ TRACKER_GRID = {
     # a second box near a confirmed track this frame updated starts no track (m; 0 = off): about a person's
     # width and its neighbours
     'same_source_duplicate_distance': [0.0, 0.5, 0.75, 1.0, 1.5],
+    # ... and how alike the second box must look (cosine; a part of a person looks less like the whole)
+    'same_source_duplicate_max_cosine_distance': [0.1, 0.2, 0.3, 0.4],
     # the output rule: how long a confirmed track that is not seen is still published as here (s): from
     # nothing to a few frames at 7-30 fps
     'coast_after': [0.0, 0.1, 0.2, 0.3, 0.5, 1.0],

@@ -330,3 +330,27 @@ TEST(Confirmation, AFewFramesOfClutterSeenByTwoCamerasAreNoPerson)
   EXPECT_EQ(confirmed_after_clutter(0.2), 0u);
   EXPECT_EQ(confirmed_after_clutter(0.0), 1u) << "negative control: n_init hits alone";
 }
+
+TEST(SameSourceDuplicates, ASecondBoxThatLooksPartlyLikeThePersonIsHeldToItsOwnBound)
+{
+  // A confirmed track of appearance 0 and, in each later frame, a second box 0.3 m off whose embedding is
+  // 0.15 (cosine) from it: a part of the person under a looser bound than the cascade's 0.1.
+  auto tracks_after = [](double bound) {
+    TrackerConfig c = plain();
+    c.n_init = 1;
+    c.same_source_duplicate_distance = 0.5;
+    c.same_source_duplicate_max_cosine_distance = bound;
+    Tracker tracker(c);
+    tracker.update(batch(0.0, {at(3.0, 0.0, 0)}));
+    for (int k = 1; k < 5; ++k)
+    {
+      Detection part = at(3.0, 0.3, 0);
+      part.embedding[0] = 0.85f;
+      part.embedding[1] = std::sqrt(1.0f - 0.85f * 0.85f);  // cosine 0.85 with the person: distance 0.15
+      tracker.update(batch(0.1 * k, {at(3.0, 0.0, 0), part}));
+    }
+    return tracker.numTracks();
+  };
+  EXPECT_EQ(tracks_after(0.2), 1u);
+  EXPECT_EQ(tracks_after(0.1), 2u) << "negative control: the cascade's bound calls it another person";
+}
