@@ -79,17 +79,17 @@ second_stage_max_cosine_distance: 0.4
 # second_stage_appearance_weight: in the second stage, cost added per unit of cosine distance for pairs
 #   with appearance on both sides, >= 0 (m for euclidean, squared-Mahalanobis units for mahalanobis), so that
 #   of two people side by side each keeps the detection that looks like it when the distances are close.
-#   Admissibility stays the metric's bound. Default 0: motion only.
+#   Admissibility stays the metric's bound. 0: motion only. (train)
 second_stage_appearance_weight: 0.0
 
 # ---- Life cycle ----------------------------------------------------------------------------------------
 # n_init: hits (associated detections) that confirm a tentative track, >= 1. A tentative track is deleted
-#   at its first miss. Default 3.
+#   at its first miss. (train)
 n_init: 3
 # n_init_time: seconds, >= 0. > 0: a tentative track is confirmed only once its n_init (and at least 2) hits
 #   also span n_init_time seconds, first to latest (still deleted at its first miss): 3 hits of two cameras at
 #   30 Hz are 0.03 s, and a few frames of clutter must not become a person however many cameras see it.
-#   0: n_init hits alone.
+#   0: n_init hits alone. (train: a span costs more true people than the clutter it stops, see docs/tracker.md)
 n_init_time: 0.0
 # max_age: seconds (stamp time, not frames: cameras run at different rates) a confirmed track survives
 #   without an update, > 0. 5 s: a person walking past the robot through the blind spot between its cameras,
@@ -99,15 +99,16 @@ max_age: 5.0
 # in_view_miss_aging: >= 1. A confirmed track that a camera saw and missed -- its position inside that camera's
 #   view (the Detections message's `view`) and no nearer detection hiding it -- ages this many times faster
 #   towards max_age; a track out of every camera's view (a blind spot, behind the robot) ages at the normal
-#   rate. With a view a tentative track is also deleted when any camera sees and misses it. 1: off.
+#   rate. With a view a tentative track is also deleted when any camera sees and misses it. 1: off. (train)
 in_view_miss_aging: 1.0
 # reupdate_min_gap: s, >= 0. A track re-found after at least this long without an update is first re-filtered
 #   along the straight path from its last detection to the new one (OC-SORT's observation-centric re-update):
-#   its velocity then follows what was seen, not the coasted prediction. 0: off.
+#   its velocity then follows what was seen, not the coasted prediction. 0: off. (train)
 reupdate_min_gap: 0.0
 # new_track_min_score: 0..1. A detection scoring below this never starts a track: it only continues a confirmed
-#   track the other stages left unmatched, within the narrow gate (ByteTrack's second association), and adds
-#   nothing to its appearance gallery. Give the detector a lower score_threshold to feed it. 0: off.
+#   track the other stages left unmatched, within the narrow gate and the second stage's appearance test
+#   (ByteTrack's second association), and adds nothing to its appearance gallery. The shipped detector's
+#   score_threshold (0.3) is above 0.2: give it a lower one to feed the stage. 0: off. (train)
 new_track_min_score: 0.2
 # reid_max_age: s, >= 0. Re-identification: a track confirmed now takes the id of a confirmed track that lost
 #   its detections -- one not updated since the new track's first detection (the two were never seen at once),
@@ -122,9 +123,12 @@ reid_max_cosine_distance: 0.2
 reid_max_speed: 2.0
 
 # ---- Output rule -------------------------------------------------------------------------------------------
-# coast_after: s, >= 0. A confirmed track not updated for longer than this is published with state COASTING
-#   (held and predicted, not seen now) instead of CONFIRMED; consumers that want "a person here now" (the
-#   costmap, the evaluator, the benchmark, rviz) take CONFIRMED only. (train)
+# coast_after: s, >= 0. A confirmed track missed for this long or longer is published with state COASTING (held
+#   and predicted, not seen now) instead of CONFIRMED; consumers that want "a person here now" (the costmap, the
+#   evaluator, the benchmark, rviz) take CONFIRMED only. The clock starts at the first batch that should have
+#   contained the track (of the source that last updated it, or of a camera whose view saw its place), so a slow
+#   detector's next frame is waited for; with no batch at all it coasts coast_after + 1 s after its last
+#   update. 0: only tracks updated now are CONFIRMED. (train)
 coast_after: 0.3
 
 # ---- Multiple cameras ------------------------------------------------------------------------------------
@@ -137,8 +141,8 @@ duplicate_time_window: 0.1
 duplicate_distance: 0.75
 # same_source_duplicate_distance: the same rule within one camera and detector: an unmatched detection does
 #   not start a new track when a confirmed track that this very batch updated lies within this distance and
-#   (both with appearance) within max_cosine_distance of its gallery -- a second box on a person already
-#   tracked (m, >= 0; 0 disables). (train)
+#   (both with appearance) within same_source_duplicate_max_cosine_distance of its gallery -- a second box on a
+#   person already tracked (m, >= 0; 0 disables). (train)
 same_source_duplicate_distance: 0.5
 # same_source_duplicate_max_cosine_distance: 0 .. 2. Where the second box and the track both have appearance,
 #   the box is a duplicate only within this cosine distance of the track's gallery (a part of a person looks

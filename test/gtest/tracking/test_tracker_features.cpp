@@ -7,7 +7,10 @@
 
 #include <map_tracking/tracking/tracker.h>
 
+#include "forward_camera.h"
+
 using namespace map_tracking::tracking;
+using map_tracking::tracking::test::forwardCamera;
 
 namespace
 {
@@ -55,26 +58,6 @@ TrackerConfig plain()
   c.in_view_miss_aging = 1.0;
   c.same_source_duplicate_distance = 0.0;
   return c;
-}
-
-// A camera at the origin looking along +x (90 deg field of view, 8 m), 640 x 480.
-CameraView forwardCamera()
-{
-  CameraView v;
-  v.valid = true;
-  Eigen::Matrix3d R;
-  R.col(0) = Eigen::Vector3d(0, -1, 0);
-  R.col(1) = Eigen::Vector3d(0, 0, -1);
-  R.col(2) = Eigen::Vector3d(1, 0, 0);
-  v.camera_to_frame.linear() = R;
-  v.camera_to_frame.translation() = Eigen::Vector3d(0, 0, 1.0);
-  v.fx = v.fy = 320.0;
-  v.cx = 320.0;
-  v.cy = 240.0;
-  v.width = 640;
-  v.height = 480;
-  v.max_range = 8.0;
-  return v;
 }
 
 std::vector<uint64_t> confirmedIds(const Tracker& tracker)
