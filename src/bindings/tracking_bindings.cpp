@@ -29,6 +29,28 @@ T fromKwargs(const py::kwargs& kwargs)
   return value;
 }
 
+// TrackerConfig's fields that are configs of their own (tracker.h). Their fields are parameters too, of the same
+// flat names as the rest (config/tracker.yaml's keys): TrackerConfig(n_init=2) sets track.n_init.
+const char* const kNestedConfigs[] = {"kalman", "track"};
+
+TrackerConfig trackerConfigFromKwargs(const py::kwargs& kwargs)
+{
+  TrackerConfig value;
+  py::object self = py::cast(&value, py::return_value_policy::reference);
+  for (const auto& item : kwargs)
+  {
+    py::object owner = self;
+    if (!py::hasattr(self, item.first))
+      for (const char* nested : kNestedConfigs)
+        if (py::hasattr(self.attr(nested), item.first))
+          owner = self.attr(nested);
+    if (!py::hasattr(owner, item.first))
+      throw py::key_error("unknown field '" + py::str(item.first).cast<std::string>() + "'");
+    py::setattr(owner, item.first, item.second);
+  }
+  return value;
+}
+
 // Builds a batch from arrays without a Python loop (the benchmark and large scenarios).
 DetectionBatch batchFromArrays(double stamp, const std::string& camera, const std::string& detector,
                                const py::object& labels,
@@ -235,21 +257,43 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readwrite("view", &DetectionBatch::view)
       .def("__len__", [](const DetectionBatch& b) { return b.detections.size(); });
 
-  py::class_<TrackerConfig>(m, "TrackerConfig", "Tracker parameters (see tracker.h); keyword arguments "
-                                                "set fields, e.g. TrackerConfig(n_init=2).")
-      .def(py::init([](const py::kwargs& kwargs) { return fromKwargs<TrackerConfig>(kwargs); }))
-      .def_readwrite("accel_noise_xy", &TrackerConfig::accel_noise_xy)
-      .def_readwrite("accel_noise_z", &TrackerConfig::accel_noise_z)
-      .def_readwrite("initial_velocity_std_xy", &TrackerConfig::initial_velocity_std_xy)
-      .def_readwrite("initial_velocity_std_z", &TrackerConfig::initial_velocity_std_z)
+  py::class_<KalmanFilterConfig>(m, "KalmanFilterConfig", "Motion model (see kalman_filter.h): TrackerConfig.kalman.")
+      .def(py::init([](const py::kwargs& kwargs) { return fromKwargs<KalmanFilterConfig>(kwargs); }))
+      .def_readwrite("accel_noise_xy", &KalmanFilterConfig::accel_noise_xy)
+      .def_readwrite("accel_noise_z", &KalmanFilterConfig::accel_noise_z)
+      .def_readwrite("initial_velocity_std_xy", &KalmanFilterConfig::initial_velocity_std_xy)
+      .def_readwrite("initial_velocity_std_z", &KalmanFilterConfig::initial_velocity_std_z);
+
+  py::class_<TrackConfig>(m, "TrackConfig", "Each track's life cycle, gallery, heading and history (see track.h): "
+                                            "TrackerConfig.track.")
+      .def(py::init([](const py::kwargs& kwargs) { return fromKwargs<TrackConfig>(kwargs); }))
+      .def_readwrite("n_init", &TrackConfig::n_init)
+      .def_readwrite("n_init_time", &TrackConfig::n_init_time)
+      .def_readwrite("nn_budget", &TrackConfig::nn_budget)
+      .def_readwrite("history_length", &TrackConfig::history_length)
+      .def_readwrite("yaw_process_noise", &TrackConfig::yaw_process_noise)
+      .def_readwrite("max_yaw_std", &TrackConfig::max_yaw_std)
+      .def_readwrite("coast_after", &TrackConfig::coast_after)
+      .def_readwrite("reupdate_min_gap", &TrackConfig::reupdate_min_gap);
+
+  py::class_<TrackerConfig>(m, "TrackerConfig",
+                            "Tracker parameters (see tracker.h), the motion model in `kalman` and each track's in "
+                            "`track`. Keyword arguments set fields by their parameter names, nested ones included, "
+                            "e.g. TrackerConfig(n_init=2, max_age=1.5) sets track.n_init and max_age.")
+      .def(py::init(&trackerConfigFromKwargs))
+      .def_property_readonly_static("nested", [](const py::object&) {
+        py::tuple names(sizeof(kNestedConfigs) / sizeof(kNestedConfigs[0]));
+        for (std::size_t i = 0; i < names.size(); ++i)
+          names[i] = py::str(kNestedConfigs[i]);
+        return names;
+      }, "Names of the fields that are configs of their own (their fields are parameters too).")
+      .def_readwrite("kalman", &TrackerConfig::kalman)
+      .def_readwrite("track", &TrackerConfig::track)
       .def_readwrite("measurement_noise_floor", &TrackerConfig::measurement_noise_floor)
       .def_readwrite("unknown_variance", &TrackerConfig::unknown_variance)
       .def_readwrite("yaw_measurement_std", &TrackerConfig::yaw_measurement_std)
-      .def_readwrite("yaw_process_noise", &TrackerConfig::yaw_process_noise)
-      .def_readwrite("max_yaw_std", &TrackerConfig::max_yaw_std)
       .def_readwrite("gating_threshold", &TrackerConfig::gating_threshold)
       .def_readwrite("max_cosine_distance", &TrackerConfig::max_cosine_distance)
-      .def_readwrite("nn_budget", &TrackerConfig::nn_budget)
       .def_readwrite("embedding_dim", &TrackerConfig::embedding_dim)
       .def_readwrite("cascade_step", &TrackerConfig::cascade_step)
       .def_readwrite("second_stage_metric", &TrackerConfig::second_stage_metric)
@@ -257,12 +301,8 @@ PYBIND11_MODULE(_tracking_core, m)
       .def_readwrite("second_stage_gating_threshold", &TrackerConfig::second_stage_gating_threshold)
       .def_readwrite("second_stage_max_cosine_distance", &TrackerConfig::second_stage_max_cosine_distance)
       .def_readwrite("second_stage_appearance_weight", &TrackerConfig::second_stage_appearance_weight)
-      .def_readwrite("n_init", &TrackerConfig::n_init)
-      .def_readwrite("n_init_time", &TrackerConfig::n_init_time)
       .def_readwrite("max_age", &TrackerConfig::max_age)
-      .def_readwrite("coast_after", &TrackerConfig::coast_after)
       .def_readwrite("new_track_min_score", &TrackerConfig::new_track_min_score)
-      .def_readwrite("reupdate_min_gap", &TrackerConfig::reupdate_min_gap)
       .def_readwrite("in_view_miss_aging", &TrackerConfig::in_view_miss_aging)
       .def_readwrite("reid_max_age", &TrackerConfig::reid_max_age)
       .def_readwrite("reid_max_cosine_distance", &TrackerConfig::reid_max_cosine_distance)
@@ -274,7 +314,6 @@ PYBIND11_MODULE(_tracking_core, m)
                      &TrackerConfig::same_source_duplicate_max_cosine_distance)
       .def_readwrite("reorder_latency", &TrackerConfig::reorder_latency)
       .def_readwrite("max_buffered_batches", &TrackerConfig::max_buffered_batches)
-      .def_readwrite("history_length", &TrackerConfig::history_length)
       .def("validate", &TrackerConfig::validate, "Empty string when valid, else the first bad key.");
 
   py::class_<TrackState>(m, "TrackState", "State of one track at `stamp` (see track.h).")

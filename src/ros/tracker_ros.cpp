@@ -31,22 +31,25 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   TrackerNodeConfig c;
   c.target_frame = p.getFrameId("target_frame", c.target_frame);
 
+  // The parameter names are those of the fields (tracker.h), the nested structs' included.
   tracking::TrackerConfig& t = c.tracker;
+  tracking::KalmanFilterConfig& k = t.kalman;
+  tracking::TrackConfig& tr = t.track;
   // Motion model.
-  t.accel_noise_xy = p.getDouble("accel_noise_xy", t.accel_noise_xy, 0.0, 100.0);
-  t.accel_noise_z = p.getDouble("accel_noise_z", t.accel_noise_z, 0.0, 100.0);
-  t.initial_velocity_std_xy = p.getDouble("initial_velocity_std_xy", t.initial_velocity_std_xy, 0.0, 100.0, true);
-  t.initial_velocity_std_z = p.getDouble("initial_velocity_std_z", t.initial_velocity_std_z, 0.0, 100.0, true);
+  k.accel_noise_xy = p.getDouble("accel_noise_xy", k.accel_noise_xy, 0.0, 100.0);
+  k.accel_noise_z = p.getDouble("accel_noise_z", k.accel_noise_z, 0.0, 100.0);
+  k.initial_velocity_std_xy = p.getDouble("initial_velocity_std_xy", k.initial_velocity_std_xy, 0.0, 100.0, true);
+  k.initial_velocity_std_z = p.getDouble("initial_velocity_std_z", k.initial_velocity_std_z, 0.0, 100.0, true);
   // Measurement model.
   t.measurement_noise_floor = p.getDouble("measurement_noise_floor", t.measurement_noise_floor, 0.0, 10.0, true);
   t.unknown_variance = p.getDouble("unknown_variance", t.unknown_variance, 0.0, 1e6, true);
   t.yaw_measurement_std = p.getDouble("yaw_measurement_std", t.yaw_measurement_std, 0.0, 10.0, true);
-  t.yaw_process_noise = p.getDouble("yaw_process_noise", t.yaw_process_noise, 0.0, 100.0);
-  t.max_yaw_std = p.getDouble("max_yaw_std", t.max_yaw_std, 0.0, 10.0, true);
+  tr.yaw_process_noise = p.getDouble("yaw_process_noise", tr.yaw_process_noise, 0.0, 100.0);
+  tr.max_yaw_std = p.getDouble("max_yaw_std", tr.max_yaw_std, 0.0, 10.0, true);
   // Association.
   t.gating_threshold = p.getDouble("gating_threshold", t.gating_threshold, 0.0, 1e4, true);
   t.max_cosine_distance = p.getDouble("max_cosine_distance", t.max_cosine_distance, 0.0, 2.0);
-  t.nn_budget = p.getInt("nn_budget", t.nn_budget, 1, 100000);
+  tr.nn_budget = p.getInt("nn_budget", tr.nn_budget, 1, 100000);
   t.embedding_dim = p.getInt("embedding_dim", t.embedding_dim, 0, 65536);
   t.cascade_step = p.getDouble("cascade_step", t.cascade_step, 0.0, 100.0, true);
   const std::string metric = p.getChoice("second_stage_metric", "euclidean", {"euclidean", "mahalanobis"});
@@ -60,17 +63,17 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   t.second_stage_appearance_weight =
       p.getDouble("second_stage_appearance_weight", t.second_stage_appearance_weight, 0.0, 1e4);
   // Life cycle.
-  t.n_init = p.getInt("n_init", t.n_init, 1, 1000);
-  t.n_init_time = p.getDouble("n_init_time", t.n_init_time, 0.0, 3600.0);
+  tr.n_init = p.getInt("n_init", tr.n_init, 1, 1000);
+  tr.n_init_time = p.getDouble("n_init_time", tr.n_init_time, 0.0, 3600.0);
   t.max_age = p.getDouble("max_age", t.max_age, 0.0, 3600.0, true);
   t.in_view_miss_aging = p.getDouble("in_view_miss_aging", t.in_view_miss_aging, 1.0, 1000.0);
-  t.reupdate_min_gap = p.getDouble("reupdate_min_gap", t.reupdate_min_gap, 0.0, 3600.0);
+  tr.reupdate_min_gap = p.getDouble("reupdate_min_gap", tr.reupdate_min_gap, 0.0, 3600.0);
   t.new_track_min_score = p.getDouble("new_track_min_score", t.new_track_min_score, 0.0, 1.0);
   t.reid_max_age = p.getDouble("reid_max_age", t.reid_max_age, 0.0, 86400.0);
   t.reid_max_cosine_distance = p.getDouble("reid_max_cosine_distance", t.reid_max_cosine_distance, 0.0, 2.0);
   t.reid_max_speed = p.getDouble("reid_max_speed", t.reid_max_speed, 0.0, 100.0, true);
   // Output rule.
-  t.coast_after = p.getDouble("coast_after", t.coast_after, 0.0, 3600.0);
+  tr.coast_after = p.getDouble("coast_after", tr.coast_after, 0.0, 3600.0);
   // Multiple cameras.
   t.duplicate_time_window = p.getDouble("duplicate_time_window", t.duplicate_time_window, 0.0, 10.0);
   t.duplicate_distance = p.getDouble("duplicate_distance", t.duplicate_distance, 0.0, 100.0);
@@ -83,7 +86,8 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   t.max_buffered_batches =
       static_cast<std::size_t>(p.getInt("max_buffered_batches", static_cast<int>(t.max_buffered_batches), 1, 1000000));
   // Output.
-  t.history_length = static_cast<std::size_t>(p.getInt("history_length", static_cast<int>(t.history_length), 0, 100000));
+  tr.history_length =
+      static_cast<std::size_t>(p.getInt("history_length", static_cast<int>(tr.history_length), 0, 100000));
 
   // Node.
   c.process_rate = p.getDouble("process_rate", c.process_rate, 0.0, 1000.0, true);
@@ -149,7 +153,7 @@ TrackerRos::TrackerRos(ros::NodeHandle nh, ros::NodeHandle private_nh, const Tra
   ROS_INFO("tracker: %s -> %s, %s in frame '%s' (n_init %d, max_age %.2f s, reorder latency %.3f s)",
            subscriber_.getTopic().c_str(), tracks_publisher_.getTopic().c_str(),
            config_.publish_markers ? markers_publisher_.getTopic().c_str() : "(no markers)",
-           config_.target_frame.c_str(), config_.tracker.n_init, config_.tracker.max_age,
+           config_.target_frame.c_str(), config_.tracker.track.n_init, config_.tracker.max_age,
            config_.tracker.reorder_latency);
 }
 

@@ -10,19 +10,19 @@ namespace tracking
 
 Track::Track(uint64_t id, const Detection& detection, const Eigen::Matrix3d& R,
              const std::vector<float>& unit_embedding, double yaw_variance, const KalmanFilter& kf,
-             const TrackParams& params)
-  : id_(id), label_(detection.label), params_(params), stamp_(detection.stamp),
+             const TrackConfig& config)
+  : id_(id), label_(detection.label), config_(config), stamp_(detection.stamp),
     first_stamp_(detection.stamp), last_update_(detection.stamp), last_camera_(detection.camera),
     last_detector_(detection.detector)
 {
   first_position_ = detection.position;
   kf.initiate(detection.position, R, mean_, covariance_);
   rememberUpdate(detection.position);
-  if (params_.n_init <= 1 && !(params_.n_init_time > 0.0))
+  if (config_.n_init <= 1 && !(config_.n_init_time > 0.0))
     status_ = TrackStatus::Confirmed;
   if (!unit_embedding.empty())
   {
-    gallery_.configure(static_cast<int>(unit_embedding.size()), params_.nn_budget);
+    gallery_.configure(static_cast<int>(unit_embedding.size()), config_.nn_budget);
     gallery_.add(unit_embedding.data());
   }
   if (detection.has_yaw)
@@ -36,14 +36,14 @@ void Track::predict(const KalmanFilter& kf, double t)
   if (!(dt > 0.0))
     return;
   kf.predict(mean_, covariance_, dt);
-  yaw_.predict(dt, params_.yaw_process_noise);
+  yaw_.predict(dt, config_.yaw_process_noise);
   stamp_ = t;
 }
 
 void Track::update(const KalmanFilter& kf, const Detection& detection, const Eigen::Matrix3d& R,
                    const std::vector<float>& unit_embedding, double yaw_variance)
 {
-  if (params_.reupdate_min_gap > 0.0 && detection.stamp - last_update_ >= params_.reupdate_min_gap - 1e-9)
+  if (config_.reupdate_min_gap > 0.0 && detection.stamp - last_update_ >= config_.reupdate_min_gap - 1e-9)
     reupdateAlongGap(kf, detection.position, R);
   KalmanFilter::update(mean_, covariance_, detection.position, R);
   rememberUpdate(detection.position);
@@ -56,16 +56,16 @@ void Track::update(const KalmanFilter& kf, const Detection& detection, const Eig
   {
     // Both: n_init hits (no confirmation from a few frames of clutter however many cameras run) and, in
     // seconds, the same evidence at any frame rate (1e-6 s: stamps such as frame / fps round).
-    const bool enough = static_cast<int>(hits_) >= params_.n_init &&
-                        (!(params_.n_init_time > 0.0) ||
-                         (hits_ >= 2 && last_update_ - first_stamp_ >= params_.n_init_time - 1e-6));
+    const bool enough = static_cast<int>(hits_) >= config_.n_init &&
+                        (!(config_.n_init_time > 0.0) ||
+                         (hits_ >= 2 && last_update_ - first_stamp_ >= config_.n_init_time - 1e-6));
     if (enough)
       status_ = TrackStatus::Confirmed;
   }
   if (!unit_embedding.empty())
   {
     if (gallery_.dim() != static_cast<int>(unit_embedding.size()))
-      gallery_.configure(static_cast<int>(unit_embedding.size()), params_.nn_budget);
+      gallery_.configure(static_cast<int>(unit_embedding.size()), config_.nn_budget);
     gallery_.add(unit_embedding.data());
   }
   if (detection.has_yaw)
@@ -107,10 +107,10 @@ void Track::reupdateAlongGap(const KalmanFilter& kf, const Eigen::Vector3d& z, c
 
 bool Track::isCoastingAt(double t) const
 {
-  if (!(t - last_update_ > params_.coast_after))
+  if (!(t - last_update_ > config_.coast_after))
     return false;
-  const bool missed = first_miss_ >= last_update_ && t - first_miss_ >= params_.coast_after;
-  return missed || t - last_update_ > params_.coast_after + kSilentSource;
+  const bool missed = first_miss_ >= last_update_ && t - first_miss_ >= config_.coast_after;
+  return missed || t - last_update_ > config_.coast_after + kSilentSource;
 }
 
 void Track::continueIdentityOf(uint64_t id, double first_stamp, uint32_t hits)
@@ -128,13 +128,13 @@ void Track::markMissed()
 
 void Track::addToHistory()
 {
-  if (params_.history_length == 0)
+  if (config_.history_length == 0)
     return;
   if (!history_.empty() && history_.back().first == stamp_)
     history_.back().second = mean_.head<3>();  // a second camera at the same stamp: refine
   else
     history_.emplace_back(stamp_, mean_.head<3>());
-  while (history_.size() > params_.history_length)
+  while (history_.size() > config_.history_length)
     history_.pop_front();
 }
 
@@ -151,14 +151,14 @@ TrackState Track::stateAt(const KalmanFilter& kf, double t) const
   if (t > stamp_)
   {
     kf.predict(mean, covariance, t - stamp_);
-    yaw.predict(t - stamp_, params_.yaw_process_noise);
+    yaw.predict(t - stamp_, config_.yaw_process_noise);
     stamp = t;
   }
   s.stamp = stamp;
   s.position = mean.head<3>();
   s.velocity = mean.tail<3>();
   s.covariance = covariance;
-  s.has_orientation = yaw.initialized && yaw.variance < params_.max_yaw_std * params_.max_yaw_std;
+  s.has_orientation = yaw.initialized && yaw.variance < config_.max_yaw_std * config_.max_yaw_std;
   s.yaw = yaw.yaw;
   s.yaw_variance = yaw.variance;
   s.hits = hits_;

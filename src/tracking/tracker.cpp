@@ -30,25 +30,27 @@ bool nonNegativeFinite(double x) { return std::isfinite(x) && x >= 0.0; }
 
 std::string TrackerConfig::validate() const
 {
-  if (!nonNegativeFinite(accel_noise_xy)) return bad("accel_noise_xy", accel_noise_xy, "finite, >= 0 m/s^2");
-  if (!nonNegativeFinite(accel_noise_z)) return bad("accel_noise_z", accel_noise_z, "finite, >= 0 m/s^2");
-  if (!positiveFinite(initial_velocity_std_xy))
-    return bad("initial_velocity_std_xy", initial_velocity_std_xy, "finite, > 0 m/s");
-  if (!positiveFinite(initial_velocity_std_z))
-    return bad("initial_velocity_std_z", initial_velocity_std_z, "finite, > 0 m/s");
+  if (!nonNegativeFinite(kalman.accel_noise_xy))
+    return bad("accel_noise_xy", kalman.accel_noise_xy, "finite, >= 0 m/s^2");
+  if (!nonNegativeFinite(kalman.accel_noise_z))
+    return bad("accel_noise_z", kalman.accel_noise_z, "finite, >= 0 m/s^2");
+  if (!positiveFinite(kalman.initial_velocity_std_xy))
+    return bad("initial_velocity_std_xy", kalman.initial_velocity_std_xy, "finite, > 0 m/s");
+  if (!positiveFinite(kalman.initial_velocity_std_z))
+    return bad("initial_velocity_std_z", kalman.initial_velocity_std_z, "finite, > 0 m/s");
   if (!positiveFinite(measurement_noise_floor))
     return bad("measurement_noise_floor", measurement_noise_floor, "finite, > 0 m");
   if (!positiveFinite(unknown_variance)) return bad("unknown_variance", unknown_variance, "finite, > 0 m^2");
   if (!positiveFinite(yaw_measurement_std))
     return bad("yaw_measurement_std", yaw_measurement_std, "finite, > 0 rad");
-  if (!nonNegativeFinite(yaw_process_noise))
-    return bad("yaw_process_noise", yaw_process_noise, "finite, >= 0 rad/sqrt(s)");
-  if (!positiveFinite(max_yaw_std)) return bad("max_yaw_std", max_yaw_std, "finite, > 0 rad");
+  if (!nonNegativeFinite(track.yaw_process_noise))
+    return bad("yaw_process_noise", track.yaw_process_noise, "finite, >= 0 rad/sqrt(s)");
+  if (!positiveFinite(track.max_yaw_std)) return bad("max_yaw_std", track.max_yaw_std, "finite, > 0 rad");
   if (!positiveFinite(gating_threshold))
     return bad("gating_threshold", gating_threshold, "finite, > 0 (chi-square quantile, 3 dof)");
   if (!(max_cosine_distance >= 0.0 && max_cosine_distance <= 2.0))
     return bad("max_cosine_distance", max_cosine_distance, "0 .. 2");
-  if (nn_budget < 1) return bad("nn_budget", nn_budget, ">= 1");
+  if (track.nn_budget < 1) return bad("nn_budget", track.nn_budget, ">= 1");
   if (embedding_dim < 0) return bad("embedding_dim", embedding_dim, ">= 0; 0 = first seen");
   if (!positiveFinite(cascade_step)) return bad("cascade_step", cascade_step, "finite, > 0 s");
   if (second_stage_metric != SecondStageMetric::Euclidean &&
@@ -63,8 +65,9 @@ std::string TrackerConfig::validate() const
     return bad("second_stage_appearance_weight", second_stage_appearance_weight, "finite, >= 0; 0: motion only");
   if (!positiveFinite(max_euclidean_distance))
     return bad("max_euclidean_distance", max_euclidean_distance, "finite, > 0 m");
-  if (n_init < 1) return bad("n_init", n_init, ">= 1");
-  if (!nonNegativeFinite(n_init_time)) return bad("n_init_time", n_init_time, "finite, >= 0 s; 0: n_init hits");
+  if (track.n_init < 1) return bad("n_init", track.n_init, ">= 1");
+  if (!nonNegativeFinite(track.n_init_time))
+    return bad("n_init_time", track.n_init_time, "finite, >= 0 s; 0: n_init hits");
   if (!positiveFinite(max_age)) return bad("max_age", max_age, "finite, > 0 s");
   if (!nonNegativeFinite(duplicate_time_window))
     return bad("duplicate_time_window", duplicate_time_window, "finite, >= 0 s; 0 disables");
@@ -74,11 +77,12 @@ std::string TrackerConfig::validate() const
     return bad("same_source_duplicate_max_cosine_distance", same_source_duplicate_max_cosine_distance, "0 .. 2");
   if (!nonNegativeFinite(same_source_duplicate_distance))
     return bad("same_source_duplicate_distance", same_source_duplicate_distance, "finite, >= 0 m; 0 disables");
-  if (!(coast_after >= 0.0)) return bad("coast_after", coast_after, ">= 0 s; >= max_age: never coasting");
+  if (!(track.coast_after >= 0.0))
+    return bad("coast_after", track.coast_after, ">= 0 s; >= max_age: never coasting");
   if (!(new_track_min_score >= 0.0 && new_track_min_score <= 1.0))
     return bad("new_track_min_score", new_track_min_score, "0 .. 1; 0: every detection may start a track");
-  if (!nonNegativeFinite(reupdate_min_gap))
-    return bad("reupdate_min_gap", reupdate_min_gap, "finite, >= 0 s; 0 disables");
+  if (!nonNegativeFinite(track.reupdate_min_gap))
+    return bad("reupdate_min_gap", track.reupdate_min_gap, "finite, >= 0 s; 0 disables");
   if (!(std::isfinite(in_view_miss_aging) && in_view_miss_aging >= 1.0))
     return bad("in_view_miss_aging", in_view_miss_aging, "finite, >= 1; 1 disables");
   if (!nonNegativeFinite(reid_max_age)) return bad("reid_max_age", reid_max_age, "finite, >= 0 s; 0 disables");
@@ -113,27 +117,8 @@ class Tracker::Impl
 {
 public:
   explicit Impl(const TrackerConfig& c)
-    : config(c), kf(kalmanConfig(c)), buffer(c.reorder_latency, c.max_buffered_batches),
-      embedding_dim(c.embedding_dim)
+    : config(c), kf(c.kalman), buffer(c.reorder_latency, c.max_buffered_batches), embedding_dim(c.embedding_dim)
   {
-    params.n_init = c.n_init;
-    params.n_init_time = c.n_init_time;
-    params.nn_budget = c.nn_budget;
-    params.history_length = c.history_length;
-    params.yaw_process_noise = c.yaw_process_noise;
-    params.max_yaw_std = c.max_yaw_std;
-    params.coast_after = c.coast_after;
-    params.reupdate_min_gap = c.reupdate_min_gap;
-  }
-
-  static KalmanFilterConfig kalmanConfig(const TrackerConfig& c)
-  {
-    KalmanFilterConfig k;
-    k.accel_noise_xy = c.accel_noise_xy;
-    k.accel_noise_z = c.accel_noise_z;
-    k.initial_velocity_std_xy = c.initial_velocity_std_xy;
-    k.initial_velocity_std_z = c.initial_velocity_std_z;
-    return k;
   }
 
   void processBatch(DetectionBatch& batch, UpdateResult& result);
@@ -142,7 +127,6 @@ public:
 
   TrackerConfig config;
   KalmanFilter kf;
-  TrackParams params;
   ReorderBuffer buffer;
   std::vector<Track> tracks;
   uint64_t next_id = 1;
@@ -587,7 +571,7 @@ void Tracker::Impl::handleUnmatched(DetectionBatch& batch, UpdateResult& result)
                                    tracks[duplicate_of].id(), std::string()});
       continue;
     }
-    tracks.emplace_back(next_id++, d, p.R, p.unit, p.yaw_variance, kf, params);
+    tracks.emplace_back(next_id++, d, p.R, p.unit, p.yaw_variance, kf, config.track);
     ++stats.tracks_created;
     if (tracks.back().isConfirmed())
     {

@@ -15,7 +15,7 @@ except ImportError as error:  # not built, or devel/setup.bash not sourced
 
 def test_config_keywords_defaults_and_validation():
     config = TrackerConfig(n_init=2, max_age=1.5)
-    assert config.n_init == 2 and config.max_age == 1.5
+    assert config.track.n_init == 2 and config.max_age == 1.5
     assert TrackerConfig().gating_threshold == pytest.approx(7.8147)
     assert TrackerConfig().validate() == ''
     with pytest.raises(KeyError, match='bogus'):

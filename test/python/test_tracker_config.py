@@ -5,7 +5,7 @@ import math
 import pytest
 
 from map_tracking.tracking import SecondStageMetric, TrackerConfig
-from map_tracking.tracking.config import TRACKER_YAML, config_keys, tracker_config, tracker_values
+from map_tracking.tracking.config import TRACKER_YAML, config_keys, config_values, tracker_config, tracker_values
 
 
 def _same(a, b):
@@ -16,12 +16,15 @@ def _same(a, b):
 
 def test_every_tracker_key_is_in_the_yaml_and_the_cpp_defaults_equal_it():
     values = tracker_values()
-    defaults = TrackerConfig()
+    defaults = config_values(TrackerConfig())
+    assert sorted(defaults) == config_keys()
+    assert {'accel_noise_xy', 'initial_velocity_std_z', 'n_init', 'coast_after', 'history_length', 'max_age'} <= set(
+        defaults), 'the nested configs (kalman, track) count too'
     missing = [k for k in config_keys() if k not in values]
     assert not missing, f'{TRACKER_YAML} lacks {missing}: every TrackerConfig key is documented there'
     differ = {}
     for key, value in values.items():
-        cpp = getattr(defaults, key)
+        cpp = defaults[key]
         if key == 'second_stage_metric':
             value = {'euclidean': SecondStageMetric.EUCLIDEAN, 'mahalanobis': SecondStageMetric.MAHALANOBIS}[value]
         if not _same(cpp, value):
@@ -31,8 +34,9 @@ def test_every_tracker_key_is_in_the_yaml_and_the_cpp_defaults_equal_it():
 
 def test_tracker_config_applies_overrides_and_names_bad_ones(tmp_path):
     c = tracker_config({'n_init': 5}, max_age=1.5)
-    assert (c.n_init, c.max_age) == (5, 1.5)
-    assert c.coast_after == tracker_values()['coast_after']
+    assert (c.track.n_init, c.max_age) == (5, 1.5)
+    assert c.track.coast_after == tracker_values()['coast_after']
+    assert config_values(tracker_config(accel_noise_xy=0.7))['accel_noise_xy'] == 0.7
     with pytest.raises(ValueError, match='unknown key'):
         tracker_config({'n_iint': 5})
     with pytest.raises(ValueError, match='n_init'):
@@ -44,7 +48,7 @@ def test_tracker_config_applies_overrides_and_names_bad_ones(tmp_path):
     other = tmp_path / 'tracker.yaml'
     other.write_text('n_init: 7\nsecond_stage_metric: mahalanobis\ntarget_frame: odom\n')
     c = tracker_config(path=other)
-    assert c.n_init == 7 and c.second_stage_metric == SecondStageMetric.MAHALANOBIS
+    assert c.track.n_init == 7 and c.second_stage_metric == SecondStageMetric.MAHALANOBIS
 
 
 def test_tune_writes_values_into_the_yaml_in_place(tmp_path):
@@ -55,6 +59,6 @@ def test_tune_writes_values_into_the_yaml_in_place(tmp_path):
     text = path.read_text()
     assert '\nn_init: 4\n' in text and '\ncoast_after: 0.25\n' in text
     assert text.count('\n#') == TRACKER_YAML.read_text().count('\n#'), 'comments kept'
-    assert tracker_config(path=path).n_init == 4
+    assert tracker_config(path=path).track.n_init == 4
     with pytest.raises(ValueError, match='no_such_key'):
         write_tracker_yaml({'no_such_key': 1}, path)

@@ -105,7 +105,7 @@ def test_tracker_params_override_the_defaults_and_bad_ones_are_refused(tmp_path,
     from map_tracking.tracking import SecondStageMetric
     c = trials.tracker_config_from(['second_stage_max_cosine_distance=0.4', 'n_init=5',
                                     'second_stage_metric=mahalanobis'])
-    assert c.second_stage_max_cosine_distance == pytest.approx(0.4) and c.n_init == 5
+    assert c.second_stage_max_cosine_distance == pytest.approx(0.4) and c.track.n_init == 5
     assert c.second_stage_metric == SecondStageMetric.MAHALANOBIS
     assert c.max_age == TrackerConfig().max_age          # the rest stays at the defaults
     for bad, why in (('n_init', 'KEY=VALUE'), ('no_such_key=1', 'unknown key'),

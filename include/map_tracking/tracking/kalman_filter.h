@@ -26,15 +26,16 @@ constexpr int POSITION_SIZE = 3;
 using StateVector = Eigen::Matrix<double, STATE_SIZE, 1>;
 using StateCovariance = Eigen::Matrix<double, STATE_SIZE, STATE_SIZE>;
 
-/// Noise parameters of the motion model, physical units.
+/// Noise parameters of the motion model, physical units: TrackerConfig::kalman. The field names are
+/// the tracker's parameter names and the defaults config/tracker.yaml's values (a test checks).
 struct KalmanFilterConfig
 {
-  /// Acceleration noise sigma_a in x and y (m/s^2): continuous white acceleration with spectral
+  /// Acceleration noise sigma_a in x and y (m/s^2, >= 0): continuous white acceleration with spectral
   /// density q = sigma_a^2 * 1 s, i.e. the velocity gains sigma_a^2 (m/s)^2 of variance per second.
-  double accel_noise_xy = 1.5;
-  /// The same in z (m/s^2); people and objects hardly move vertically.
+  double accel_noise_xy = 0.5;
+  /// The same in z (m/s^2, >= 0); people and objects hardly move vertically.
   double accel_noise_z = 0.3;
-  /// Std of the velocity of a new track in x and y (m/s) and in z.
+  /// Std of the velocity of a new track in x and y (m/s, > 0) and in z.
   double initial_velocity_std_xy = 1.0;
   double initial_velocity_std_z = 0.2;
 };

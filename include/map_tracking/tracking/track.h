@@ -54,20 +54,26 @@ struct TrackState
   std::vector<double> history_stamps;
 };
 
-/// Everything a Track needs from the configuration (filled by the Tracker).
-struct TrackParams
+/// Everything a Track needs from the configuration: TrackerConfig::track. The field names are the
+/// tracker's parameter names and the defaults config/tracker.yaml's values (a test checks).
+struct TrackConfig
 {
-  int n_init = 3;
-  /// s; > 0: confirmed only once its hits (n_init of them, at least 2) span n_init_time seconds.
+  int n_init = 3;  ///< hits to confirm a track (>= 1)
+  /// s (>= 0); > 0: a tentative track is confirmed only once its n_init (and at least 2) hits also
+  /// span n_init_time seconds (first to latest hit): three hits of two cameras at 30 Hz are 0.03 s,
+  /// and a few frames of clutter seen by both must not become a person. It is still deleted at its
+  /// first miss. 0: n_init hits alone.
   double n_init_time = 0.0;
-  int nn_budget = 100;
-  std::size_t history_length = 50;
-  double yaw_process_noise = 0.5;  ///< rad/sqrt(s)
-  double max_yaw_std = 0.8;        ///< rad
-  /// s; a confirmed track missed for longer is reported Coasting (isCoastingAt).
-  double coast_after = std::numeric_limits<double>::infinity();
-  /// s; > 0: an update after at least this long without one re-filters along the straight path
-  /// from the last detection (OC-SORT's observation-centric re-update).
+  int nn_budget = 100;              ///< embeddings kept in the track's gallery (>= 1)
+  std::size_t history_length = 50;  ///< positions kept for trajectories (>= 0)
+  double yaw_process_noise = 0.5;   ///< rad/sqrt(s) (>= 0), random walk of the heading
+  double max_yaw_std = 0.8;         ///< rad (> 0), heading reported while its std is below
+  /// s (>= 0; a value >= the tracker's max_age never coasts): a confirmed track missed for longer
+  /// than this is reported TrackStatus::Coasting -- held and predicted, not seen now (isCoastingAt;
+  /// the output rule of tracker.h).
+  double coast_after = 0.3;
+  /// s (>= 0; 0 = off): an update after at least this long without one re-filters along the
+  /// straight path from the last detection to the new one (OC-SORT's observation-centric re-update).
   double reupdate_min_gap = 0.0;
 };
 
@@ -78,7 +84,7 @@ public:
   /// covariance; unit_embedding (may be empty) the normalised embedding.
   Track(uint64_t id, const Detection& detection, const Eigen::Matrix3d& R,
         const std::vector<float>& unit_embedding, double yaw_variance, const KalmanFilter& kf,
-        const TrackParams& params);
+        const TrackConfig& config);
 
   /// Advances the state to time t (no-op when t <= stamp()).
   void predict(const KalmanFilter& kf, double t);
@@ -153,7 +159,7 @@ private:
   uint64_t id_;
   std::string label_;
   TrackStatus status_ = TrackStatus::Tentative;
-  TrackParams params_;
+  TrackConfig config_;
   StateVector mean_;
   StateCovariance covariance_;
   YawFilter yaw_;

@@ -102,23 +102,24 @@ enum class SecondStageMetric : uint8_t
 };
 
 /// All parameters, physical units. The defaults are config/tracker.yaml's values (a test checks).
+/// Every field name, the nested structs' included, is a parameter name (config/tracker.yaml's key,
+/// the node's private parameter); validate() names a bad one by it.
 struct TrackerConfig
 {
-  // Motion model (copied into KalmanFilterConfig, whose defaults and documentation these are).
-  double accel_noise_xy = 0.5;                                                    ///< m/s^2, x and y
-  double accel_noise_z = KalmanFilterConfig().accel_noise_z;                      ///< m/s^2, z
-  double initial_velocity_std_xy = KalmanFilterConfig().initial_velocity_std_xy;  ///< m/s, new track
-  double initial_velocity_std_z = KalmanFilterConfig().initial_velocity_std_z;    ///< m/s, new track
+  /// Motion model: accel_noise_xy, accel_noise_z, initial_velocity_std_xy, initial_velocity_std_z
+  /// (documented, with their defaults, in kalman_filter.h).
+  KalmanFilterConfig kalman;
+  /// Each track's life cycle (n_init, n_init_time, coast_after, reupdate_min_gap), appearance
+  /// gallery (nn_budget), heading (yaw_process_noise, max_yaw_std) and history (history_length),
+  /// documented with their defaults in track.h. max_age, the deletion, is the tracker's (below).
+  TrackConfig track;
   // Measurement model.
   double measurement_noise_floor = 0.05;  ///< m, the smallest measurement std in any direction
   double unknown_variance = 100.0;        ///< m^2, variance used for a dimension marked -1
   double yaw_measurement_std = 0.3;       ///< rad, when a detection gives no yaw variance
-  double yaw_process_noise = 0.5;         ///< rad/sqrt(s), random walk of the heading
-  double max_yaw_std = 0.8;               ///< rad, heading reported while its std is below
   // Association.
   double gating_threshold = 7.8147;     ///< chi-square 0.95, 3 dof (squared Mahalanobis)
   double max_cosine_distance = 0.1;     ///< appearance cost above which no match (0..2)
-  int nn_budget = 100;                  ///< embeddings kept per track (>= 1)
   int embedding_dim = 0;                ///< expected embedding length; 0: the first one seen
   double cascade_step = 0.1;            ///< s, time-since-update bin of one cascade level
   SecondStageMetric second_stage_metric = SecondStageMetric::Euclidean;
@@ -133,23 +134,11 @@ struct TrackerConfig
   /// (>= 0; in m for the Euclidean metric, squared-Mahalanobis units otherwise; 0 = motion only,
   /// the default). Admissibility is still decided by the metric bound (and the veto above).
   double second_stage_appearance_weight = 0.0;
-  // Life cycle.
-  int n_init = 3;         ///< hits to confirm a track (>= 1)
-  /// s (>= 0); > 0: a tentative track is confirmed only once its n_init (and at least 2) hits also
-  /// span n_init_time seconds (first to latest hit): three hits of two cameras at 30 Hz are 0.03 s,
-  /// and a few frames of clutter seen by both must not become a person. It is still deleted at its
-  /// first miss. 0: n_init hits alone.
-  double n_init_time = 0.0;
+  // Life cycle (the rest is track's).
   double max_age = 5.0;   ///< s without an update before a confirmed track is deleted
-  /// s (>= 0; a value >= max_age never coasts): a confirmed track missed for longer than this is
-  /// reported TrackStatus::Coasting -- held and predicted, not seen now (the output rule above).
-  double coast_after = 0.3;
   /// 0..1 (0 = off, every detection may start a track): detections scoring below this only
   /// continue confirmed tracks, in stage 5b (ByteTrack), and never start one.
   double new_track_min_score = 0.2;
-  /// s (>= 0; 0 = off): a track re-found after at least this long without an update is
-  /// re-filtered along the straight path between its last detection and the new one (OC-SORT).
-  double reupdate_min_gap = 0.0;
   /// >= 1 (1 = off): a confirmed track that a camera saw and missed (batches with a valid
   /// CameraView) ages this many times faster towards max_age (step 6).
   double in_view_miss_aging = 1.0;
@@ -172,8 +161,6 @@ struct TrackerConfig
   // Input order.
   double reorder_latency = 0.1;             ///< s (stamp time) a batch waits for older ones
   std::size_t max_buffered_batches = 1000;  ///< bound of the reorder buffer
-  // Output.
-  std::size_t history_length = 50;  ///< positions kept per track for trajectories (>= 0)
 
   /// Empty when valid, else "key: value ... (allowed ...)" for the first bad parameter.
   std::string validate() const;

@@ -64,7 +64,8 @@ class ReferenceTracker:
         self.c = config
         self.tracks = []
         self.next_id = 1
-        self.q = np.array([config.accel_noise_xy, config.accel_noise_xy, config.accel_noise_z]) ** 2
+        kalman = config.kalman
+        self.q = np.array([kalman.accel_noise_xy, kalman.accel_noise_xy, kalman.accel_noise_z]) ** 2
 
     def _predict(self, track, t):
         dt = t - track.stamp
@@ -169,14 +170,14 @@ class ReferenceTracker:
             tr.hits += 1
             tr.last_update = max(tr.last_update, t)
             tr.camera, tr.detector = camera, detector
-            if not tr.confirmed and tr.hits >= c.n_init:
+            if not tr.confirmed and tr.hits >= c.track.n_init:
                 tr.confirmed = True
-            if tr.count < c.nn_budget:
+            if tr.count < c.track.nn_budget:
                 tr.gallery[tr.count] = unit[j]
                 tr.count += 1
             else:
                 tr.gallery[tr.next] = unit[j]
-                tr.next = (tr.next + 1) % c.nn_budget
+                tr.next = (tr.next + 1) % c.track.nn_budget
             ids[j] = tr.id
         for i in unmatched_tracks:
             tr = tracks[i]
@@ -224,10 +225,10 @@ class ReferenceTracker:
         tr.mean = np.concatenate([z, np.zeros(3)])
         tr.cov = np.zeros((6, 6))
         tr.cov[:3, :3] = R
-        tr.cov[3:, 3:] = np.diag([c.initial_velocity_std_xy ** 2] * 2 + [c.initial_velocity_std_z ** 2])
+        tr.cov[3:, 3:] = np.diag([c.kalman.initial_velocity_std_xy ** 2] * 2 + [c.kalman.initial_velocity_std_z ** 2])
         tr.first = tr.last_update = tr.stamp = t
-        tr.hits, tr.confirmed, tr.deleted = 1, c.n_init <= 1, False
-        tr.gallery = np.zeros((c.nn_budget, len(unit)))
+        tr.hits, tr.confirmed, tr.deleted = 1, c.track.n_init <= 1, False
+        tr.gallery = np.zeros((c.track.nn_budget, len(unit)))
         tr.gallery[0], tr.count, tr.next = unit, 1, 0
         self.tracks.append(tr)
         return tr.id
@@ -264,7 +265,7 @@ def run_size(n, seed=0, quick=False, reference=True, config=None, frames=None):
         for o in result.detections:
             ids[o.index] = o.track_id
         cpp_ids.append(ids)
-    figures = {'n': n, 'frames': timed, 'gallery': min(warm + timed, config.nn_budget),
+    figures = {'n': n, 'frames': timed, 'gallery': min(warm + timed, config.track.nn_budget),
                'cpp_ms': 1e3 * float(np.median(cpp_times)), 'cpp_p95_ms': 1e3 * float(np.percentile(cpp_times, 95)),
                'tracks': tracker.num_tracks}
     if reference:

@@ -115,7 +115,9 @@ TEST(KalmanFilter, MahalanobisDistanceUsesInnovationCovariance)
 
 TEST(KalmanFilter, ConvergesOnAConstantVelocityTarget)
 {
-  KalmanFilter kf;
+  KalmanFilterConfig config;
+  config.accel_noise_xy = 1.5;  // m/s^2, above the tracker's default: the bounds below were set for it
+  KalmanFilter kf(config);
   StateVector x;
   StateCovariance P;
   const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() * 0.0025;

@@ -23,7 +23,7 @@ const Eigen::Matrix3d R = Eigen::Matrix3d::Identity() * 0.0025;
 TEST(Track, TentativeUntilNInitHitsThenConfirmed)
 {
   KalmanFilter kf;
-  TrackParams params;
+  TrackConfig params;
   params.n_init = 3;
   Track track(7, at(0.0, 0.0), R, {}, 0.0, kf, params);
   EXPECT_EQ(track.id(), 7u);
@@ -43,7 +43,7 @@ TEST(Track, TentativeUntilNInitHitsThenConfirmed)
 TEST(Track, TentativeTrackIsDeletedAtItsFirstMiss)
 {
   KalmanFilter kf;
-  Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, TrackParams());
+  Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, TrackConfig());
   track.markMissed();
   EXPECT_TRUE(track.isDeleted());
 }
@@ -51,7 +51,7 @@ TEST(Track, TentativeTrackIsDeletedAtItsFirstMiss)
 TEST(Track, NInitOfOneConfirmsImmediately)
 {
   KalmanFilter kf;
-  TrackParams params;
+  TrackConfig params;
   params.n_init = 1;
   Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, params);
   EXPECT_TRUE(track.isConfirmed());
@@ -60,7 +60,7 @@ TEST(Track, NInitOfOneConfirmsImmediately)
 TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsAsWellAsTheirCount)
 {
   KalmanFilter kf;
-  TrackParams params;
+  TrackConfig params;
   params.n_init = 3;         // reached long before the span at 30 Hz
   params.n_init_time = 0.3;  // s
   // Hits of a person walking at 0.7 m/s, seen at `rate` Hz, until the track is confirmed: how many it took.
@@ -101,7 +101,7 @@ TEST(Track, NInitTimeConfirmsByTheSpanOfItsHitsAsWellAsTheirCount)
 TEST(Track, NInitTimeNeedsTwoHitsEvenWithNInitOne)
 {
   KalmanFilter kf;
-  TrackParams params;
+  TrackConfig params;
   params.n_init = 1;
   params.n_init_time = 0.05;
   Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, params);
@@ -114,7 +114,7 @@ TEST(Track, NInitTimeNeedsTwoHitsEvenWithNInitOne)
 TEST(Track, StateAtPredictsWithoutChangingTheTrack)
 {
   KalmanFilter kf;
-  Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, TrackParams());
+  Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, TrackConfig());
   for (int k = 1; k <= 30; ++k)
   {
     track.predict(kf, k * 0.1);
@@ -136,7 +136,7 @@ TEST(Track, StateAtPredictsWithoutChangingTheTrack)
 TEST(Track, HistoryIsBoundedAndOrdered)
 {
   KalmanFilter kf;
-  TrackParams params;
+  TrackConfig params;
   params.history_length = 5;
   Track track(1, at(0.0, 0.0), R, {}, 0.0, kf, params);
   for (int k = 1; k <= 9; ++k)
@@ -155,7 +155,7 @@ TEST(Track, HistoryIsBoundedAndOrdered)
 TEST(Track, HeadingIsReportedOnlyWhileKnown)
 {
   KalmanFilter kf;
-  TrackParams params;
+  TrackConfig params;
   params.max_yaw_std = 0.8;
   params.yaw_process_noise = 0.5;
   Detection d = at(0.0, 0.0);

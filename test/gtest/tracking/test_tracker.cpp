@@ -58,7 +58,7 @@ TrackerConfig immediate()
 TEST(Tracker, InvalidConfigThrowsWithTheKey)
 {
   TrackerConfig c;
-  c.n_init = 0;
+  c.track.n_init = 0;
   try
   {
     Tracker tracker(c);
@@ -72,7 +72,7 @@ TEST(Tracker, InvalidConfigThrowsWithTheKey)
   c.max_cosine_distance = 3.0;
   EXPECT_NE(c.validate().find("max_cosine_distance"), std::string::npos);
   c = TrackerConfig();
-  c.n_init_time = -0.1;
+  c.track.n_init_time = -0.1;
   EXPECT_NE(c.validate().find("n_init_time"), std::string::npos);
   c = TrackerConfig();
   c.second_stage_max_cosine_distance = 2.5;
@@ -80,6 +80,13 @@ TEST(Tracker, InvalidConfigThrowsWithTheKey)
   c = TrackerConfig();
   c.second_stage_appearance_weight = -1.0;
   EXPECT_NE(c.validate().find("second_stage_appearance_weight"), std::string::npos);
+  // A nested struct's field is named by its parameter name, as the node and the yaml spell it.
+  c = TrackerConfig();
+  c.kalman.initial_velocity_std_z = 0.0;
+  EXPECT_EQ(c.validate().rfind("initial_velocity_std_z: 0 ", 0), 0u) << c.validate();
+  c = TrackerConfig();
+  c.track.coast_after = -1.0;
+  EXPECT_EQ(c.validate().rfind("coast_after: -1 ", 0), 0u) << c.validate();
   EXPECT_EQ(TrackerConfig().validate(), "");
 }
 
@@ -223,7 +230,7 @@ TEST(Tracker, SameSourceDuplicateRuleSuppressesASecondBoxOnATrackedPerson)
   // (a part of the person). Off (the default): the second box becomes a track of its own.
   auto run = [](double distance, int second_appearance) {
     TrackerConfig c = immediate();
-    c.n_init = 1;
+    c.track.n_init = 1;
     c.same_source_duplicate_distance = distance;
     Tracker tracker(c);
     tracker.update(batch(0.0, "front", {person(2.0, 0.0, 0)}));
@@ -263,7 +270,7 @@ TEST(Tracker, DetectionsNeverMatchTracksOfAnotherLabel)
 TEST(Tracker, AppearanceKeepsIdentitiesWhenPositionsSwapInsideTheGate)
 {
   TrackerConfig c = immediate();
-  c.n_init = 1;
+  c.track.n_init = 1;
   Tracker tracker(c);
   // Noisy detections (std 0.2 m): a 0.3 m swap is inside both gates, so motion alone would keep
   // each track on the detection at its own place.
@@ -289,7 +296,7 @@ uint64_t trackOfCrossedPersonA(const TrackerConfig& base, bool with_embeddings =
 {
   TrackerConfig c = base;
   c.reorder_latency = 0.0;
-  c.n_init = 100;
+  c.track.n_init = 100;
   Tracker tracker(c);
   auto noisy = [&](double x, int appearance) { return noisyPerson(x, with_embeddings ? appearance : -1); };
   tracker.update(batch(0.0, "front", {noisy(0.0, 0), noisy(0.6, 1)}));
@@ -343,7 +350,7 @@ TEST(Tracker, SecondStageCosineVetoForbidsPairsThatLookDifferent)
 
   // Alone, a detection that looks unlike the only track nearby starts its own track.
   c.reorder_latency = 0.0;
-  c.n_init = 100;
+  c.track.n_init = 100;
   Tracker tracker(c);
   tracker.update(batch(0.0, "front", {person(0.0, 0, 0)}));
   UpdateResult r = tracker.update(batch(0.1, "front", {person(0.05, 0, 1)}));

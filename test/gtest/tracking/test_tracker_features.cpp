@@ -48,13 +48,13 @@ TrackerConfig plain()
 {
   TrackerConfig c;
   c.reorder_latency = 0.0;
-  c.n_init = 3;
-  c.n_init_time = 0.0;
+  c.track.n_init = 3;
+  c.track.n_init_time = 0.0;
   c.max_age = 2.0;
-  c.coast_after = 10.0;
+  c.track.coast_after = 10.0;
   c.new_track_min_score = 0.0;
   c.reid_max_age = 0.0;
-  c.reupdate_min_gap = 0.0;
+  c.track.reupdate_min_gap = 0.0;
   c.in_view_miss_aging = 1.0;
   c.same_source_duplicate_distance = 0.0;
   return c;
@@ -72,7 +72,7 @@ std::vector<uint64_t> confirmedIds(const Tracker& tracker)
 TEST(OutputRule, AConfirmedTrackMissedForCoastAfterIsReportedCoastingUntilSeenAgain)
 {
   TrackerConfig c = plain();
-  c.coast_after = 0.3;
+  c.track.coast_after = 0.3;
   Tracker tracker(c);
   for (int k = 0; k < 3; ++k)
     tracker.update(batch(0.1 * k, {at(3.0, 0.0)}));
@@ -88,7 +88,7 @@ TEST(OutputRule, AConfirmedTrackMissedForCoastAfterIsReportedCoastingUntilSeenAg
   tracker.update(batch(0.8, {at(3.0, 0.0)}));
   EXPECT_EQ(confirmedIds(tracker), std::vector<uint64_t>{1}) << "seen again: confirmed, the same id";
   // Negative control: coast_after >= max_age never reports Coasting.
-  c.coast_after = 2.0;
+  c.track.coast_after = 2.0;
   Tracker never(c);
   for (int k = 0; k < 3; ++k)
     never.update(batch(0.1 * k, {at(3.0, 0.0)}));
@@ -99,7 +99,7 @@ TEST(OutputRule, AConfirmedTrackMissedForCoastAfterIsReportedCoastingUntilSeenAg
 TEST(OutputRule, ASlowDetectorsNextFrameIsWaitedForAndASilentOneIsNot)
 {
   TrackerConfig c = plain();
-  c.coast_after = 0.3;
+  c.track.coast_after = 0.3;
   // 2.5 Hz: the frame at 1.2 s misses the person (0.4 s after its last update): still here in that frame's
   // tracks; the next frame misses it too (0.4 s after the first miss): coasting.
   Tracker slow(c);
@@ -224,9 +224,9 @@ TEST(Reupdate, AfterAGapTheVelocityFollowsWhatWasSeen)
   // Walking +x at 1 m/s for 1 s, unseen for 1 s while it turns to +y, then seen at (1, 1).
   auto velocity_after = [](double min_gap) {
     TrackerConfig c = plain();
-    c.reupdate_min_gap = min_gap;
+    c.track.reupdate_min_gap = min_gap;
     c.max_euclidean_distance = 3.0;
-    c.accel_noise_xy = 1.5;
+    c.kalman.accel_noise_xy = 1.5;
     Tracker tracker(c);
     for (int k = 0; k <= 10; ++k)
       tracker.update(batch(0.1 * k, {at(0.1 * k, 0.0)}));
@@ -299,7 +299,7 @@ TEST(Confirmation, AFewFramesOfClutterSeenByTwoCamerasAreNoPerson)
   // Clutter at one place in two 30 Hz cameras for 0.07 s: 5 hits.
   auto confirmed_after_clutter = [](double n_init_time) {
     TrackerConfig c = plain();
-    c.n_init_time = n_init_time;
+    c.track.n_init_time = n_init_time;
     c.duplicate_time_window = 0.0;  // both cameras' boxes feed the one track
     Tracker tracker(c);
     for (int k = 0; k < 3; ++k)
@@ -320,7 +320,7 @@ TEST(SameSourceDuplicates, ASecondBoxThatLooksPartlyLikeThePersonIsHeldToItsOwnB
   // 0.15 (cosine) from it: a part of the person under a looser bound than the cascade's 0.1.
   auto tracks_after = [](double bound) {
     TrackerConfig c = plain();
-    c.n_init = 1;
+    c.track.n_init = 1;
     c.same_source_duplicate_distance = 0.5;
     c.same_source_duplicate_max_cosine_distance = bound;
     Tracker tracker(c);
