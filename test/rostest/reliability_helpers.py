@@ -4,12 +4,12 @@
 - DiagnosticsWatch: the latest KeyValues of each /diagnostics status, by status name suffix;
 - node_pid / node_alive / rss_kb: the process behind a node name (its XML-RPC getPid), whether it still answers,
   and its resident memory (/proc/<pid>/status);
-- wait_for: poll a condition with a generous timeout (the CI machine has 2 slow cores: no timed assertions);
+- wait_for (rostest_helpers'): poll a condition with a generous timeout (the CI machine has 2 slow cores: no timed
+  assertions);
 - publish_rgbd: one registered RGB-D frame of a fake camera.
 """
 import os
 import threading
-import time
 import xmlrpc.client
 
 import rosgraph
@@ -19,18 +19,11 @@ from diagnostic_msgs.msg import DiagnosticArray
 from rosgraph_msgs.msg import Log
 from sensor_msgs.msg import CameraInfo, Image
 
+from rostest_helpers import wait_for  # noqa: F401 (the reliability tests import it from here)
+
 LOAD = os.environ.get('MAP_TRACKING_LOAD_TESTS') == '1'
 LOAD_REASON = ('load test: set MAP_TRACKING_LOAD_TESTS=1 to run it (e.g. MAP_TRACKING_LOAD_TESTS=1 rostest '
                'map_tracking reliability_gate.test)')
-
-
-def wait_for(predicate, timeout=10.0, period=0.05):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not rospy.is_shutdown():
-        if predicate():
-            return True
-        time.sleep(period)
-    return bool(predicate())
 
 
 def publish_rgbd(pubs, header, width, height, rgb, depth_mm, K=(120.0, 0, 80, 0, 125.0, 60, 0, 0, 1)):

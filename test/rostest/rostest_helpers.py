@@ -7,6 +7,8 @@ import rospy
 from geometry_msgs.msg import TransformStamped
 from rosgraph_msgs.msg import Clock
 
+from map_tracking.srv import AddConnection, ListConnections, RemoveConnection
+
 
 def quat_mul(a, b):
     """Hamilton product of (x, y, z, w) quaternions."""
@@ -36,8 +38,37 @@ def static_tf(parent, child, translation, quaternion):
     return t
 
 
+def wait_for(predicate, timeout=10.0, period=0.05):
+    """Poll `predicate` until it holds or `timeout` (wall s) has passed; its last value (the CI machine has 2 slow
+    cores: wait generously instead of asserting on times)."""
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline and not rospy.is_shutdown():
+        if predicate():
+            return True
+        time.sleep(period)
+    return bool(predicate())
+
+
+def gate_services(gate, timeout):
+    """(add_connection, remove_connection, list_connections) of the camera gate `gate` (its node name), once all
+    three are up (rospy.ROSException after `timeout` s)."""
+    services = (('add_connection', AddConnection), ('remove_connection', RemoveConnection),
+                ('list_connections', ListConnections))
+    for name, _ in services:
+        rospy.wait_for_service(f'{gate}/{name}', timeout=timeout)
+    return tuple(rospy.ServiceProxy(f'{gate}/{name}', kind) for name, kind in services)
+
+
+def recorder(topic, msg_type, queue_size=100):
+    """A Recorder subscribed to `topic` (the subscriber kept as its .sub)."""
+    r = Recorder()
+    r.sub = rospy.Subscriber(topic, msg_type, r, queue_size=queue_size)
+    return r
+
+
 class Recorder:
-    """A subscriber callback keeping every message with its ROS receipt time, thread-safe."""
+    """A subscriber callback keeping every message with its ROS receipt time, thread-safe (recorder() subscribes
+    one)."""
 
     def __init__(self):
         self.lock = threading.Lock()

@@ -13,7 +13,8 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from map_tracking.msg import RGBDFrame
-from map_tracking.srv import AddConnection, ListConnections, RemoveConnection
+
+from rostest_helpers import gate_services, wait_for  # this script's folder (rostest runs the script from there)
 
 PERIOD = 1.0 / 15.0  # s, the frame period of a 15 Hz camera
 GATE = '/camera_gate'
@@ -80,24 +81,11 @@ class Detector:
             return next((t for f, t in self.frames if f.camera == camera and f.header.stamp == stamp), None)
 
 
-def wait_for(predicate, timeout=5.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return predicate()
-
-
 class TestCameraGate(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node('test_camera_gate')
-        for service in ('add_connection', 'remove_connection', 'list_connections'):
-            rospy.wait_for_service(f'{GATE}/{service}', timeout=30.0)
-        cls.add = rospy.ServiceProxy(f'{GATE}/add_connection', AddConnection)
-        cls.remove = rospy.ServiceProxy(f'{GATE}/remove_connection', RemoveConnection)
-        cls.list = rospy.ServiceProxy(f'{GATE}/list_connections', ListConnections)
+        cls.add, cls.remove, cls.list = gate_services(GATE, timeout=30.0)
         cls.cam_a = FakeCamera('cam_a', with_depth_info=False)
         cls.cam_b = FakeCamera('cam_b', with_depth_info=True)
         cls.cam_mono = FakeCamera('cam_mono', with_depth_info=False, with_depth=False)
@@ -119,7 +107,7 @@ class TestCameraGate(unittest.TestCase):
 
         The gate subscribes when asked, but its new TCP connections take a moment, and a publisher
         may still count the connection of an earlier, closed subscription."""
-        self.assertTrue(wait_for(camera.subscribed), f'the gate never subscribed to {camera.name}')
+        self.assertTrue(wait_for(camera.subscribed, 5.0), f'the gate never subscribed to {camera.name}')
         deadline = time.monotonic() + 10.0
         while not detector.stamps(camera.name) and time.monotonic() < deadline:
             camera.publish()
@@ -194,7 +182,7 @@ class TestCameraGate(unittest.TestCase):
     def test_last_removal_unregisters_the_cameras_subscriptions(self):
         self.open('cam_a', 'det1')
         self.open('cam_a', 'det2')
-        self.assertTrue(wait_for(lambda: set(self.cam_a.topics) <= self.gate_subscriptions()),
+        self.assertTrue(wait_for(lambda: set(self.cam_a.topics) <= self.gate_subscriptions(), 5.0),
                         f'gate subscriptions: {self.gate_subscriptions()}')
         self.assertTrue(self.remove('cam_a', 'det1').success)
         time.sleep(0.5)
@@ -205,7 +193,7 @@ class TestCameraGate(unittest.TestCase):
         self.assertEqual(len(self.det2.stamps('cam_a')), 3)
         response = self.remove('cam_a', 'det2')
         self.assertTrue(response.success, response.message)
-        self.assertTrue(wait_for(lambda: not set(self.cam_a.topics) & self.gate_subscriptions()),
+        self.assertTrue(wait_for(lambda: not set(self.cam_a.topics) & self.gate_subscriptions(), 5.0),
                         f'the master still lists the gate on {set(self.cam_a.topics) & self.gate_subscriptions()}')
         self.det2.clear()
         for _ in range(3):

@@ -11,16 +11,7 @@ import rostest
 
 from map_tracking.msg import Tracks
 
-from rostest_helpers import Recorder  # this script's folder (rostest runs the script from there)
-
-
-def wait_for(predicate, timeout):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline and not rospy.is_shutdown():
-        if predicate():
-            return True
-        time.sleep(0.1)
-    return predicate()
+from rostest_helpers import recorder, wait_for  # this script's folder (rostest runs the script from there)
 
 
 class DemoPipelineTest(unittest.TestCase):
@@ -31,10 +22,8 @@ class DemoPipelineTest(unittest.TestCase):
         cls.output_dir = rospy.get_param('~output_dir')
         cls.mota_floor = rospy.get_param('~mota_floor', 0.5)
         cls.frames_floor = rospy.get_param('~frames_floor', 50)
-        cls.gt = Recorder()
-        cls.tracks = Recorder()
-        rospy.Subscriber('ground_truth', Tracks, cls.gt, queue_size=100)
-        rospy.Subscriber('tracks', Tracks, cls.tracks, queue_size=100)
+        cls.gt = recorder('ground_truth', Tracks)
+        cls.tracks = recorder('tracks', Tracks)
 
     def test_1_confirmed_tracks_near_ground_truth_people(self):
         def matched():

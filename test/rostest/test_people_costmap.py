@@ -18,7 +18,7 @@ import tf2_ros
 from nav_msgs.msg import OccupancyGrid
 from sensor_msgs.msg import PointCloud2
 
-from rostest_helpers import Recorder, static_tf
+from rostest_helpers import recorder, static_tf
 
 from map_tracking.msg import Track, Tracks
 
@@ -54,9 +54,8 @@ class TestPeopleCostmap(unittest.TestCase):
         rospy.init_node('test_people_costmap')
         cls.broadcaster = tf2_ros.StaticTransformBroadcaster()
         cls.broadcaster.sendTransform([static_tf('map', 'base_link', (2.0, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0))])
-        cls.grids, cls.clouds = Recorder(), Recorder()
-        rospy.Subscriber('costmap', OccupancyGrid, cls.grids, queue_size=200)
-        rospy.Subscriber('people_cloud', PointCloud2, cls.clouds, queue_size=200)
+        cls.grids = recorder('costmap', OccupancyGrid, queue_size=200)
+        cls.clouds = recorder('people_cloud', PointCloud2, queue_size=200)
         pub = rospy.Publisher('tracks', Tracks, queue_size=10)
         deadline = time.monotonic() + 20.0
         while time.monotonic() < deadline and not (pub.get_num_connections() and len(cls.grids)):

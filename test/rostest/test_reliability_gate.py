@@ -23,9 +23,9 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from reliability_helpers import LOAD, DiagnosticsWatch, RosoutWatch, node_alive, node_pid, rss_kb, wait_for
+from rostest_helpers import gate_services
 
 from map_tracking.msg import RGBDFrame
-from map_tracking.srv import AddConnection, ListConnections, RemoveConnection
 
 GATE = '/camera_gate'
 CAMERAS = ['cam0', 'cam1', 'cam2', 'cam3']
@@ -147,11 +147,7 @@ class TestReliabilityGate(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node('test_reliability_gate')
-        for service in ('add_connection', 'remove_connection', 'list_connections'):
-            rospy.wait_for_service(f'{GATE}/{service}', timeout=60.0)
-        cls.add = rospy.ServiceProxy(f'{GATE}/add_connection', AddConnection, persistent=False)
-        cls.remove = rospy.ServiceProxy(f'{GATE}/remove_connection', RemoveConnection)
-        cls.list = rospy.ServiceProxy(f'{GATE}/list_connections', ListConnections)
+        cls.add, cls.remove, cls.list = gate_services(GATE, timeout=60.0)
         cls.cams = {name: FakeCamera(name) for name in CAMERAS}
         cls.dets = {name: Detector(name) for name in DETECTORS}
         cls.rosout = RosoutWatch()

@@ -27,7 +27,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from reliability_helpers import DiagnosticsWatch, node_alive, node_pid, publish_rgbd, wait_for
-from rostest_helpers import Recorder, static_tf
+from rostest_helpers import recorder, static_tf
 
 from map_tracking.msg import Detections, Track, Tracks
 from map_tracking.srv import ListConnections
@@ -102,10 +102,8 @@ class TestReliabilityPipeline(unittest.TestCase):
                                   static_tf('base_link', 'cam_a_color_optical_frame', (0.2, 0, 1.0), OPTICAL_Q),
                                   static_tf('base_link', 'cam_b_color_optical_frame', (-0.2, 0, 1.0), BACK_Q)])
         cls.diag = DiagnosticsWatch()
-        cls.tracks = Recorder()
-        cls.transformed = Recorder()
-        rospy.Subscriber('/tracks', Tracks, cls.tracks, queue_size=1000)
-        rospy.Subscriber('/detections', Detections, cls.transformed, queue_size=1000)
+        cls.tracks = recorder('/tracks', Tracks, queue_size=1000)
+        cls.transformed = recorder('/detections', Detections, queue_size=1000)
         rospy.wait_for_service('/camera_gate/list_connections', timeout=60)
         cls.list = rospy.ServiceProxy('/camera_gate/list_connections', ListConnections)
         cls.cams = {n: FakeCamera(n) for n in ('cam_a', 'cam_b')}

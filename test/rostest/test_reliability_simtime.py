@@ -21,7 +21,7 @@ from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
 from reliability_helpers import DiagnosticsWatch, node_alive, publish_rgbd, wait_for
-from rostest_helpers import Recorder, SimClock
+from rostest_helpers import SimClock, recorder
 
 from map_tracking.msg import Detections, Track, Tracks
 
@@ -73,10 +73,8 @@ class TestReliabilitySimTime(unittest.TestCase):
         rospy.init_node('test_reliability_simtime')
         cls.clock = SimClock(T0)
         cls.diag = DiagnosticsWatch()
-        cls.detections = Recorder()
-        cls.costmaps = Recorder()
-        rospy.Subscriber('/detector/detections', Detections, cls.detections, queue_size=100)
-        rospy.Subscriber('/costmap', OccupancyGrid, cls.costmaps, queue_size=100)
+        cls.detections = recorder('/detector/detections', Detections)
+        cls.costmaps = recorder('/costmap', OccupancyGrid)
         cls.feeder = Feeder(cls.clock)
         assert wait_for(lambda: cls.diag.status('detector: detector') and cls.diag.status(': connections'),
                         timeout=120), 'gate / detector did not come up'

@@ -23,7 +23,7 @@ import tf2_ros
 from geometry_msgs.msg import TransformStamped
 
 from reliability_helpers import LOAD, LOAD_REASON, DiagnosticsWatch, RosoutWatch, node_alive, node_pid, rss_kb, wait_for
-from rostest_helpers import Recorder, quat_mul, rotation, static_tf
+from rostest_helpers import quat_mul, recorder, rotation, static_tf
 
 from map_tracking.msg import Detection, Detections, Track, Tracks
 
@@ -140,10 +140,8 @@ class TestReliabilityTracker(unittest.TestCase):
                                  [static_tf('base_link', f, t, q) for f, (t, q) in CAMERAS.items()])
         cls.rosout = RosoutWatch()
         cls.diag = DiagnosticsWatch()
-        cls.tracks = Recorder()
-        cls.transformed = Recorder()
-        rospy.Subscriber('tracks', Tracks, cls.tracks, queue_size=1000)
-        rospy.Subscriber('detections', Detections, cls.transformed, queue_size=1000)
+        cls.tracks = recorder('tracks', Tracks, queue_size=1000)
+        cls.transformed = recorder('detections', Detections, queue_size=1000)
         cls.tracker_in = rospy.Publisher('detections', Detections, queue_size=10)
         cls.robot = Robot()
         assert wait_for(lambda: cls.robot.front.get_num_connections() and cls.robot.side.get_num_connections()

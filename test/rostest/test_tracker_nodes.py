@@ -30,7 +30,7 @@ import tf2_ros
 from diagnostic_msgs.msg import DiagnosticArray
 from visualization_msgs.msg import Marker, MarkerArray
 
-from rostest_helpers import Recorder, quat_mul, rotation, static_tf
+from rostest_helpers import quat_mul, recorder, rotation, static_tf
 
 from map_tracking.msg import Detection, Detections, Tracks, Track
 
@@ -93,16 +93,11 @@ class TestTrackerNodes(unittest.TestCase):
             static_tf('base_link', CAMERA_FRAME, (0.2, 0.0, 1.1), OPTICAL_Q),
             static_tf('base_link', SIDE_FRAME, *SIDE_IN_BASE),
         ])
-        cls.transformed = Recorder()
-        cls.tracks = Recorder()
-        cls.markers = Recorder()
-        cls.diagnostics = Recorder()
-        cls.detection_markers = Recorder()
-        rospy.Subscriber('detection_markers', MarkerArray, cls.detection_markers, queue_size=100)
-        rospy.Subscriber('detections', Detections, cls.transformed, queue_size=100)
-        rospy.Subscriber('tracks', Tracks, cls.tracks, queue_size=100)
-        rospy.Subscriber('markers', MarkerArray, cls.markers, queue_size=100)
-        rospy.Subscriber('/diagnostics', DiagnosticArray, cls.diagnostics, queue_size=100)
+        cls.detection_markers = recorder('detection_markers', MarkerArray)
+        cls.transformed = recorder('detections', Detections)
+        cls.tracks = recorder('tracks', Tracks)
+        cls.markers = recorder('markers', MarkerArray)
+        cls.diagnostics = recorder('/diagnostics', DiagnosticArray)
         camera_pub = rospy.Publisher('front/bbox_detector/detections', Detections, queue_size=100)
         side_pub = rospy.Publisher('side/bbox_detector/detections', Detections, queue_size=100)
         tracker_pub = rospy.Publisher('detections', Detections, queue_size=10)

@@ -22,7 +22,7 @@ import rospy
 import rostest
 
 from reliability_helpers import DiagnosticsWatch, RosoutWatch, node_alive, wait_for
-from rostest_helpers import Recorder, SimClock
+from rostest_helpers import SimClock, recorder
 
 from map_tracking.msg import Detection, Detections, Track, Tracks
 
@@ -91,8 +91,7 @@ class TestTrackerStampJump(unittest.TestCase):
         cls.clock = SimClock(T0)
         cls.rosout = RosoutWatch()
         cls.diag = DiagnosticsWatch()
-        cls.tracks = Recorder()
-        rospy.Subscriber('tracks', Tracks, cls.tracks, queue_size=1000)
+        cls.tracks = recorder('tracks', Tracks, queue_size=1000)
         cls.cameras = Cameras(cls.clock)
         assert wait_for(lambda: cls.cameras.pub.get_num_connections() and cls.diag.status(TK), timeout=60), \
             'the tracker did not come up within 60 s'

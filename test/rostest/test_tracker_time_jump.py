@@ -20,7 +20,7 @@ from diagnostic_msgs.msg import DiagnosticArray
 from roslib.packages import find_node
 from visualization_msgs.msg import Marker, MarkerArray
 
-from rostest_helpers import Recorder, SimClock, static_tf
+from rostest_helpers import SimClock, recorder, static_tf
 
 from map_tracking.msg import Detection, Detections, Track, Tracks
 
@@ -49,14 +49,10 @@ class TestTrackerTimeJump(unittest.TestCase):
             static_tf('map', 'base_link', (2.0, 1.0, 0.0), (0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4))),
             static_tf('base_link', CAMERA_FRAME, (0.2, 0.0, 1.1), (-0.5, 0.5, -0.5, 0.5)),
         ])
-        cls.transformed = Recorder()
-        cls.tracks = Recorder()
-        cls.markers = Recorder()
-        cls.diagnostics = Recorder()
-        rospy.Subscriber('detections', Detections, cls.transformed, queue_size=100)
-        rospy.Subscriber('tracks', Tracks, cls.tracks, queue_size=100)
-        rospy.Subscriber('markers', MarkerArray, cls.markers, queue_size=100)
-        rospy.Subscriber('/diagnostics', DiagnosticArray, cls.diagnostics, queue_size=100)
+        cls.transformed = recorder('detections', Detections)
+        cls.tracks = recorder('tracks', Tracks)
+        cls.markers = recorder('markers', MarkerArray)
+        cls.diagnostics = recorder('/diagnostics', DiagnosticArray)
         pub = rospy.Publisher('front/bbox_detector/detections', Detections, queue_size=100)
 
         deadline = time.monotonic() + 30.0

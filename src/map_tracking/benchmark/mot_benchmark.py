@@ -313,16 +313,22 @@ def rows_to_table(rows) -> MotTable:
     return MotTable(frame, ids, boxes, world, np.ones(k), None, 'mot15')
 
 
-def write_mot(table: MotTable, path) -> None:
-    """MOT15 layout: frame, id, x, y, w, h, 1, wx, wy, -1 (world columns in metres)."""
+def _write_lines(table: MotTable, path, line) -> None:
+    """One text line per row of the table, line(i) without its newline (the folder is made)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     with open(path, 'w') as f:
-        for i in range(len(table)):
-            x, y, w, h = table.boxes[i]
-            wx, wy = (table.world[i] if np.isfinite(table.world[i]).all() else (-1, -1))
-            f.write(f'{int(table.frame[i])},{int(table.ids[i])},{x:.2f},{y:.2f},{w:.2f},{h:.2f},1,'
-                    f'{wx:.4f},{wy:.4f},-1\n')
+        f.writelines(line(i) + '\n' for i in range(len(table)))
+
+
+def write_mot(table: MotTable, path) -> None:
+    """MOT15 layout: frame, id, x, y, w, h, 1, wx, wy, -1 (world columns in metres)."""
+    def line(i):
+        x, y, w, h = table.boxes[i]
+        wx, wy = (table.world[i] if np.isfinite(table.world[i]).all() else (-1, -1))
+        return (f'{int(table.frame[i])},{int(table.ids[i])},{x:.2f},{y:.2f},{w:.2f},{h:.2f},1,'
+                f'{wx:.4f},{wy:.4f},-1')
+    _write_lines(table, path, line)
 
 
 def table_from_detections(frames: List[int], dets_per_frame) -> MotTable:
@@ -336,12 +342,11 @@ def table_from_detections(frames: List[int], dets_per_frame) -> MotTable:
 
 
 def write_det(table: MotTable, path) -> None:
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    with open(path, 'w') as f:
-        for i in range(len(table)):
-            x, y, w, h = table.boxes[i]
-            f.write(f'{int(table.frame[i])},-1,{x:.2f},{y:.2f},{w:.2f},{h:.2f},{table.conf[i]:.5f},-1,-1,-1\n')
+    """MOT det layout: frame, -1, x, y, w, h, score, -1, -1, -1."""
+    def line(i):
+        x, y, w, h = table.boxes[i]
+        return f'{int(table.frame[i])},-1,{x:.2f},{y:.2f},{w:.2f},{h:.2f},{table.conf[i]:.5f},-1,-1,-1'
+    _write_lines(table, path, line)
 
 
 def detect_sequence(seq: Sequence, weights: str, input_size: int = 384, score_threshold: float = 0.05,
