@@ -22,6 +22,7 @@ from .embedding import EMBEDDERS
 from .ground_plane import GroundPlaneConfig, GroundPlaneError, lift_boxes
 from .lift import DEPTH_ENCODINGS, DepthLifter, LiftConfig, LiftError, depth_to_metres, Intrinsics
 from .pose import TorsoConfig, torso_direction
+from ..params import Param, ParamTable
 
 # The detector's forward-pass runtimes (centernet.RUNTIMES; not imported from there: it imports torch).
 RUNTIMES = ('eager', 'torchscript', 'onnxruntime', 'onnxruntime_int8')
@@ -308,23 +309,92 @@ def annotate(image: np.ndarray, result: FrameResult) -> np.ndarray:
     return out
 
 
-# -- node parameters (validated here, without ROS, so that wrong values fail loudly and testably) --------
+# -- node parameters (declared and validated here, without ROS, so that wrong values fail loudly and testably) --
 class ConfigError(ValueError):
     """A detector parameter has a value the node cannot use; the message names key, value and what is allowed."""
 
 
-PARAM_KEYS = ('model', 'task', 'weights', 'seed', 'input_size', 'score_threshold', 'max_detections', 'labels',
-              'device', 'num_threads', 'batch_timeout', 'depth_window', 'depth_window_min', 'depth_window_max',
-              'keypoint_window', 'min_depth', 'max_depth', 'drop_without_depth', 'depth_noise_a', 'depth_noise_b',
-              'pixel_sigma', 'keypoint_score_threshold', 'up_frame', 'tf_timeout', 'crop_size', 'embedder',
-              'embedder_weights', 'diagnostics_period', 'runtime', 'channels_last', 'fp16', 'batch_early_close',
-              'lift_mode', 'ground_frame', 'ground_body_height', 'ground_height_sigma', 'ground_pixel_sigma',
-              'ground_pixel_sigma_rel', 'ground_max_range', 'max_image_pixels')
+def _crop_size_ok(v) -> bool:
+    return (isinstance(v, (list, tuple)) and len(v) == 2
+            and all(isinstance(x, int) and not isinstance(x, bool) and x >= 0 for x in v)
+            and (min(v) > 0 or max(v) == 0))
+
+
+_LIFT, _GROUND, _TORSO, _PIPE = LiftConfig, GroundPlaneConfig, TorsoConfig, PipelineConfig
+# The detector's private parameters, in the order of config/detector.yaml (which documents each in full; a
+# test checks that the two agree). Defaults of the lift, the ground plane, the torso and the pipeline are
+# their config dataclasses' (lift.py, ground_plane.py, pose.py, PipelineConfig above).
+DETECTOR_PARAMS = ParamTable('detector', 'config/detector.yaml', [
+    # CenterNet
+    Param('model', 'str', 'mobilenetv2', 'backbone: mobilenetv2 (our person detector), resdcn18 or dla34'),
+    Param('task', 'str', 'ctdet', 'ctdet (boxes) or multi_pose (people with 17 keypoints: torso directions)'),
+    Param('weights', 'str', 'models/centernet_mobilenetv2_person.pth',
+          'checkpoint file, relative to the package; "random": random weights (tests only)',
+          expect='a checkpoint path or random'),
+    Param('seed', 'int', 0, 'torch seed of weights: random', low=0),
+    Param('input_size', 'int', 384, 'network input side (square, a multiple of 32)', 'px', low=32,
+          check=lambda v: v % 32 == 0, expect='an integer >= 32, a multiple of 32 (px)'),
+    Param('score_threshold', 'float', 0.3, 'detections below this score are dropped', low=0.0, high=1.0),
+    Param('max_detections', 'int', 100, 'top-K detections per frame before the threshold', low=1),
+    Param('labels', 'str_list', [], 'class names to keep; [] = all classes',
+          check=lambda v: all(v), expect='a list of class names ([] = all classes)'),
+    Param('device', 'str', 'cpu', 'torch device', check=lambda v: v == 'cpu' or v.startswith('cuda'),
+          expect='cpu, cuda or cuda:N'),
+    Param('num_threads', 'int', 0, 'torch CPU threads (process-wide); 0 = all cores', low=0),
+    Param('runtime', 'str', 'torchscript', 'how the forward pass runs', choices=RUNTIMES),
+    Param('channels_last', 'bool', True, 'NHWC memory format for the convolutions (torch runtimes)'),
+    Param('fp16', 'bool', False, 'half-precision forward pass (CUDA only)'),
+    Param('batch_timeout', 'float', 0.05, 'wall time to gather frames of several cameras into one batch', 's',
+          low=0.0),
+    Param('batch_early_close', 'bool', True, 'close the batch window once every streaming camera has a frame'),
+    # 3D lift
+    Param('depth_window', 'float', _LIFT.window_fraction,
+          'side of the depth square, a fraction of min(box width, height)', low=0.0, low_open=True),
+    Param('depth_window_min', 'int', _LIFT.window_min, 'smallest side of the depth square', 'px', low=1),
+    Param('depth_window_max', 'int', _LIFT.window_max, 'largest side of the depth square', 'px', low=1),
+    Param('keypoint_window', 'int', _LIFT.keypoint_window, 'side of the depth square of a keypoint', 'px', low=1),
+    Param('min_depth', 'float', _LIFT.min_depth, 'smallest valid depth', 'm', low=0.0),
+    Param('max_depth', 'float', _LIFT.max_depth, 'largest valid depth', 'm', low=0.0, low_open=True),
+    Param('drop_without_depth', 'bool', _PIPE.drop_without_depth,
+          'drop a detection without valid depth (false: publish it flagged, position unknown)'),
+    Param('lift_mode', 'str', _PIPE.lift_mode, 'depth, the floor (ground_plane) or depth where there is any (auto)',
+          choices=LIFT_MODES),
+    Param('ground_frame', 'str', 'base_footprint', 'tf frame whose z = 0 plane is the floor', nonempty=True,
+          expect='the tf frame whose z = 0 plane is the floor'),
+    Param('ground_body_height', 'float', _GROUND.body_height, 'reported position above the foot point', 'm',
+          low=0.0),
+    Param('ground_height_sigma', 'float', _GROUND.height_sigma, 'std of that height', 'm', low=0.0, low_open=True),
+    Param('ground_pixel_sigma', 'float', _GROUND.pixel_sigma, 'noise of the foot pixel', 'px', low=0.0,
+          low_open=True),
+    Param('ground_pixel_sigma_rel', 'float', _GROUND.pixel_sigma_rel, 'foot pixel noise per pixel of box height',
+          low=0.0),
+    Param('ground_max_range', 'float', _GROUND.max_range, 'farther foot points have no position', 'm', low=0.0,
+          low_open=True),
+    Param('depth_noise_a', 'float', _LIFT.noise_a, 'sigma_z = depth_noise_a + depth_noise_b z^2', 'm', low=0.0),
+    Param('depth_noise_b', 'float', _LIFT.noise_b, 'see depth_noise_a', '1/m', low=0.0),
+    Param('pixel_sigma', 'float', _LIFT.pixel_sigma, 'noise of the image position (box centre, keypoint)', 'px',
+          low=0.0, low_open=True),
+    # pose
+    Param('keypoint_score_threshold', 'float', _TORSO.keypoint_score_threshold,
+          'keypoints at or above this score are lifted and used for the torso direction', low=0.0, high=1.0),
+    Param('up_frame', 'str', '', 'tf frame whose +z is up, for the torso direction; "" = the camera is level',
+          expect='a tf frame name or "" (camera level)'),
+    Param('tf_timeout', 'float', 0.05, 'longest wait for a tf lookup', 's', low=0.0),
+    # crops and embeddings
+    Param('crop_size', 'any', list(_PIPE.crop_size), '[width, height] of the crop in each detection; [0, 0] = none',
+          'px', check=_crop_size_ok, expect='[width, height] in pixels ([0, 0] = no crops)'),
+    Param('embedder', 'str', 'histogram', 'appearance embedding per detection', choices=EMBEDDERS),
+    Param('embedder_weights', 'str', '', 'weights of the cnn / fused embedder, relative to the package'),
+    Param('diagnostics_period', 'float', 1.0, 'time between /diagnostics messages', 's', low=0.0, low_open=True),
+    Param('max_image_pixels', 'int', 4096 * 4096, 'most pixels of a colour or depth image; larger frames are dropped',
+          low=1),
+])
+PARAM_KEYS = DETECTOR_PARAMS.names
 
 
 @dataclass
 class DetectorParams:
-    """Everything the detector node reads from its private parameters (see config/detector.yaml)."""
+    """Everything the detector node reads from its private parameters (see DETECTOR_PARAMS)."""
     centernet: Dict[str, Any]          # keyword arguments of centernet.CenterNetConfig
     random_weights: bool               # ~weights: random (tests / benchmarks only)
     seed: int
@@ -336,28 +406,8 @@ class DetectorParams:
     up_frame: str
     tf_timeout: float
     diagnostics_period: float
-    ground_frame: str = 'base_footprint'
-    max_image_pixels: int = 4096 * 4096   # width x height of a colour or depth image, at most
-
-
-def _number(params, key, default, low=None, high=None, integer=False, low_open=False):
-    value = params.get(key, default)
-    ok = isinstance(value, (int, float)) and not isinstance(value, bool) and np.isfinite(value)
-    if integer:
-        ok = ok and float(value).is_integer()
-    if ok and low is not None:
-        ok = value > low if low_open else value >= low
-    if ok and high is not None:
-        ok = value <= high
-    if not ok:
-        kind = 'an integer' if integer else 'a number'
-        rng = ''
-        if low is not None:
-            rng += f" {'>' if low_open else '>='} {low}"
-        if high is not None:
-            rng += f"{' and' if rng else ''} <= {high}"
-        raise ConfigError(f'~{key}: got {value!r}, expected {kind}{rng}')
-    return int(value) if integer else float(value)
+    ground_frame: str
+    max_image_pixels: int              # width x height of a colour or depth image, at most
 
 
 ACTIVE_CAMERA_S = 1.0   # a camera with a frame in the last second is streaming: the batch window waits for it
@@ -388,107 +438,48 @@ def resolve_weights_path(path, base: str):
 
 
 def detector_params(params, base: Optional[str] = None) -> DetectorParams:
-    """Validate the node's private parameters (a plain dict, keys without '~').
-
-    Relative ``weights`` / ``embedder_weights`` are resolved against `base` (default: the package folder)."""
+    """Validate the node's private parameters (a plain dict, keys without '~'; absent keys take their
+    DETECTOR_PARAMS default). Relative ``weights`` / ``embedder_weights`` are resolved against `base`
+    (default: the package folder)."""
     base = base or package_dir()
     params = dict(params)
-    for key in ('weights', 'embedder_weights'):
-        if key in params:
-            params[key] = resolve_weights_path(params[key], base)
-    weights = params.get('weights', '')
+    if isinstance(params.get('labels'), str):   # one name given as a string
+        params['labels'] = [params['labels']] if params['labels'] else []
+    weights = params.get('weights', DETECTOR_PARAMS['weights'].default)
     if not isinstance(weights, str) or not weights:
         raise ConfigError("~weights: not set. Give the checkpoint path (official CenterNet model zoo files, e.g. "
                           "ctdet_coco_resdcn18.pth), or 'random' for tests/benchmarks only")
-    random_weights = weights == 'random'
-    labels = params.get('labels', [])
-    if isinstance(labels, str):
-        labels = [labels] if labels else []
-    if not isinstance(labels, (list, tuple)) or not all(isinstance(l, str) and l for l in labels):
-        raise ConfigError(f'~labels: got {labels!r}, expected a list of class names ([] = all classes)')
-    device = params.get('device', 'cpu')
-    if not isinstance(device, str) or not (device == 'cpu' or device.startswith('cuda')):
-        raise ConfigError(f'~device: got {device!r}, expected cpu, cuda or cuda:N')
-    for key in ('model', 'task'):
-        if not isinstance(params.get(key, 'x'), str):
-            raise ConfigError(f'~{key}: got {params[key]!r}, expected a string')
-    threads = _number(params, 'num_threads', 0, low=0, integer=True)
-    runtime = params.get('runtime', 'torchscript')
-    if runtime not in RUNTIMES:
-        raise ConfigError(f"~runtime: got {runtime!r}, allowed: {', '.join(RUNTIMES)}")
-    flags = {}
-    for key, default in (('channels_last', True), ('fp16', False)):
-        flags[key] = params.get(key, default)
-        if not isinstance(flags[key], bool):
-            raise ConfigError(f'~{key}: got {flags[key]!r}, expected true or false')
-    if flags['fp16'] and not device.startswith('cuda'):
+    v = DETECTOR_PARAMS.read(params, ConfigError)
+    for key in ('weights', 'embedder_weights'):
+        v[key] = resolve_weights_path(v[key], base)
+    random_weights = v['weights'] == 'random'
+    if v['fp16'] and not v['device'].startswith('cuda'):
         raise ConfigError('~fp16: true needs ~device cuda (half precision is for GPUs)')
-    centernet = dict(model=params.get('model', 'resdcn18'), task=params.get('task', 'ctdet'),
-                     weights=None if random_weights else weights,
-                     input_size=_number(params, 'input_size', 512, low=32, integer=True),
-                     score_threshold=_number(params, 'score_threshold', 0.3, 0.0, 1.0),
-                     labels=list(labels) or None,
-                     max_detections=_number(params, 'max_detections', 100, low=1, integer=True),
-                     device=device, num_threads=threads or None, runtime=runtime, **flags)
-    if centernet['input_size'] % 32:
-        raise ConfigError(f"~input_size: got {centernet['input_size']}, expected a multiple of 32")
-
-    crop_size = params.get('crop_size', [64, 128])
-    if (not isinstance(crop_size, (list, tuple)) or len(crop_size) != 2
-            or not all(isinstance(v, int) and not isinstance(v, bool) and v >= 0 for v in crop_size)
-            or (min(crop_size) == 0 and max(crop_size) != 0)):
-        raise ConfigError(f'~crop_size: got {crop_size!r}, expected [width, height] in pixels ([0, 0] = no crops)')
-    drop = params.get('drop_without_depth', True)
-    if not isinstance(drop, bool):
-        raise ConfigError(f'~drop_without_depth: got {drop!r}, expected true or false')
-    lift = LiftConfig(
-        window_fraction=_number(params, 'depth_window', 0.2, low=0.0, low_open=True),
-        window_min=_number(params, 'depth_window_min', 3, low=1, integer=True),
-        window_max=_number(params, 'depth_window_max', 31, low=1, integer=True),
-        keypoint_window=_number(params, 'keypoint_window', 5, low=1, integer=True),
-        min_depth=_number(params, 'min_depth', 0.1, low=0.0),
-        max_depth=_number(params, 'max_depth', 20.0, low=0.0, low_open=True),
-        noise_a=_number(params, 'depth_noise_a', 0.005, low=0.0),
-        noise_b=_number(params, 'depth_noise_b', 0.0025, low=0.0),
-        pixel_sigma=_number(params, 'pixel_sigma', 2.0, low=0.0, low_open=True))
+    centernet = dict(model=v['model'], task=v['task'], weights=None if random_weights else v['weights'],
+                     input_size=v['input_size'], score_threshold=v['score_threshold'],
+                     labels=list(v['labels']) or None, max_detections=v['max_detections'], device=v['device'],
+                     num_threads=v['num_threads'] or None, runtime=v['runtime'], channels_last=v['channels_last'],
+                     fp16=v['fp16'])
+    lift = LiftConfig(window_fraction=v['depth_window'], window_min=v['depth_window_min'],
+                      window_max=v['depth_window_max'], keypoint_window=v['keypoint_window'],
+                      min_depth=v['min_depth'], max_depth=v['max_depth'], noise_a=v['depth_noise_a'],
+                      noise_b=v['depth_noise_b'], pixel_sigma=v['pixel_sigma'])
     try:
         lift.validate()
     except LiftError as e:
         raise ConfigError(f'~{e}') from e
-    torso = TorsoConfig(keypoint_score_threshold=_number(params, 'keypoint_score_threshold', 0.3, 0.0, 1.0))
-    embedder = params.get('embedder', 'histogram')
-    if embedder not in EMBEDDERS:
-        raise ConfigError(f"~embedder: got {embedder!r}, allowed: {', '.join(EMBEDDERS)}")
-    embedder_weights = params.get('embedder_weights', '')
-    if embedder in ('cnn', 'fused') and (not isinstance(embedder_weights, str) or not embedder_weights):
-        raise ConfigError(f"~embedder_weights: required with ~embedder: {embedder} (a weights file of the "
+    if v['embedder'] in ('cnn', 'fused') and not v['embedder_weights']:
+        raise ConfigError(f"~embedder_weights: required with ~embedder: {v['embedder']} (a weights file of the "
                           f"appearance CNN, e.g. models/reid_mot.pt); use ~embedder: histogram without weights")
-    lift_mode = params.get('lift_mode', 'depth')
-    if lift_mode not in LIFT_MODES:
-        raise ConfigError(f"~lift_mode: got {lift_mode!r}, allowed: {', '.join(LIFT_MODES)}")
-    ground_frame = params.get('ground_frame', 'base_footprint')
-    if not isinstance(ground_frame, str) or not ground_frame:
-        raise ConfigError(f'~ground_frame: got {ground_frame!r}, expected the tf frame whose z = 0 plane is the floor')
-    ground = GroundPlaneConfig(
-        body_height=_number(params, 'ground_body_height', 0.9, low=0.0),
-        height_sigma=_number(params, 'ground_height_sigma', 0.15, low=0.0, low_open=True),
-        pixel_sigma=_number(params, 'ground_pixel_sigma', 2.0, low=0.0, low_open=True),
-        pixel_sigma_rel=_number(params, 'ground_pixel_sigma_rel', 0.02, low=0.0),
-        max_range=_number(params, 'ground_max_range', 30.0, low=0.0, low_open=True))
-    up_frame = params.get('up_frame', '')
-    if not isinstance(up_frame, str):
-        raise ConfigError(f'~up_frame: got {up_frame!r}, expected a tf frame name or "" (camera level)')
-    early = params.get('batch_early_close', True)
-    if not isinstance(early, bool):
-        raise ConfigError(f'~batch_early_close: got {early!r}, expected true or false')
+    ground = GroundPlaneConfig(body_height=v['ground_body_height'], height_sigma=v['ground_height_sigma'],
+                               pixel_sigma=v['ground_pixel_sigma'], pixel_sigma_rel=v['ground_pixel_sigma_rel'],
+                               max_range=v['ground_max_range'])
+    pipeline = PipelineConfig(lift=lift, torso=TorsoConfig(keypoint_score_threshold=v['keypoint_score_threshold']),
+                              crop_size=(v['crop_size'][0], v['crop_size'][1]),
+                              drop_without_depth=v['drop_without_depth'], lift_mode=v['lift_mode'], ground=ground)
     return DetectorParams(
-        centernet=centernet, random_weights=random_weights,
-        seed=_number(params, 'seed', 0, low=0, integer=True),
-        pipeline=PipelineConfig(lift=lift, torso=torso, crop_size=(crop_size[0], crop_size[1]),
-                                drop_without_depth=drop, lift_mode=lift_mode, ground=ground),
-        embedder=embedder, embedder_weights=embedder_weights or '',
-        batch_timeout=_number(params, 'batch_timeout', 0.05, low=0.0), batch_early_close=early,
-        up_frame=up_frame, tf_timeout=_number(params, 'tf_timeout', 0.05, low=0.0),
-        diagnostics_period=_number(params, 'diagnostics_period', 1.0, low=0.0, low_open=True),
-        ground_frame=ground_frame,
-        max_image_pixels=_number(params, 'max_image_pixels', 4096 * 4096, low=1, integer=True))
+        centernet=centernet, random_weights=random_weights, seed=v['seed'], pipeline=pipeline,
+        embedder=v['embedder'], embedder_weights=v['embedder_weights'], batch_timeout=v['batch_timeout'],
+        batch_early_close=v['batch_early_close'], up_frame=v['up_frame'], tf_timeout=v['tf_timeout'],
+        diagnostics_period=v['diagnostics_period'], ground_frame=v['ground_frame'],
+        max_image_pixels=v['max_image_pixels'])

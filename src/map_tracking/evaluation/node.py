@@ -19,34 +19,20 @@ from std_msgs.msg import String
 from map_tracking.msg import Tracks
 from map_tracking.rosnode import run_node
 
-from .online import OnlineEvalConfig, OnlineEvaluation, RateMeter, format_report, plot_trajectories
+from .online import (MOT_EVALUATOR_PARAMS, OnlineEvalConfig, OnlineEvaluation, RateMeter, format_report,
+                     plot_trajectories)
 
 THROTTLE_S = 5.0
-DEFAULT_RATE_TOPICS = ['front/color/image_raw', 'back/color/image_raw', 'sim_detector/rgbd',
-                       'sim_detector/detections', 'detections', 'tracks']
-
-
-def _param(name, default, check, allowed):
-    value = rospy.get_param('~' + name, default)
-    if not check(value):
-        raise ValueError(f'~{name}: got {value!r}, allowed: {allowed}')
-    return value
 
 
 class MotEvaluatorNode:
     def __init__(self):
-        num = (lambda v: isinstance(v, (int, float)) and not isinstance(v, bool))
-        self.duration = float(_param('duration', 0.0, lambda v: num(v) and v >= 0, 'seconds >= 0 (0: until shutdown)'))
-        self.output_dir = _param('output_dir', '/tmp/map_tracking_eval', lambda v: isinstance(v, str) and v,
-                                 'a directory path')
-        period = _param('summary_period', 5.0, lambda v: num(v) and v > 0, 'seconds > 0')
-        rate_topics = _param('rate_topics', DEFAULT_RATE_TOPICS,
-                             lambda v: isinstance(v, list) and all(isinstance(t, str) for t in v), 'a list of topics')
-        config = OnlineEvalConfig(
-            max_distance=float(_param('max_distance', 1.0, lambda v: num(v) and v > 0, 'metres > 0')),
-            max_gap=float(_param('max_gap', 0.5, lambda v: num(v) and v > 0, 'seconds > 0')),
-            confirmed_only=bool(_param('confirmed_only', True, lambda v: isinstance(v, bool), 'true or false')),
-            ignore_invisible=bool(_param('ignore_invisible', True, lambda v: isinstance(v, bool), 'true or false')))
+        names = MOT_EVALUATOR_PARAMS.names
+        v = MOT_EVALUATOR_PARAMS.read({k: rospy.get_param('~' + k) for k in names if rospy.has_param('~' + k)})
+        self.duration, self.output_dir = v['duration'], v['output_dir']
+        period, rate_topics = v['summary_period'], v['rate_topics']
+        config = OnlineEvalConfig(max_distance=v['max_distance'], max_gap=v['max_gap'],
+                                  confirmed_only=v['confirmed_only'], ignore_invisible=v['ignore_invisible'])
         self.eval = OnlineEvaluation(config)
         self.lock = threading.Lock()
         self.done = False

@@ -31,6 +31,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..params import Param, ParamTable
 from .evaluator import Evaluator, EvaluatorConfig, MotResult
 
 
@@ -49,6 +50,28 @@ class OnlineEvalConfig:
                                  ('history', self.history > self.max_gap, '> max_gap')):
             if not ok:
                 raise ValueError(f'{key}: got {getattr(self, key)!r}, allowed: {allowed}')
+
+
+_E = OnlineEvalConfig
+# The mot_evaluator node's private parameters, in the order of config/mot_evaluator.yaml (which documents each in
+# full; a test checks that the two agree). Matching defaults are OnlineEvalConfig's; duration, output_dir,
+# summary_period and rate_topics are the adapter's (evaluation/node.py).
+MOT_EVALUATOR_PARAMS = ParamTable('mot_evaluator', 'config/mot_evaluator.yaml', [
+    Param('duration', 'float', 0.0, 'ROS time after which the results are written and the node ends; 0 = until '
+          'shutdown', 's', low=0.0),
+    Param('output_dir', 'str', '/tmp/map_tracking_eval', 'folder for metrics.txt, metrics.json, trajectories.png',
+          nonempty=True, expect='a directory path'),
+    Param('summary_period', 'float', 5.0, 'ROS time between two ~summary messages', 's', low=0.0, low_open=True),
+    Param('max_distance', 'float', _E.max_distance, 'a track matches a person within this distance', 'm',
+          low=0.0, low_open=True),
+    Param('max_gap', 'float', _E.max_gap, 'largest spacing of the two ground-truth messages interpolated', 's',
+          low=0.0, low_open=True),
+    Param('confirmed_only', 'bool', _E.confirmed_only, 'score CONFIRMED tracks only'),
+    Param('ignore_invisible', 'bool', _E.ignore_invisible, 'ignore tracks on people no camera sees'),
+    Param('rate_topics', 'str_list', ['front/color/image_raw', 'back/color/image_raw', 'sim_detector/rgbd',
+                                      'sim_detector/detections', 'detections', 'tracks'],
+          'topics whose achieved rate is reported', expect='a list of topics'),
+])
 
 
 @dataclass

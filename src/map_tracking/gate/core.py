@@ -8,6 +8,8 @@ ROS objects and no clock; the adapter calls it under one lock.
 from dataclasses import dataclass, field
 from typing import Dict, Iterable, List, Mapping, Optional, Sequence, Tuple
 
+from ..params import Param, ParamTable
+
 COLOR_ENCODINGS = ('rgb8', 'bgr8')
 DEPTH_ENCODINGS = ('16UC1', '32FC1')
 _BYTES_PER_PIXEL = {'rgb8': 3, 'bgr8': 3, '16UC1': 2, '32FC1': 4}
@@ -61,6 +63,27 @@ class GateConfig:
 
 _TOPIC_KEYS = ('color', 'depth', 'color_info', 'depth_info')
 
+# The camera gate's private parameters, in the order of config/camera_gate.yaml (which documents each in full; a
+# test checks that the two agree). Defaults are GateConfig's; the structure of cameras, detectors and connections
+# is checked in gate_config_from_params.
+CAMERA_GATE_PARAMS = ParamTable('camera_gate', 'config/camera_gate.yaml', [
+    Param('cameras', 'any', doc='camera name -> its topics (color, depth, color_info, depth_info; each defaults to '
+          'the realsense2_camera name); depth "" = a camera without depth; a list of names takes all the defaults',
+          expect='a non-empty map camera name -> topics (or a list of names for the RealSense defaults)'),
+    Param('detectors', 'any', doc='the detectors the gate may feed, on `<detector>/rgbd`',
+          expect='a non-empty list of unique detector names'),
+    Param('connections', 'any', list(GateConfig.connections), 'connections opened at start-up, '
+          '{camera: NAME, detector: NAME} each', expect='a list of {camera: NAME, detector: NAME}'),
+    Param('sync', 'str', GateConfig.sync, 'pairing of colour, depth and camera info', choices=SYNC_MODES),
+    Param('slop', 'float', GateConfig.slop, 'largest stamp difference in one approximate-sync set', 's', low=0.0,
+          low_open=True),
+    Param('queue_size', 'int', GateConfig.queue_size, 'messages kept per input topic while waiting for a match',
+          low=1),
+    Param('max_image_pixels', 'int', GateConfig.max_image_pixels,
+          'most pixels of a colour or depth image; larger frames are dropped', low=1),
+])
+PARAM_KEYS = CAMERA_GATE_PARAMS.names
+
 
 def _camera_topics(name: str, value) -> CameraTopics:
     defaults = CameraTopics.realsense_defaults(name)
@@ -111,20 +134,8 @@ def gate_config_from_params(params: Mapping) -> GateConfig:
             raise ConfigError(f"~connections: each entry must be {{camera: NAME, detector: NAME}}, got {entry!r}")
         connections.append((entry['camera'], entry['detector']))
 
-    sync = params.get('sync', 'approximate')
-    if sync not in SYNC_MODES:
-        raise ConfigError(f"~sync: got {sync!r}, allowed: {', '.join(SYNC_MODES)}")
-    slop = params.get('slop', 0.03)
-    if not isinstance(slop, (int, float)) or isinstance(slop, bool) or not slop > 0:
-        raise ConfigError(f"~slop: expected seconds > 0, got {slop!r}")
-    queue_size = params.get('queue_size', 5)
-    if not isinstance(queue_size, int) or isinstance(queue_size, bool) or queue_size < 1:
-        raise ConfigError(f"~queue_size: expected an integer >= 1, got {queue_size!r}")
-    max_pixels = params.get('max_image_pixels', MAX_IMAGE_PIXELS)
-    if not isinstance(max_pixels, int) or isinstance(max_pixels, bool) or max_pixels < 1:
-        raise ConfigError(f"~max_image_pixels: expected an integer >= 1, got {max_pixels!r}")
-    return GateConfig(cameras=cameras, detectors=tuple(detectors), connections=tuple(connections),
-                      sync=sync, slop=float(slop), queue_size=queue_size, max_image_pixels=max_pixels)
+    v = CAMERA_GATE_PARAMS.read(params, ConfigError, only=('sync', 'slop', 'queue_size', 'max_image_pixels'))
+    return GateConfig(cameras=cameras, detectors=tuple(detectors), connections=tuple(connections), **v)
 
 
 @dataclass(frozen=True)

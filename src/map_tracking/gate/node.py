@@ -14,12 +14,12 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from sensor_msgs.msg import CameraInfo, Image
 from std_msgs.msg import Header
 
-from map_tracking.gate.core import ConfigError, GateCore, ImageFacts, frame_problem, gate_config_from_params
+from map_tracking.gate.core import (PARAM_KEYS, ConfigError, GateCore, ImageFacts, frame_problem,
+                                    gate_config_from_params)
 from map_tracking.msg import Connection, RGBDFrame
 from map_tracking.srv import (AddConnection, AddConnectionResponse, ListConnections,
                               ListConnectionsResponse, RemoveConnection, RemoveConnectionResponse)
 
-_PARAM_KEYS = ('cameras', 'detectors', 'connections', 'sync', 'slop', 'queue_size', 'max_image_pixels')
 _WARN_PERIOD = 5.0  # s between repeated warnings about the same bad stream
 # s without a finished send after which a detector counts as not reading: its superseded frames are then
 # dropped frames (counted on the connection, warned about). Below it, a newer frame replacing one that waits
@@ -116,7 +116,7 @@ class _DetectorOutput:
 
 class CameraGateNode:
     def __init__(self):
-        params = {key: rospy.get_param('~' + key) for key in _PARAM_KEYS if rospy.has_param('~' + key)}
+        params = {key: rospy.get_param('~' + key) for key in PARAM_KEYS if rospy.has_param('~' + key)}
         self.config = gate_config_from_params(params)  # ConfigError propagates to main()
         self._lock = threading.Lock()
         self._timing = {'frames': 0, 'callback_s': 0.0, 'callback_cpu_s': 0.0,

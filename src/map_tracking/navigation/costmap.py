@@ -22,10 +22,12 @@ No rospy, no clock: time comes in as explicit stamps (float seconds).
 """
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
+
+from ..params import Param, ParamTable
 
 CONFIRMED = 1       # map_tracking/Track.CONFIRMED
 MODES = ('rolling', 'fixed')
@@ -70,13 +72,64 @@ class CostmapConfig:
     max_tracks: int = 100               # most tracks painted per grid (the nearest to the window centre)
 
 
-_FLOAT_KEYS = ('width', 'height', 'resolution', 'origin_x', 'origin_y', 'horizon', 'time_step', 'body_radius',
-               'covariance_scale', 'min_std', 'max_std', 'cutoff_sigmas', 'prediction_decay_time',
-               'staleness_decay_time', 'max_time_since_update', 'lethal_max_staleness', 'hold_time',
-               'tracks_timeout', 'cloud_horizon', 'cloud_z')
-_INT_KEYS = ('lethal_cost', 'inscribed_cost', 'mark_threshold', 'clear_threshold', 'cloud_ring_points', 'max_tracks')
+_C = CostmapConfig
+# The people_costmap node's private parameters, in the order of config/people_costmap.yaml (which documents each
+# in full; a test checks that the two agree). The core's defaults are CostmapConfig's; publish_rate, robot_frame
+# and warn_throttle are the adapter's (navigation/node.py). Ranges that involve two keys are checked in validate().
+PEOPLE_COSTMAP_PARAMS = ParamTable('people_costmap', 'config/people_costmap.yaml', [
+    Param('publish_rate', 'float', 10.0, 'grids per second (ROS time)', 'Hz', low=0.0, low_open=True, high=100.0),
+    Param('hold_time', 'float', _C.hold_time, 'a tracks message is predicted forward this long without a newer one',
+          's', low=0.0),
+    Param('tracks_timeout', 'float', _C.tracks_timeout, 'no tracks for this long: the grid is unknown (-1); '
+          '>= hold_time', 's', low=0.0),
+    Param('frame', 'str', _C.frame, 'the tracking frame of tracks, grid and cloud; "" = the tracks\' frame'),
+    Param('mode', 'str', _C.mode, 'rolling window around robot_frame, or a fixed map', choices=MODES),
+    Param('robot_frame', 'str', 'base_link', 'the robot frame the rolling window is centred on'),
+    Param('width', 'float', _C.width, 'size of the window / map in x; resolution .. 4000 cells', 'm', low=0.0,
+          low_open=True),
+    Param('height', 'float', _C.height, 'size in y; resolution .. 4000 cells', 'm', low=0.0, low_open=True),
+    Param('resolution', 'float', _C.resolution, 'cell size', 'm', low=0.0, low_open=True),
+    Param('origin_x', 'float', _C.origin_x, 'fixed mode: lower-left corner of the map in frame', 'm'),
+    Param('origin_y', 'float', _C.origin_y, 'fixed mode: lower-left corner of the map in frame', 'm'),
+    Param('confirmed_only', 'bool', _C.confirmed_only, 'paint only CONFIRMED tracks'),
+    Param('labels', 'str_list', list(_C.labels), 'track labels painted; [] = every label'),
+    Param('max_tracks', 'int', _C.max_tracks, 'most tracks painted per grid (the nearest to the window centre)',
+          low=1, high=100000),
+    Param('max_time_since_update', 'float', _C.max_time_since_update, 'staler tracks are not painted', 's',
+          low=0.0),
+    Param('horizon', 'float', _C.horizon, 'last prediction time; 0 = current positions only', 's', low=0.0,
+          high=10.0),
+    Param('time_step', 'float', _C.time_step, 'time between painted predictions', 's', low=0.0, low_open=True),
+    Param('body_radius', 'float', _C.body_radius, 'disk painted at full strength around each prediction', 'm',
+          low=0.0),
+    Param('covariance_scale', 'float', _C.covariance_scale, 'multiplies the propagated position std', low=0.0,
+          low_open=True),
+    Param('min_std', 'float', _C.min_std, 'covariance eigenvalues clipped to [min_std^2, max_std^2]', 'm', low=0.0,
+          low_open=True),
+    Param('max_std', 'float', _C.max_std, 'see min_std; >= min_std', 'm', low=0.0, low_open=True),
+    Param('cutoff_sigmas', 'float', _C.cutoff_sigmas, 'fall-off evaluated up to this Mahalanobis distance',
+          low=0.0, low_open=True),
+    Param('prediction_decay_time', 'float', _C.prediction_decay_time,
+          'strength exp(-tau / T) of a prediction tau ahead; 0 = no decay', 's', low=0.0),
+    Param('staleness_decay_time', 'float', _C.staleness_decay_time,
+          'strength exp(-staleness / T); 0 = no decay', 's', low=0.0),
+    Param('lethal_cost', 'int', _C.lethal_cost, 'value of the current body of a recently seen person', low=1,
+          high=100),
+    Param('inscribed_cost', 'int', _C.inscribed_cost, 'value of strength 1 elsewhere; <= lethal_cost', low=1),
+    Param('lethal_max_staleness', 'float', _C.lethal_max_staleness,
+          'the body is lethal while the track is at most this stale; < 0 = never lethal', 's'),
+    Param('mark_threshold', 'int', _C.mark_threshold, 'a cell turns on at this value; <= inscribed_cost', low=0),
+    Param('clear_threshold', 'int', _C.clear_threshold, 'and off below this one; <= mark_threshold', low=0),
+    Param('cloud_horizon', 'float', _C.cloud_horizon, 'predictions up to this time go into the cloud', 's',
+          low=0.0),
+    Param('cloud_ring_points', 'int', _C.cloud_ring_points, 'points on the body circle per cloud position', low=0,
+          high=64),
+    Param('cloud_z', 'float', _C.cloud_z, 'height of the cloud points; < 0 = the track\'s z', 'm'),
+    Param('warn_throttle', 'float', 5.0, 'time between repeated warnings of one kind', 's', low=0.0),
+])
 MAX_PROBLEMS = 10   # reasons reported per grid; the rest are counted in one more line
-PARAM_KEYS = ('frame', 'mode', 'confirmed_only', 'labels') + _FLOAT_KEYS + _INT_KEYS
+PARAM_KEYS = tuple(f.name for f in fields(CostmapConfig))    # the core's keys; the others are the adapter's
+NODE_KEYS = tuple(k for k in PEOPLE_COSTMAP_PARAMS.names if k not in PARAM_KEYS)
 
 
 def _check(ok, key, value, allowed):
@@ -85,59 +138,31 @@ def _check(ok, key, value, allowed):
 
 
 def costmap_config_from_params(params) -> CostmapConfig:
-    """A validated CostmapConfig from a {key: value} dict (missing keys keep their defaults)."""
+    """A validated CostmapConfig from a {key: value} dict of the core's keys (missing keys keep their defaults)."""
     unknown = sorted(set(params) - set(PARAM_KEYS))
     if unknown:
         raise ConfigError(f"~{unknown[0]}: unknown parameter, known: {', '.join(PARAM_KEYS)}")
-    values = {}
-    for key, value in params.items():
-        if key in _FLOAT_KEYS:
-            _check(isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value),
-                   key, value, 'a finite number')
-            values[key] = float(value)
-        elif key in _INT_KEYS:
-            _check(isinstance(value, int) and not isinstance(value, bool), key, value, 'an integer')
-            values[key] = value
-        elif key == 'confirmed_only':
-            _check(isinstance(value, bool), key, value, 'true or false')
-            values[key] = value
-        elif key == 'labels':
-            _check(isinstance(value, (list, tuple)) and all(isinstance(v, str) for v in value),
-                   key, value, 'a list of label strings')
-            values[key] = tuple(value)
-        else:
-            _check(isinstance(value, str), key, value, 'a string')
-            values[key] = value
+    values = PEOPLE_COSTMAP_PARAMS.read(params, ConfigError, only=PARAM_KEYS)
+    values['labels'] = tuple(values['labels'])
     config = CostmapConfig(**values)
     validate(config)
     return config
 
 
 def validate(c: CostmapConfig) -> None:
-    _check(c.mode in MODES, 'mode', c.mode, ', '.join(MODES))
-    _check(c.resolution > 0, 'resolution', c.resolution, '> 0 m')
+    """Each key against its declared range (PEOPLE_COSTMAP_PARAMS), then the ranges that involve two keys."""
+    for key in PARAM_KEYS:
+        PEOPLE_COSTMAP_PARAMS[key].validate(getattr(c, key) if key != 'labels' else list(c.labels), ConfigError)
     for key in ('width', 'height'):
         value = getattr(c, key)
         _check(value >= c.resolution and value / c.resolution <= 4000, key, value,
                f'resolution ({c.resolution}) .. 4000 cells')
-    _check(0 <= c.horizon <= 10, 'horizon', c.horizon, '0 .. 10 s')
-    _check(c.time_step > 0, 'time_step', c.time_step, '> 0 s')
-    _check(c.body_radius >= 0, 'body_radius', c.body_radius, '>= 0 m')
-    _check(c.covariance_scale > 0, 'covariance_scale', c.covariance_scale, '> 0')
-    _check(c.min_std > 0, 'min_std', c.min_std, '> 0 m')
     _check(c.max_std >= c.min_std, 'max_std', c.max_std, f'>= min_std ({c.min_std})')
-    _check(c.cutoff_sigmas > 0, 'cutoff_sigmas', c.cutoff_sigmas, '> 0')
-    for key in ('prediction_decay_time', 'staleness_decay_time', 'max_time_since_update', 'hold_time',
-                'cloud_horizon'):
-        _check(getattr(c, key) >= 0, key, getattr(c, key), '>= 0 s')
     _check(c.tracks_timeout >= c.hold_time, 'tracks_timeout', c.tracks_timeout, f'>= hold_time ({c.hold_time})')
-    _check(1 <= c.lethal_cost <= 100, 'lethal_cost', c.lethal_cost, '1 .. 100')
-    _check(1 <= c.inscribed_cost <= c.lethal_cost, 'inscribed_cost', c.inscribed_cost,
+    _check(c.inscribed_cost <= c.lethal_cost, 'inscribed_cost', c.inscribed_cost,
            f'1 .. lethal_cost ({c.lethal_cost})')
     _check(0 <= c.clear_threshold <= c.mark_threshold <= c.inscribed_cost, 'mark_threshold / clear_threshold',
            (c.mark_threshold, c.clear_threshold), '0 <= clear_threshold <= mark_threshold <= inscribed_cost')
-    _check(0 <= c.cloud_ring_points <= 64, 'cloud_ring_points', c.cloud_ring_points, '0 .. 64')
-    _check(1 <= c.max_tracks <= 100000, 'max_tracks', c.max_tracks, '1 .. 100000')
 
 
 @dataclass

@@ -15,11 +15,11 @@ from sensor_msgs.msg import PointCloud2, PointField
 from std_msgs.msg import Header
 
 from map_tracking.msg import Tracks
-from map_tracking.navigation.costmap import (PARAM_KEYS, ConfigError, CostmapConfig, PeopleCostmap, TracksInput,
-                                             TrackState, benchmark, costmap_config_from_params)
+from map_tracking.navigation.costmap import (NODE_KEYS, PARAM_KEYS, PEOPLE_COSTMAP_PARAMS, ConfigError, CostmapConfig,
+                                             PeopleCostmap, TracksInput, TrackState, benchmark,
+                                             costmap_config_from_params)
 from map_tracking.warn_throttle import WarnThrottle
 
-_NODE_KEYS = ('publish_rate', 'robot_frame', 'warn_throttle')
 _FIELDS = [PointField('x', 0, PointField.FLOAT32, 1), PointField('y', 4, PointField.FLOAT32, 1),
            PointField('z', 8, PointField.FLOAT32, 1)]
 
@@ -59,11 +59,10 @@ class PeopleCostmapNode:
     def __init__(self):
         params = {key: rospy.get_param('~' + key) for key in PARAM_KEYS if rospy.has_param('~' + key)}
         self.config = costmap_config_from_params(params)     # ConfigError propagates to main()
-        self.publish_rate = float(rospy.get_param('~publish_rate', 10.0))
-        if not 0 < self.publish_rate <= 100:
-            raise ConfigError(f'~publish_rate: got {self.publish_rate!r}, allowed: 0 < rate <= 100 Hz')
-        self.robot_frame = str(rospy.get_param('~robot_frame', 'base_link'))
-        self.warn_throttle = float(rospy.get_param('~warn_throttle', 5.0))
+        node = {key: rospy.get_param('~' + key) for key in NODE_KEYS if rospy.has_param('~' + key)}
+        node = PEOPLE_COSTMAP_PARAMS.read(node, ConfigError, only=NODE_KEYS)
+        self.publish_rate, self.robot_frame = node['publish_rate'], node['robot_frame']
+        self.warn_throttle = node['warn_throttle']
         self._problems = WarnThrottle(self.warn_throttle)   # one throttle per kind of problem
         self._core = PeopleCostmap(self.config)
         self._lock = threading.Lock()
