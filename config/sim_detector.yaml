@@ -47,7 +47,7 @@ noise_b: 0.008
 pixel_sigma: 4.0
 # box_sigma: std of each box edge as a fraction of the box width / height. Default 0.04.
 box_sigma: 0.04
-# False positives: Poisson mean per frame, at a depth uniform in [fp_min_depth, max_range] and about a
+# False positives: false_positive_rate, their Poisson mean per frame, at a depth uniform in [fp_min_depth, max_range] and about a
 #   person's centre height for a camera camera_height (m) above the floor. Defaults 0.05, 1.0, 0.82.
 false_positive_rate: 0.05
 fp_min_depth: 1.0
@@ -57,7 +57,8 @@ camera_height: 0.82
 #   network). Defaults 0, 0.3.
 embedding_dim: 0
 embedding_noise: 0.3
-# Intrinsics used only when a frame's colour camera_info has no K (pixels). Defaults 615, 615, 320, 240, 640x480.
+# Intrinsics fx, fy, cx, cy and image width x height used only when a frame's colour camera_info has no K (pixels).
+#   Defaults 615, 615, 320, 240, 640x480.
 fx: 615.0
 fy: 615.0
 cx: 320.0

@@ -21,7 +21,8 @@ def node_tables() -> List[ParamTable]:
     from .evaluation.online import MOT_EVALUATOR_PARAMS
     from .gate.core import CAMERA_GATE_PARAMS
     from .navigation.costmap import PEOPLE_COSTMAP_PARAMS
-    return [CAMERA_GATE_PARAMS, DETECTOR_PARAMS, PEOPLE_COSTMAP_PARAMS, MOT_EVALUATOR_PARAMS]
+    from .sim.sim_detector import SIM_DETECTOR_PARAMS
+    return [CAMERA_GATE_PARAMS, DETECTOR_PARAMS, PEOPLE_COSTMAP_PARAMS, MOT_EVALUATOR_PARAMS, SIM_DETECTOR_PARAMS]
 
 
 def render() -> str:
@@ -30,7 +31,8 @@ def render() -> str:
              'map_tracking.param_docs --write`). Every parameter is private (`~name`); each node\'s yaml in '
              '`config/` holds every key with this default and documents it in full. A value outside "allowed" '
              'stops the node at start-up naming the key, the value and what is allowed. The C++ nodes (tracker, '
-             'map_transformer) document theirs in `config/tracker.yaml` and `config/map_transformer.yaml`.', '']
+             'map_transformer) document theirs in `config/tracker.yaml` and `config/map_transformer.yaml`; '
+             'rgbd_simulator (nested keys) in `config/rgbd_simulator.yaml`.', '']
     for table in node_tables():
         parts += [f'## {table.node} — `{table.yaml}`', '', table.markdown(), '']
     return '\n'.join(parts)

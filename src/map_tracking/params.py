@@ -13,6 +13,7 @@ default is written twice. From the table follow:
   ``python3 -m map_tracking.param_docs --write``, checked by the same test).
 """
 import math
+import numbers
 from dataclasses import dataclass
 from typing import Any, Callable, Dict, Iterable, Mapping, Optional, Sequence, Tuple, Type
 
@@ -36,7 +37,7 @@ KINDS = {
 
 
 def _is_number(value) -> bool:
-    return isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value)
+    return isinstance(value, numbers.Real) and not isinstance(value, bool) and math.isfinite(value)
 
 
 def _bound(value) -> str:

@@ -35,6 +35,8 @@ from typing import Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ..params import Param, ParamTable
+
 PERSON_HEIGHT = 1.75   # m, for the box of a false positive
 
 
@@ -71,30 +73,20 @@ class SimDetectorConfig:
     height: int = 480
 
     def validate(self) -> None:
+        """Each key against its declared range (SIM_DETECTOR_PARAMS), then the ranges that involve two keys."""
+        for key in vars(self):
+            SIM_DETECTOR_PARAMS[key].validate(getattr(self, key), ConfigError)
         checks = [
-            ('min_visible_fraction', 0.0 <= self.min_visible_fraction <= 1.0, 'in [0, 1]'),
-            ('full_visible_fraction', self.min_visible_fraction <= self.full_visible_fraction <= 1.0,
+            ('full_visible_fraction', self.min_visible_fraction <= self.full_visible_fraction,
              'in [min_visible_fraction, 1]'),
-            ('detect_prob', 0.0 <= self.detect_prob <= 1.0, 'in [0, 1]'),
-            ('detect_prob_at_min', 0.0 <= self.detect_prob_at_min <= self.detect_prob, 'in [0, detect_prob]'),
+            ('detect_prob_at_min', self.detect_prob_at_min <= self.detect_prob, 'in [0, detect_prob]'),
             ('max_range', self.max_range > self.min_depth, '> min_depth'),
-            ('min_depth', self.min_depth >= 0.0, '>= 0'),
-            ('noise_a', self.noise_a >= 0.0, '>= 0'),
-            ('noise_b', self.noise_b >= 0.0, '>= 0'),
             ('noise_a + noise_b', self.noise_a + self.noise_b > 0.0, '> 0 (the covariance must not be singular)'),
-            ('pixel_sigma', self.pixel_sigma > 0.0, '> 0'),
-            ('box_sigma', self.box_sigma >= 0.0, '>= 0'),
-            ('false_positive_rate', self.false_positive_rate >= 0.0, '>= 0'),
             ('fp_min_depth', self.min_depth <= self.fp_min_depth < self.max_range, 'in [min_depth, max_range)'),
-            ('embedding_dim', int(self.embedding_dim) == self.embedding_dim and self.embedding_dim >= 0,
-             'an integer >= 0'),
-            ('embedding_noise', self.embedding_noise >= 0.0, '>= 0'),
-            ('fx', self.fx > 0, '> 0'), ('fy', self.fy > 0, '> 0'),
-            ('width', self.width > 0, '> 0'), ('height', self.height > 0, '> 0'),
         ]
         for key, ok, allowed in checks:
             if not ok:
-                raise ConfigError(f'{key}: got {getattr(self, key, "?")!r}, allowed: {allowed}')
+                raise ConfigError(f'~{key}: got {getattr(self, key, "?")!r}, allowed: {allowed}')
 
 
 @dataclass
@@ -245,27 +237,58 @@ class SimDetector:
         return np.array([x1, y1, max(x2, x1 + 1.0), max(y2, y1 + 1.0)])
 
 
+_S = SimDetectorConfig
+# The sim_detector node's private parameters, in the order of config/sim_detector.yaml (which documents each in
+# full; a test checks that the two agree). The model's defaults are SimDetectorConfig's; cameras, queue_size,
+# stamp_tolerance and diagnostics_period are the adapter's (sim/sim_detector_node.py).
+SIM_DETECTOR_PARAMS = ParamTable('sim_detector', 'config/sim_detector.yaml', [
+    Param('cameras', 'str_list', ['front', 'back'], 'gate cameras whose <camera>/ground_truth_view is subscribed',
+          nonempty=True, check=all, expect='a non-empty list of camera names'),
+    Param('queue_size', 'int', 30, 'frames / views per camera waiting for their partner', low=1),
+    Param('stamp_tolerance', 'float', 0.001, 'largest stamp difference of a frame and its ground-truth view', 's',
+          low=0.0),
+    Param('diagnostics_period', 'float', 1.0, 'wall time between two /diagnostics messages', 's', low=0.0,
+          low_open=True),
+    Param('seed', 'int', _S.seed, 'all random draws; same seed and input, same output'),
+    Param('label', 'str', _S.label, "only ground truth with this label is detected ('' = all)"),
+    Param('class_id', 'int', _S.class_id, 'class id of the detections (COCO person = 0)'),
+    Param('min_visible_fraction', 'float', _S.min_visible_fraction, 'nothing is detected below this visible '
+          'fraction', low=0.0, high=1.0),
+    Param('full_visible_fraction', 'float', _S.full_visible_fraction, 'from here on the detection probability is '
+          'detect_prob; >= min_visible_fraction', high=1.0),
+    Param('detect_prob_at_min', 'float', _S.detect_prob_at_min, 'detection probability at min_visible_fraction; '
+          '<= detect_prob', low=0.0),
+    Param('detect_prob', 'float', _S.detect_prob, 'detection probability of a well visible person', low=0.0,
+          high=1.0),
+    Param('min_depth', 'float', _S.min_depth, 'nothing nearer is detected (optical z)', 'm', low=0.0),
+    Param('max_range', 'float', _S.max_range, 'nothing beyond is detected (optical z); > min_depth', 'm'),
+    Param('noise_a', 'float', _S.noise_a, 'depth noise sigma_z = noise_a + noise_b z^2', 'm', low=0.0),
+    Param('noise_b', 'float', _S.noise_b, 'see noise_a', '1/m', low=0.0),
+    Param('pixel_sigma', 'float', _S.pixel_sigma, 'noise of the box centre', 'px', low=0.0, low_open=True),
+    Param('box_sigma', 'float', _S.box_sigma, 'std of each box edge, a fraction of the box size', low=0.0),
+    Param('false_positive_rate', 'float', _S.false_positive_rate, 'mean false positives per frame (Poisson)',
+          low=0.0),
+    Param('fp_min_depth', 'float', _S.fp_min_depth, 'false positives lie in [fp_min_depth, max_range)', 'm'),
+    Param('camera_height', 'float', _S.camera_height, 'camera above the floor: false positives at a person\'s '
+          'centre height', 'm'),
+    Param('embedding_dim', 'int', _S.embedding_dim, 'appearance embedding size; 0 = none', low=0),
+    Param('embedding_noise', 'float', _S.embedding_noise, 'norm of the per-detection embedding noise', low=0.0),
+    Param('fx', 'float', _S.fx, 'focal length x, when a frame has no K', 'px', low=0.0, low_open=True),
+    Param('fy', 'float', _S.fy, 'focal length y, when a frame has no K', 'px', low=0.0, low_open=True),
+    Param('cx', 'float', _S.cx, 'principal point x, when a frame has no K', 'px'),
+    Param('cy', 'float', _S.cy, 'principal point y, when a frame has no K', 'px'),
+    Param('width', 'int', _S.width, 'image width, when a frame has no K', 'px', low=1),
+    Param('height', 'int', _S.height, 'image height, when a frame has no K', 'px', low=1),
+])
+MODEL_KEYS = tuple(vars(SimDetectorConfig()))
+NODE_KEYS = tuple(k for k in SIM_DETECTOR_PARAMS.names if k not in MODEL_KEYS)
+
+
 def config_from_params(params: dict) -> SimDetectorConfig:
-    """A SimDetectorConfig from a parameter dict (the node's private parameters); unknown keys ignored
-    here (the node warns about them). Raises ConfigError naming the key on a bad type or value."""
-    defaults = SimDetectorConfig()
-    kwargs = {}
-    for key, default in vars(defaults).items():
-        if key not in params:
-            continue
-        value = params[key]
-        try:
-            if isinstance(default, bool) or isinstance(default, str):
-                kwargs[key] = type(default)(value)
-            elif isinstance(default, int):
-                if isinstance(value, bool) or float(value) != int(value):
-                    raise ValueError
-                kwargs[key] = int(value)
-            else:
-                kwargs[key] = float(value)
-        except (TypeError, ValueError):
-            raise ConfigError(f'{key}: got {value!r}, expected a {type(default).__name__}') from None
-    config = SimDetectorConfig(**kwargs)
+    """A SimDetectorConfig from a parameter dict (the node's private parameters); the node's own and unknown
+    keys are ignored here (the node warns about unknown ones). Raises ConfigError naming the key on a bad type
+    or value."""
+    config = SimDetectorConfig(**SIM_DETECTOR_PARAMS.read(params, ConfigError, only=MODEL_KEYS))
     config.validate()
     return config
 

@@ -25,10 +25,9 @@ from map_tracking.rosnode import run_node
 
 from map_tracking.detection.pipeline import image_from_buffer
 
-from .sim_detector import ConfigError, SimDetector, SimDetectorConfig, annotate, config_from_params
+from .sim_detector import NODE_KEYS, SIM_DETECTOR_PARAMS, ConfigError, SimDetector, annotate, config_from_params
 
 THROTTLE_S = 5.0
-NODE_KEYS = ('cameras', 'queue_size', 'stamp_tolerance', 'diagnostics_period')
 
 
 class StampPairer:
@@ -75,21 +74,12 @@ class SimDetectorNode:
         self.name = rospy.get_name().split('/')[-1]
         raw = rospy.get_param('~', {})
         self.detector = SimDetector(config_from_params(raw))
-        unknown = sorted(set(raw) - set(NODE_KEYS) - set(vars(SimDetectorConfig())))
+        unknown = SIM_DETECTOR_PARAMS.unknown(raw)
         if unknown:
             rospy.logwarn('%s: ignoring unknown parameter(s) %s (see config/sim_detector.yaml)', self.name, unknown)
-        cameras = raw.get('cameras', ['front', 'back'])
-        if not isinstance(cameras, list) or not cameras or not all(isinstance(c, str) and c for c in cameras):
-            raise ConfigError(f'cameras: got {cameras!r}, expected a non-empty list of camera names')
-        queue_size = raw.get('queue_size', 30)
-        tolerance = raw.get('stamp_tolerance', 0.001)
-        period = raw.get('diagnostics_period', 1.0)
-        if not isinstance(queue_size, int) or queue_size < 1:
-            raise ConfigError(f'queue_size: got {queue_size!r}, expected an integer >= 1')
-        if not isinstance(tolerance, (int, float)) or tolerance < 0:
-            raise ConfigError(f'stamp_tolerance: got {tolerance!r}, expected seconds >= 0')
-        if not isinstance(period, (int, float)) or period <= 0:
-            raise ConfigError(f'diagnostics_period: got {period!r}, expected seconds > 0')
+        node = SIM_DETECTOR_PARAMS.read(raw, ConfigError, only=NODE_KEYS)
+        cameras, queue_size = node['cameras'], node['queue_size']
+        tolerance, period = node['stamp_tolerance'], node['diagnostics_period']
         self.cameras = cameras
         self.pairer = StampPairer(queue_size, float(tolerance))
         self.lock = threading.Lock()
