@@ -16,7 +16,7 @@
 # --- CenterNet ---------------------------------------------------------------------------------------------
 # model: backbone. mobilenetv2 (light CPU backbone; the package's own person detector), resdcn18
 #   (BBox-ResNet-18 with deformable upsampling) or dla34 (BBox-/Pose-DLA-34), the official configurations.
-#   Default: mobilenetv2 with the shipped weights below.
+#   This file: mobilenetv2 with the shipped weights below; without it the node takes resdcn18 (official).
 model: mobilenetv2
 
 # task: ctdet (boxes, 80 COCO classes for the official weights) or multi_pose (people with 17 COCO keypoints;
@@ -25,7 +25,7 @@ task: ctdet
 
 # weights: checkpoint file (official layout {'epoch', 'state_dict'} or a plain state_dict); a relative path is
 #   relative to the map_tracking package folder. REQUIRED: with no file the node stops at start-up and says which
-#   file is missing and where to get it. Default: models/centernet_mobilenetv2_person.pth, the package's own
+#   file is missing and where to get it. This file: models/centernet_mobilenetv2_person.pth, the package's own
 #   one-class (person) detector (README, "Our own weights": data, training command, AP). Official files come
 #   from the CenterNet model zoo (github.com/xingyizhou/CenterNet, readme/MODEL_ZOO.md): ctdet_coco_resdcn18.pth
 #   (model resdcn18, task ctdet), ctdet_coco_dla_2x.pth (dla34, ctdet), multi_pose_dla_3x.pth (dla34,
@@ -39,8 +39,9 @@ weights: models/centernet_mobilenetv2_person.pth
 seed: 0
 
 # input_size: network input side in pixels (square, multiple of 32); frames are affine-resized into it keeping
-#   their aspect ratio, as the official code does. The official configurations use 512. Default: 384 (the
-#   shipped mobilenetv2 weights: chosen on the train sequences and simulator renders, README).
+#   their aspect ratio, as the official code does. The official configurations use 512 (the default without
+#   this file). This file: 384 (the shipped mobilenetv2 weights: chosen on the train sequences and simulator
+#   renders, README).
 input_size: 384
 
 # score_threshold: detections below this score (0..1) are dropped. Default: 0.3.

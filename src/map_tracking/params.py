@@ -8,7 +8,7 @@ default is written twice. From the table follow:
   when absent) or raises the node's error naming the key, the bad value and what is allowed
   (``~slop: got 0, expected a number > 0 (s)``);
 - the node's documented yaml in ``config/`` (test/python/test_node_params.py checks that it holds every key
-  with its declared default and a comment, and nothing else);
+  with its declared default -- or its declared ``shipped`` value -- and a comment, and nothing else);
 - the per-node parameter tables of docs/parameters.md (``markdown()``; written by
   ``python3 -m map_tracking.param_docs --write``, checked by the same test).
 """
@@ -79,6 +79,9 @@ class Param:
     nonempty: bool = False
     check: Optional[Callable[[Any], bool]] = None
     expect: str = ''
+    # The value the node's documented yaml ships where it deliberately differs from the built-in default (the
+    # detector's yaml picks our own weights; without the yaml the node keeps the official configuration).
+    shipped: Any = None
 
     def __post_init__(self):
         if self.kind not in KINDS:
@@ -87,6 +90,11 @@ class Param:
     @property
     def required(self) -> bool:
         return self.default is REQUIRED
+
+    @property
+    def yaml_value(self):
+        """What the node's yaml holds: `shipped` where set, else the default."""
+        return self.default if self.shipped is None else self.shipped
 
     def range_text(self) -> str:
         """The allowed values without the type: '> 0', '0 .. 1', 'one of: a, b', '' when any value goes."""
@@ -197,6 +205,8 @@ class ParamTable:
         rows = ['| parameter | type | default | allowed | unit | meaning |', '|---|---|---|---|---|---|']
         for p in self.params:
             default = 'required' if p.required else f'`{_fmt(p.default)}`'
+            if p.shipped is not None:
+                default += f' (the yaml: `{_fmt(p.shipped)}`)'
             allowed = (p.expect if p.expect and not p.choices else p.range_text()) or '–'
             cells = (f'`{p.name}`', KINDS[p.kind][1], default, allowed, p.unit or '–', p.doc)
             rows.append('| ' + ' | '.join(c.replace('|', '\\|') for c in cells) + ' |')

@@ -391,7 +391,7 @@ def test_detector_params_defaults_and_random_weights():
 
 
 @pytest.mark.parametrize('params, key', [
-    ({'weights': ''}, '~weights'),
+    ({}, '~weights'),
     ({'weights': 'random', 'input_size': 100}, '~input_size'),
     ({'weights': 'random', 'score_threshold': 1.5}, '~score_threshold'),
     ({'weights': 'random', 'crop_size': [64]}, '~crop_size'),

@@ -29,8 +29,8 @@ def test_yaml_holds_every_declared_key_with_its_default(table):
     assert list(values) == list(table.names), f'{table.yaml}: keys differ from the declaration (or their order)'
     for p in table:
         p.validate(values[p.name])          # the shipped value is valid
-        if not p.required:
-            assert plain(values[p.name]) == plain(p.default), f'{table.yaml}: {p.name} is not the declared default'
+        if not p.required or p.shipped is not None:
+            assert plain(values[p.name]) == plain(p.yaml_value), f'{table.yaml}: {p.name} is not the declared value'
 
 
 @pytest.mark.parametrize('table', TABLES, ids=lambda t: t.node)
@@ -52,8 +52,9 @@ def test_every_yaml_key_is_documented_by_a_comment_above_it(table):
 def test_every_declaration_is_complete_and_its_default_valid(table):
     for p in table:
         assert p.doc, f'{table.node}: {p.name} has no meaning'
-        if not p.required:
-            assert plain(p.validate(p.default)) == plain(p.default)
+        for value in (p.default, p.shipped):
+            if value is not None and value is not REQUIRED:
+                assert plain(p.validate(value)) == plain(value)
 
 
 def test_docs_table_is_generated_from_the_declarations():
@@ -85,10 +86,12 @@ def test_validation_names_key_value_and_range():
     assert table['r'].default is REQUIRED and table.unknown({'r': 1, 'zz': 2}) == ['zz']
 
 
-def test_the_detector_without_its_yaml_runs_as_with_it():
+def test_the_detector_without_its_yaml_differs_only_in_the_declared_shipped_keys():
     from map_tracking.detection.pipeline import DETECTOR_PARAMS, detector_params
     _, values = _load(DETECTOR_PARAMS)
-    assert repr(detector_params({}, '/pkg')) == repr(detector_params(values, '/pkg'))
+    shipped = {p.name: p.shipped for p in DETECTOR_PARAMS if p.shipped is not None}
+    assert sorted(shipped) == ['input_size', 'model', 'weights']
+    assert repr(detector_params(shipped, '/pkg')) == repr(detector_params(values, '/pkg'))
 
 
 def test_the_costmap_core_defaults_are_its_config_dataclass():

@@ -326,14 +326,16 @@ _LIFT, _GROUND, _TORSO, _PIPE = LiftConfig, GroundPlaneConfig, TorsoConfig, Pipe
 # their config dataclasses' (lift.py, ground_plane.py, pose.py, PipelineConfig above).
 DETECTOR_PARAMS = ParamTable('detector', 'config/detector.yaml', [
     # CenterNet
-    Param('model', 'str', 'mobilenetv2', 'backbone: mobilenetv2 (our person detector), resdcn18 or dla34'),
+    # Without the yaml the node keeps the official CenterNet configuration (resdcn18, 512 px, weights required);
+    # config/detector.yaml ships our own person detector (`shipped`).
+    Param('model', 'str', 'resdcn18', 'backbone: mobilenetv2 (our person detector), resdcn18 or dla34',
+          shipped='mobilenetv2'),
     Param('task', 'str', 'ctdet', 'ctdet (boxes) or multi_pose (people with 17 keypoints: torso directions)'),
-    Param('weights', 'str', 'models/centernet_mobilenetv2_person.pth',
-          'checkpoint file, relative to the package; "random": random weights (tests only)',
-          expect='a checkpoint path or random'),
+    Param('weights', 'str', doc='checkpoint file, relative to the package; "random": random weights (tests only)',
+          expect='a checkpoint path or random', shipped='models/centernet_mobilenetv2_person.pth'),
     Param('seed', 'int', 0, 'torch seed of weights: random', low=0),
-    Param('input_size', 'int', 384, 'network input side (square, a multiple of 32)', 'px', low=32,
-          check=lambda v: v % 32 == 0, expect='an integer >= 32, a multiple of 32 (px)'),
+    Param('input_size', 'int', 512, 'network input side (square, a multiple of 32)', 'px', low=32,
+          check=lambda v: v % 32 == 0, expect='an integer >= 32, a multiple of 32 (px)', shipped=384),
     Param('score_threshold', 'float', 0.3, 'detections below this score are dropped', low=0.0, high=1.0),
     Param('max_detections', 'int', 100, 'top-K detections per frame before the threshold', low=1),
     Param('labels', 'str_list', [], 'class names to keep; [] = all classes',
@@ -445,7 +447,7 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
     params = dict(params)
     if isinstance(params.get('labels'), str):   # one name given as a string
         params['labels'] = [params['labels']] if params['labels'] else []
-    weights = params.get('weights', DETECTOR_PARAMS['weights'].default)
+    weights = params.get('weights', '')
     if not isinstance(weights, str) or not weights:
         raise ConfigError("~weights: not set. Give the checkpoint path (official CenterNet model zoo files, e.g. "
                           "ctdet_coco_resdcn18.pth), or 'random' for tests/benchmarks only")
