@@ -386,9 +386,13 @@ class TestReliabilityTracker(unittest.TestCase):
         self.assertTrue(logs, self.rosout.dump('/tracker', mark))
         self.assertIn("camera 'crowd'", logs[0])
         self.assertIn('5000 detections', logs[0])
-        # The tracks it started are those of the highest scores.
-        started = {t.id: t for m in self.tracks.messages() if m.header.stamp >= stamp for t in m.tracks
-                   if t.position.x > origin[0] + 5.0}
+        # The tracks it started are those of the highest scores. The tracks message that holds them is large and
+        # may arrive after the diagnostics that counted them: wait for it.
+        def started_tracks():
+            return {t.id: t for m in self.tracks.messages() if m.header.stamp >= stamp for t in m.tracks
+                    if t.position.x > origin[0] + 5.0}
+        wait_for(lambda: len(started_tracks()) >= cap, timeout=10)
+        started = started_tracks()
         self.assertEqual(cap, len(started))
         self.assertGreater(min(t.position.x for t in started.values()), origin[0] + 10.0 + 0.5 * (n - cap) / 100 - 0.1)
         # They are deleted at their first miss; A and B keep their ids.
