@@ -210,6 +210,11 @@ if(CATKIN_ENABLE_TESTING)
   catkin_add_gtest(test_tracker_adapter test/gtest/ros/test_tracker_adapter.cpp)
   target_compile_options(test_tracker_adapter PRIVATE ${MAP_TRACKING_WARNINGS})
   target_link_libraries(test_tracker_adapter GTest::gtest_main ${PROJECT_NAME}_tracker_ros)
+  # The roscpp nodes' documented yamls against their loaders' defaults (map_transformer's adapter is built in).
+  catkin_add_gtest(test_node_yaml test/gtest/ros/test_node_yaml.cpp src/ros/map_transformer.cpp)
+  target_compile_options(test_node_yaml PRIVATE ${MAP_TRACKING_WARNINGS})
+  target_compile_definitions(test_node_yaml PRIVATE MAP_TRACKING_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(test_node_yaml GTest::gtest_main ${PROJECT_NAME}_tracker_ros ${catkin_LIBRARIES})
 
   # gtest tier, tracker core (issue 3): one test file per core class, one binary.
   catkin_add_gtest(test_tracking_core

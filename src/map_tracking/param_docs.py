@@ -31,8 +31,10 @@ def render() -> str:
              'map_tracking.param_docs --write`). Every parameter is private (`~name`); each node\'s yaml in '
              '`config/` holds every key with this default and documents it in full. A value outside "allowed" '
              'stops the node at start-up naming the key, the value and what is allowed. The C++ nodes (tracker, '
-             'map_transformer) document theirs in `config/tracker.yaml` and `config/map_transformer.yaml`; '
-             'rgbd_simulator (nested keys) in `config/rgbd_simulator.yaml`.', '']
+             'map_transformer) declare theirs once, in their config structs and loaders (`src/ros/`), and document '
+             'them in `config/tracker.yaml` and `config/map_transformer.yaml`; the gtest `test_node_yaml` checks '
+             'that each yaml holds exactly the keys its loader reads, with the loader\'s defaults. '
+             'rgbd_simulator (nested keys) documents its own in `config/rgbd_simulator.yaml`.', '']
     for table in node_tables():
         parts += [f'## {table.node} — `{table.yaml}`', '', table.markdown(), '']
     return '\n'.join(parts)

@@ -46,10 +46,63 @@ ParamReader::ParamReader(const ros::NodeHandle& private_nh) : nh_(private_nh)
 {
 }
 
+ParamReader::ParamReader(XmlRpc::XmlRpcValue values) : values_(std::move(values))
+{
+}
+
 bool ParamReader::fetch(const std::string& key, XmlRpc::XmlRpcValue& value)
 {
-  read_keys_.insert(nh_.resolveName(key));
-  return nh_.getParam(key, value);
+  if (nh_)
+  {
+    read_keys_.insert(nh_->resolveName(key));
+    return nh_->getParam(key, value);
+  }
+  read_keys_.insert(key);
+  if (!values_.hasMember(key))
+  {
+    return false;
+  }
+  value = values_[key];
+  return true;
+}
+
+namespace
+{
+std::string text(double x)
+{
+  std::ostringstream s;
+  s.precision(17);
+  s << x;
+  return s.str();
+}
+std::string text(int x)
+{
+  return std::to_string(x);
+}
+std::string text(bool x)
+{
+  return x ? "true" : "false";
+}
+std::string text(const std::string& x)
+{
+  return "'" + x + "'";
+}
+std::string text(const std::vector<std::string>& x)
+{
+  std::string out = "[";
+  for (const auto& e : x)
+  {
+    out += (out.size() > 1 ? ", " : "") + text(e);
+  }
+  return out + "]";
+}
+}  // namespace
+
+template <typename T>
+T ParamReader::take(const std::string& key, const T& value)
+{
+  taken_[key] = text(value);
+  return value;
 }
 
 double ParamReader::getDouble(const std::string& key, double def, double lo, double hi, bool lo_open, bool hi_open)
@@ -57,7 +110,7 @@ double ParamReader::getDouble(const std::string& key, double def, double lo, dou
   XmlRpc::XmlRpcValue v;
   if (!fetch(key, v))
   {
-    return def;
+    return take(key, def);
   }
   double x;
   if (v.getType() == XmlRpc::XmlRpcValue::TypeDouble)
@@ -81,7 +134,7 @@ double ParamReader::getDouble(const std::string& key, double def, double lo, dou
       << (hi_open ? ")" : "]");
     throw ParamError(s.str());
   }
-  return x;
+  return take(key, x);
 }
 
 int ParamReader::getInt(const std::string& key, int def, int lo, int hi)
@@ -89,7 +142,7 @@ int ParamReader::getInt(const std::string& key, int def, int lo, int hi)
   XmlRpc::XmlRpcValue v;
   if (!fetch(key, v))
   {
-    return def;
+    return take(key, def);
   }
   if (v.getType() != XmlRpc::XmlRpcValue::TypeInt)
   {
@@ -102,7 +155,7 @@ int ParamReader::getInt(const std::string& key, int def, int lo, int hi)
     s << display(key) << " = " << x << ": out of range; allowed [" << lo << ", " << hi << "]";
     throw ParamError(s.str());
   }
-  return x;
+  return take(key, x);
 }
 
 bool ParamReader::getBool(const std::string& key, bool def)
@@ -110,13 +163,13 @@ bool ParamReader::getBool(const std::string& key, bool def)
   XmlRpc::XmlRpcValue v;
   if (!fetch(key, v))
   {
-    return def;
+    return take(key, def);
   }
   if (v.getType() != XmlRpc::XmlRpcValue::TypeBoolean)
   {
     throw ParamError(display(key) + " = " + show(v) + ": expected true or false, got a " + typeName(v));
   }
-  return static_cast<bool>(v);
+  return take(key, static_cast<bool>(v));
 }
 
 std::string ParamReader::getString(const std::string& key, const std::string& def, bool allow_empty)
@@ -124,7 +177,7 @@ std::string ParamReader::getString(const std::string& key, const std::string& de
   XmlRpc::XmlRpcValue v;
   if (!fetch(key, v))
   {
-    return def;
+    return take(key, def);
   }
   if (v.getType() != XmlRpc::XmlRpcValue::TypeString)
   {
@@ -135,7 +188,7 @@ std::string ParamReader::getString(const std::string& key, const std::string& de
   {
     throw ParamError(display(key) + " = '': must not be empty");
   }
-  return x;
+  return take(key, x);
 }
 
 std::string ParamReader::getFrameId(const std::string& key, const std::string& def)
@@ -170,7 +223,7 @@ std::vector<std::string> ParamReader::getStringList(const std::string& key, cons
   XmlRpc::XmlRpcValue v;
   if (!fetch(key, v))
   {
-    return def;
+    return take(key, def);
   }
   std::vector<std::string> out;
   if (v.getType() == XmlRpc::XmlRpcValue::TypeString)
@@ -200,18 +253,33 @@ std::vector<std::string> ParamReader::getStringList(const std::string& key, cons
       throw ParamError(display(key) + " = " + show(v) + ": entries must not be empty");
     }
   }
-  return out;
+  return take(key, out);
 }
 
 std::vector<std::string> ParamReader::unknownKeys() const
 {
   std::vector<std::string> names;
   std::vector<std::string> unknown;
+  if (!nh_)
+  {
+    if (values_.getType() == XmlRpc::XmlRpcValue::TypeStruct)
+    {
+      XmlRpc::XmlRpcValue values = values_;
+      for (const auto& kv : values)
+      {
+        if (!read_keys_.count(kv.first))
+        {
+          unknown.push_back(kv.first);
+        }
+      }
+    }
+    return unknown;
+  }
   if (!ros::param::getParamNames(names))
   {
     return unknown;
   }
-  const std::string prefix = nh_.getNamespace() + "/";
+  const std::string prefix = nh_->getNamespace() + "/";
   for (const auto& name : names)
   {
     if (name.compare(0, prefix.size(), prefix) != 0)

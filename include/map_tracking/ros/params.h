@@ -6,6 +6,9 @@
 
 #include <ros/node_handle.h>
 
+#include <map>
+#include <optional>
+
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -28,6 +31,10 @@ class ParamReader
 {
 public:
   explicit ParamReader(const ros::NodeHandle& private_nh);
+  /// The same reading and validation from a map of key -> value (an XmlRpc struct; anything else: no
+  /// keys set) instead of the parameter server: a node's loader runs without a master (its gtest checks
+  /// that the node's documented yaml holds exactly the defaults it reads).
+  explicit ParamReader(XmlRpc::XmlRpcValue values);
 
   /// A number (int or double in the parameter server) in [lo, hi]; lo_open / hi_open make that
   /// end exclusive. Absent: `def` (not range-checked: defaults are the caller's responsibility).
@@ -48,14 +55,22 @@ public:
   /// Parameters below the node's private namespace that no get*() asked for (full names).
   std::vector<std::string> unknownKeys() const;
 
+  /// Every key read so far with the value taken (the default where the key was absent), as text.
+  const std::map<std::string, std::string>& taken() const { return taken_; }
+
   /// "~key" as it appears in messages.
   static std::string display(const std::string& key) { return "~" + key; }
 
 private:
   bool fetch(const std::string& key, XmlRpc::XmlRpcValue& value);
 
-  ros::NodeHandle nh_;
+  template <typename T>
+  T take(const std::string& key, const T& value);
+
+  std::optional<ros::NodeHandle> nh_;  ///< empty: read from values_
+  XmlRpc::XmlRpcValue values_;
   std::set<std::string> read_keys_;
+  std::map<std::string, std::string> taken_;
 };
 
 }  // namespace map_tracking
