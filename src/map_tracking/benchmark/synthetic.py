@@ -13,18 +13,18 @@ be tuned on. This module builds such sequences from data that may be tuned on:
   reasoned camera, not any held-out calibration;
 - **detections**: a noise model *measured* on the train detections (SORT's Faster R-CNN on TUD-Campus and
   KITTI-17 at the tune's score threshold; ``measure_detection_noise``): box jitter relative to the box height,
-  how many frames a false positive persists, and (since Dec 17, protocol 5) the recall by the fraction of a
+  how many frames a false positive persists, the recall by the fraction of a
   person hidden behind nearer people (``recall_by_hidden``) and two kinds of false positive: background
   clutter (overlapping nobody) per frame, and boxes on part of a person (``near_fp_per_person``; IoU >= 0.1
   with a person's box but not a match: a box cut at an occluder, a second box on one person), placed as the
   measured ones were relative to their person (``near_fp_offsets``). Most real false positives are of the second
-  kind (61-94 % on the train sequences). Without ``recall_by_hidden`` (the model before protocol 5) a person
-  more than half hidden is not detected and the others with ``recall_visible``. Since protocol 8 (Dec 17) the
-  detector's errors also last, as measured: a person missed is likely missed again (``miss_persistence``, a
-  two-state Markov chain per person that keeps the recall of each hidden-fraction bin) and its box errors
-  persist (``error_correlation``, AR(1) per person); both were drawn independently per frame before.
+  kind (61-94 % on the train sequences). Without ``recall_by_hidden`` a person more than half hidden is not
+  detected and the others with ``recall_visible``. The detector's errors also last, as measured: a person
+  missed is likely missed again (``miss_persistence``, a two-state Markov chain per person that keeps the
+  recall of each hidden-fraction bin) and its box errors persist (``error_correlation``, AR(1) per person);
+  with both at 0 every frame is drawn independently.
 
-- **appearance** (``appearance_bank``, ``with_appearance``; since Dec 17): no images, so each synthetic person
+- **appearance** (``appearance_bank``, ``with_appearance``): no images, so each synthetic person
   is given a real *train* identity: the embeddings of the real train detections matched to one ground-truth
   person of TUD-Campus, KITTI-17 or MOT16-09-half (with the tune's embedder), walked through in their frame
   order (back and forth); a false positive gets the embedding of a real unmatched train detection. The cosine
@@ -72,8 +72,8 @@ class DetectionNoise:
     sigma_x_rel: float = 0.04        # std of the box centre's x error / box height
     sigma_foot_rel: float = 0.04     # std of the box bottom's y error / box height
     sigma_log_height: float = 0.06   # std of log(detected height / true height)
-    # Temporal structure (protocol 8), over correlation_interval seconds: a person's misses persist --
-    # P(miss | missed before) - P(miss | detected before) (0: independent frames, the model before); and the
+    # Temporal structure, over correlation_interval seconds: a person's misses persist --
+    # P(miss | missed before) - P(miss | detected before) (0: independent frames); and the
     # correlation of a person's (x, foot, log height) errors (0: independent). Synthesised as a two-state
     # Markov chain and AR(1) processes per person, converted to the sequence's frame interval by
     # value ** (frame interval / correlation_interval).
@@ -220,7 +220,7 @@ def synthesize(name: str, tracks: Dict[int, np.ndarray], camera: ElevatedCamera,
             gt_rows.append([f, tid, *b, 1.0, p[0], p[1]])
         hidden = hidden_fraction(boxes)
         for tid, b, hid in zip(ids, boxes, hidden):
-            if not noise.temporal:      # independent frames (the model before protocol 8; same draws)
+            if not noise.temporal:      # independent frames (the same draws as without the temporal fields)
                 if rng.uniform() < _recall(noise, hid):
                     det_rows.append([f, tid, *_jitter(b, noise, rng), 1.0, -1.0, -1.0])   # id: its person (for
                     # with_appearance; the tracker never sees it)
@@ -315,7 +315,7 @@ def measure_detection_noise(pairs: Seq[tuple], iou_threshold: float = 0.5,
     train sequences: per frame the detections are matched one-to-one to the ground-truth boxes (optimal on IoU,
     >= 0.5); an unmatched detection is a near false positive when it overlaps a ground-truth box by IoU >=
     NEAR_IOU (its offset is taken from the box it overlaps most), else background clutter. A bin of
-    recall_by_hidden with no person gets 0. With the frame rate, the temporal fields (protocol 8) over the lag of
+    recall_by_hidden with no person gets 0. With the frame rate, the temporal fields over the lag of
     that sequence nearest ``interval`` seconds (at least one frame; frame numbers, so a sequence that keeps
     every n-th frame must give its rate per frame number): miss_persistence from the pairs of a person's frames
     in the same hidden-fraction bin, error_correlation (Pearson, errors clipped at 3 robust stds) from the

@@ -184,7 +184,7 @@ def noise_report(data_root, min_score: float, extra=EXTRA_TRACKER_SETS, seed: in
     """The synthetic sets' detection noise, reproducible (``benchmark_mot noise``): synthetic.DetectionNoise's
     fields measured on SORT's train detections at ``min_score`` (each sequence and pooled, as tune.prepare
     measures them), the same fields re-measured on the synthetic train sequences made with the pooled noise
-    (and with its temporal fields zeroed: the model before protocol 8), and the runs of misses
+    (and with its temporal fields zeroed: independent frames), and the runs of misses
     (synthetic.miss_runs) of each, with ``extra`` (MOT16-09-half's own detections) as one more real reference."""
     from .synthetic import DetectionNoise, measure_detection_noise, miss_runs, synthetic_train_sets
     fields = ('recall_by_hidden', 'fp_per_frame', 'near_fp_per_person', 'fp_mean_length', 'sigma_x_rel',
@@ -211,7 +211,7 @@ def noise_report(data_root, min_score: float, extra=EXTRA_TRACKER_SETS, seed: in
         report['real'][f'{seq_name} (its own detections >= {ms:g})'] = summary(measure_detection_noise([p]),
                                                                              miss_runs(*p))
     noise = DetectionNoise(**measure_detection_noise(pairs))
-    independent = replace(noise, miss_persistence=0.0, error_correlation=(0.0, 0.0, 0.0))   # before protocol 8
+    independent = replace(noise, miss_persistence=0.0, error_correlation=(0.0, 0.0, 0.0))
     for key, nz in (('synthetic', noise), ('synthetic, independent frames', independent)):
         syn = [(gt, dets, seq.fps) for seq, gt, dets, _ in synthetic_train_sets(data_root, nz, seed=seed)]
         report[key] = summary(measure_detection_noise(syn), np.concatenate([miss_runs(*p) for p in syn])) \
