@@ -78,7 +78,7 @@ cameras:
                         #   Default: 1.0
   - name: back
     x: -0.2
-    yaw: 3.14159265358979
+    yaw: 3.141592653589793
     width: 640
     height: 480
     rate: 15.0

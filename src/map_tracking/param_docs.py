@@ -34,7 +34,8 @@ def render() -> str:
              'map_transformer) declare theirs once, in their config structs and loaders (`src/ros/`), and document '
              'them in `config/tracker.yaml` and `config/map_transformer.yaml`; the gtest `test_node_yaml` checks '
              'that each yaml holds exactly the keys its loader reads, with the loader\'s defaults. '
-             'rgbd_simulator (nested keys) documents its own in `config/rgbd_simulator.yaml`.', '']
+             'rgbd_simulator (nested keys) declares its defaults in its config dataclasses (`sim/simulator.py`) and '
+             'documents them in `config/rgbd_simulator.yaml`, which test_sim_node_params.py checks equal to them.', '']
     for table in node_tables():
         parts += [f'## {table.node} — `{table.yaml}`', '', table.markdown(), '']
     return '\n'.join(parts)

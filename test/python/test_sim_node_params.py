@@ -16,6 +16,8 @@ def test_shipped_yaml_gives_the_documented_defaults():
     with open(os.path.join(REPO, 'config', 'rgbd_simulator.yaml')) as f:
         opts, cfg = simulator_node.parse_params(yaml.safe_load(f))
     assert opts == simulator_node.NODE_KEYS
+    # The yaml documents the built-in defaults (declared once, in the config dataclasses): every value equal.
+    assert (opts, cfg) == simulator_node.parse_params({})
     assert [c.name for c in cfg.cameras] == ['front', 'back']
     assert (cfg.cameras[0].width, cfg.cameras[0].height, cfg.cameras[0].rate) == (640, 480, 15.0)
     assert cfg.people.count == 4 and cfg.robot.mode == 'parked'
