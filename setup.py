@@ -6,6 +6,6 @@ setup(**generate_distutils_setup(
     packages=['map_tracking', 'map_tracking.gate', 'map_tracking.sim', 'map_tracking.tracking',
               'map_tracking.detection', 'map_tracking.detection.models', 'map_tracking.evaluation',
               'map_tracking.navigation', 'map_tracking.reid', 'map_tracking.runtime', 'map_tracking.training',
-              'map_tracking.benchmark'],
+              'map_tracking.benchmark', 'map_tracking.geometry'],
     package_dir={'': 'src'},
 ))

@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from map_tracking.benchmark.ground_plane import (CalibrationError, HomographyGround, OpenCvCamera, TsaiCamera,
+from map_tracking.geometry.cameras import (CalibrationError, HomographyGround, OpenCvCamera, TsaiCamera,
                                                  camera_from_homography, head_positions, load_ground_model)
 from map_tracking.benchmark.mot_benchmark import (FrameDetections, RunConfig, gate_heights, height_cues,
                                                   prepare_detections)
@@ -94,7 +94,7 @@ def test_a_bare_homography_has_no_heights_and_its_camera_is_recovered():
 
 
 def test_a_model_without_3d_says_so_instead_of_failing():
-    from map_tracking.benchmark.ground_plane import GroundModel
+    from map_tracking.geometry.cameras import GroundModel
 
     class GroundOnly(GroundModel):          # a ground-plane-only model, as a user might add
         def image_to_ground(self, uv):

@@ -134,7 +134,7 @@ def test_ideal_gap_filling_writes_only_frames_of_the_sequence():
 
 # --- the tune's world objective on train sequences ------------------------------------------------------------
 def test_train_world_ground_truth_and_distractor_rule():
-    from map_tracking.benchmark.ground_plane import HomographyGround
+    from map_tracking.geometry.cameras import HomographyGround
     from map_tracking.benchmark.tune import score_world_train, with_ground_truth_world
     # level camera: y = 500 / (v - 200), x = (u - 320) / (v - 200)
     model = HomographyGround(np.array([[1.0, 0.0, -320.0], [0.0, 0.0, 500.0], [0.0, 1.0, -200.0]]))

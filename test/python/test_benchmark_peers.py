@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from map_tracking.benchmark import peers as P
-from map_tracking.benchmark.ground_plane import HomographyGround
+from map_tracking.geometry.cameras import HomographyGround
 from map_tracking.benchmark.mot_benchmark import Sequence
 from map_tracking.evaluation.mot_io import MotTable
 

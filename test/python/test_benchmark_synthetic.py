@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from map_tracking.benchmark import synthetic as S
-from map_tracking.benchmark.ground_plane import foot_points
+from map_tracking.geometry.cameras import foot_points
 from map_tracking.evaluation.mot_io import MotTable
 
 NO_NOISE = S.DetectionNoise(recall_visible=1.0, fp_per_frame=0.0, fp_mean_length=1.0, sigma_x_rel=0.0,

@@ -518,7 +518,7 @@ ON_FLOOR = [Det((280, 140, 360, 340), 0.9, 0, 'person'), Det((500, 260, 540, 400
 
 @pytest.mark.parametrize('mode', ['ground_plane', 'auto'])
 def test_a_frame_without_depth_is_lifted_onto_the_ground(mode):
-    from map_tracking.detection.ground_plane import GroundPlaneConfig
+    from map_tracking.geometry.ground_plane import GroundPlaneConfig
     pipe = DetectionPipeline(StandInDetector(ON_FLOOR), PipelineConfig(crop_size=(32, 64), lift_mode=mode,
                                                                        ground=GroundPlaneConfig(body_height=0.9)))
     f = frame('mono', depth=None, depth_encoding='', ground_plane=level_camera_plane(1.2))

@@ -41,7 +41,7 @@ import numpy as np
 from ..detection.embedding import EMBEDDERS
 from ..training.data import data_root as default_data_root, repo_root
 from . import oracle
-from .ground_plane import CalibrationError, camera_from_homography, camera_view, fit_homography_from_gt, \
+from ..geometry.cameras import CalibrationError, camera_from_homography, camera_view, fit_homography_from_gt, \
     load_ground_model
 from .mot_benchmark import tracking_area
 

@@ -1,7 +1,7 @@
 """The real-data MOT benchmark runner (ROS-free): detections -> ground plane -> appearance -> tracker -> scores.
 
 One sequence in MOTChallenge layout (``img1/``, ``gt/gt.txt``, ``seqinfo.ini``) and a ground model
-(ground_plane.py) give:
+(geometry/cameras.py) give:
 
 1. detections: a MOT-format file (the sequence's ``det/det.txt``, SORT's Faster R-CNN detections, ...) or our
    CenterNet detector run on the images (``detect_sequence``, cached as a MOT file);
@@ -12,7 +12,7 @@ One sequence in MOTChallenge layout (``img1/``, ``gt/gt.txt``, ``seqinfo.ini``) 
    projection's Jacobian (far people get larger covariance), z = 0 with ``sigma_z``;
 4. an appearance embedding of the image crop (CnnEmbedder / HistogramEmbedder; none for motion only);
 5. the C++ tracker with config/tracker.yaml's values (``tracking.config.tracker_config``), one DetectionBatch
-   per frame at stamp = frame / fps, carrying the camera's view (``ground_plane.camera_view``) where the model
+   per frame at stamp = frame / fps, carrying the camera's view (``geometry.cameras.camera_view``) where the model
    has one;
 6. output: what the tracker node publishes -- at every frame, the tracks the tracker reports Confirmed (the
    output rule of tracker.h: confirmed and updated within coast_after seconds), at their filtered (or, while
@@ -37,7 +37,7 @@ import numpy as np
 
 from ..evaluation.evaluator import Evaluator, EvaluatorConfig, MotResult
 from ..evaluation.mot_io import MotTable, mot_frames, read_mot
-from .ground_plane import GroundModel, foot_points, ground_positions, head_positions
+from ..geometry.cameras import GroundModel, foot_points, ground_positions, head_positions
 
 
 SHORT_BOXES = ('head', 'drop')
@@ -54,12 +54,12 @@ class RunConfig:
     sigma_z: float = 0.1             # m, std of the (fixed) height
     appearance: bool = True          # use the embeddings (False: motion only)
     views: bool = True               # pass the camera's view with every batch (where the model has one)
-    # (min, max) m: the implied person height (ground_plane.implied_heights) of a plausible box; a taller one
+    # (min, max) m: the implied person height (cameras.implied_heights) of a plausible box; a taller one
     # is dropped, a shorter one is handled by short_boxes; None = off; detections without an implied height
     # (no 3D model, box cut by the image edge) are kept as they are
     height_range: Optional[Tuple[float, float]] = None
     # a box too short for a person: 'head' -- its feet are hidden or cut off, so its position comes from its
-    # top edge at person_height (ground_plane.head_positions) where that ray reaches it, else it stays as it
+    # top edge at person_height (cameras.head_positions) where that ray reaches it, else it stays as it
     # is; 'drop' -- discarded
     short_boxes: str = 'head'
     person_height: float = 1.7        # m, prior of a person's height for the head lift
@@ -92,7 +92,7 @@ class Sequence:
     height: int
     image_ext: str = '.jpg'
     synthetic: bool = False   # made by benchmark.synthetic: no images, path is its trajectories' folder
-    view: Optional[object] = None   # tracking.CameraView of its camera model (ground_plane.camera_view), if any
+    view: Optional[object] = None   # tracking.CameraView of its camera model (cameras.camera_view), if any
 
     @classmethod
     def load(cls, path) -> 'Sequence':

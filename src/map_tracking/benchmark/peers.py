@@ -160,8 +160,8 @@ def job_detections(dets: MotTable, min_score: float, model) -> Tuple[np.ndarray,
     """Rows of the runners' detection file (frame, -1, x, y, w, h, score, wx, wy, -1): the detections at or
     above ``min_score``, scores normalised over the source (``normalise_scores`` of the whole file, so the
     rule does not change with the threshold), the foot point on the ground through ``model`` (-1, -1 where
-    it has none), as our rows lift them (ground_plane.ground_positions)."""
-    from .ground_plane import ground_positions
+    it has none), as our rows lift them (geometry.cameras.ground_positions)."""
+    from ..geometry.cameras import ground_positions
     scores, rule = normalise_scores(dets.conf)
     keep = dets.conf >= min_score
     boxes = dets.boxes[keep]
@@ -333,7 +333,7 @@ OURS_ROW = 'ours online (config/tracker.yaml)'
 
 def _ours_train(seq, model, dets, min_score, embedder, rc):
     """Our tracker on one train set as tune.objective runs it (config/tracker.yaml's values)."""
-    from .ground_plane import camera_view
+    from ..geometry.cameras import camera_view
     from .mot_benchmark import gate_heights, ground_lift, height_cues, prepare_detections, run_tracker
     frames = prepare_detections(seq, dets, ground_lift(model, rc), min_score, embedder, cues=height_cues(model, rc))
     return run_tracker(gate_heights(frames, rc.height_range, rc.short_boxes), seq.fps, rc,

@@ -47,7 +47,7 @@ from typing import Dict, List, Optional, Sequence as Seq, Tuple
 import numpy as np
 
 from ..evaluation.mot_io import MotTable
-from .ground_plane import HomographyGround
+from ..geometry.cameras import HomographyGround
 from .mot_benchmark import Sequence
 
 BOX_ASPECT = 0.41            # width / height of a pedestrian box (MOTChallenge boxes)

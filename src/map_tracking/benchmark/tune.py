@@ -26,7 +26,7 @@ from typing import Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .ground_plane import camera_view
+from ..geometry.cameras import camera_view
 from .mot_benchmark import RunConfig, Sequence as MotSequence, benchmark_tracker_config, gate_heights, height_cues, prepare_detections, \
     read_mot, run_tracker, score_iou
 
@@ -89,7 +89,7 @@ def level_camera_homography(gt, focal: float, cx: float, width: int, height: int
     x = (u - cx) Hc / (v - v_h), y = f Hc / (v - v_h) -- a homography (the same kind of model as the
     benchmark's, with foot-point noise through its Jacobian), carrying its projection matrix for implied heights
     (which, by construction, are about ``person_height`` for the ground truth's untruncated boxes)."""
-    from .ground_plane import HomographyGround
+    from ..geometry.cameras import HomographyGround
     b = gt.boxes
     keep = (gt.conf != 0) & (b[:, 1] > 2) & (b[:, 1] + b[:, 3] < height - 2) & (b[:, 0] > 2) \
         & (b[:, 0] + b[:, 2] < width - 2)
@@ -116,7 +116,7 @@ def with_ground_truth_world(gt, model):
     """The ground truth with its world columns set to its boxes' foot points through ``model`` (NaN where the
     foot point is not on the ground in front of the camera): the train sequences' pseudo world ground truth."""
     from ..evaluation.mot_io import MotTable
-    from .ground_plane import foot_points
+    from ..geometry.cameras import foot_points
     world = model.image_to_ground(foot_points(gt.boxes))
     world[~(world[:, 1] > 0)] = np.nan          # level camera: y is the distance ahead
     return MotTable(gt.frame, gt.ids, gt.boxes, world, gt.conf, gt.classes, gt.layout)

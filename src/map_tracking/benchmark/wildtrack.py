@@ -9,7 +9,7 @@ boxes' foot points is about 0.1 m, with 1 m it would be 100 times larger).
 
 Detections: every annotated box of every camera (``xmin..xmax, ymin..ymax``, -1 = not visible) becomes one
 detection of that camera: its foot point (bottom centre) -> the ground through that camera's calibration,
-covariance from the pixel noise via the projection's Jacobian (ground_plane.py). There are no images in the
+covariance from the pixel noise via the projection's Jacobian (geometry/cameras.py). There are no images in the
 data set, so association is motion only.
 
 - ``run_global``: the cameras' batches are fed camera by camera, each at the annotation frame's stamp, into
@@ -31,7 +31,7 @@ from typing import Dict, List, Optional, Tuple
 import numpy as np
 
 from ..evaluation.evaluator import Evaluator, EvaluatorConfig, MotResult
-from .ground_plane import OpenCvCamera
+from ..geometry.cameras import OpenCvCamera
 
 CAMERAS = ('CVLab1', 'CVLab2', 'CVLab3', 'CVLab4', 'IDIAP1', 'IDIAP2', 'IDIAP3')
 VIDEO_FPS = 10.0
@@ -104,7 +104,7 @@ class WildtrackConfig:
 def camera_detections(cam: OpenCvCamera, boxes_xyxy: np.ndarray, config: WildtrackConfig
                       ) -> Tuple[np.ndarray, np.ndarray]:
     """(positions (N, 3), covariances (N, 3, 3)) of the valid foot points of one camera's boxes."""
-    from .ground_plane import ground_positions
+    from ..geometry.cameras import ground_positions
     b = np.asarray(boxes_xyxy, float).reshape(-1, 4)
     xywh = np.concatenate([b[:, :2], b[:, 2:] - b[:, :2]], axis=1)
     pos, cov, valid = ground_positions(cam, xywh, config.pixel_sigma, config.pixel_sigma_rel, 0.0, config.sigma_z)

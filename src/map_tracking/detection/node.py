@@ -25,7 +25,7 @@ from map_tracking.msg import Detection, Detections, Keypoint, RGBDFrame
 from map_tracking.rosnode import run_node
 from map_tracking.views import camera_view_msg
 
-from .ground_plane import GroundPlaneError, plane_from_transform
+from ..geometry.ground_plane import GroundPlaneError, plane_from_transform
 from .lift import DEPTH_ENCODINGS
 from .pipeline import (COLOR_ENCODINGS, PARAM_KEYS, ConfigError, DetectionPipeline, FrameInput, FrameResult,
                        annotate, batch_window_closed, detector_params, image_from_buffer, lifts_on_ground)

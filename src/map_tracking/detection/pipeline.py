@@ -19,7 +19,7 @@ import numpy as np
 
 from .crops import crop
 from .embedding import EMBEDDERS
-from .ground_plane import GroundPlaneConfig, GroundPlaneError, lift_boxes
+from ..geometry.ground_plane import GroundPlaneConfig, GroundPlaneError, lift_boxes
 from .lift import DEPTH_ENCODINGS, DepthLifter, LiftConfig, LiftError, depth_to_metres, Intrinsics
 from .pose import TorsoConfig, torso_direction
 from ..params import Param, ParamTable
@@ -29,7 +29,7 @@ RUNTIMES = ('eager', 'torchscript', 'onnxruntime', 'onnxruntime_int8')
 
 COLOR_ENCODINGS = ('rgb8', 'bgr8')
 # depth: the median depth around the box centre (the paper's lift; frames without depth are dropped);
-# ground_plane: the foot point on the floor (ground_plane.py), for every frame, depth or not;
+# ground_plane: the foot point on the floor (geometry/ground_plane.py), for every frame, depth or not;
 # auto: depth where the frame has a depth image, the ground plane where it has none (a camera without depth).
 LIFT_MODES = ('depth', 'ground_plane', 'auto')
 
@@ -60,7 +60,7 @@ class FrameInput:
     color_to_depth: Optional[np.ndarray] = None   # 4x4; needed when the frame ids differ
     up: Optional[np.ndarray] = None               # up direction in the colour optical frame; None = -y
     # The floor in the colour optical frame, (unit normal n pointing up, offset d): n . X + d = 0. Needed by
-    # the ground-plane lift (ground_plane.plane_from_transform of the adapter's ~ground_frame).
+    # the ground-plane lift (geometry.ground_plane.plane_from_transform of the adapter's ~ground_frame).
     ground_plane: Optional[Tuple[np.ndarray, float]] = None
 
     @property
@@ -323,7 +323,7 @@ def _crop_size_ok(v) -> bool:
 _LIFT, _GROUND, _TORSO, _PIPE = LiftConfig, GroundPlaneConfig, TorsoConfig, PipelineConfig
 # The detector's private parameters, in the order of config/detector.yaml (which documents each in full; a
 # test checks that the two agree). Defaults of the lift, the ground plane, the torso and the pipeline are
-# their config dataclasses' (lift.py, ground_plane.py, pose.py, PipelineConfig above).
+# their config dataclasses' (lift.py, geometry/ground_plane.py, pose.py, PipelineConfig above).
 DETECTOR_PARAMS = ParamTable('detector', 'config/detector.yaml', [
     # CenterNet
     # Without the yaml the node keeps the official CenterNet configuration (resdcn18, 512 px, weights required);

@@ -1,4 +1,10 @@
-"""Monocular ground-plane mode of the 3D lift, for cameras without depth (ROS-free, numpy only).
+"""The ground-plane lift (ROS-free, numpy only): a box's foot point on the floor, lifted to the body centre, with
+its covariance. One function, ``lift_feet``, for every camera model: the detector node's monocular mode
+(``lift_boxes``: a rectified pinhole camera and the floor plane from tf, below) and the real-data benchmark
+(``cameras.ground_positions``: calibrated cameras with lens distortion and homographies) both call it; each
+model contributes only where a foot pixel's ray meets the floor and the derivative of that point.
+
+The pinhole model, for cameras without depth:
 
 A person stands on the ground: the bottom centre of its box (the foot point, pixel ``(u, v)``) is where the
 viewing ray meets the ground plane. With the colour intrinsics K (rectified image, no distortion), the ray in
@@ -103,6 +109,21 @@ def intersect_ground(uv, K, normal, offset) -> Tuple[np.ndarray, np.ndarray, np.
     return F, s, J
 
 
+def lift_feet(feet, jacobians, up, box_heights, pixel_sigma: float, pixel_sigma_rel: float, body_height: float,
+              height_sigma: float) -> Tuple[np.ndarray, np.ndarray]:
+    """The lift itself, for any camera model. feet (N, 3): where the foot pixels' rays meet the floor; jacobians
+    (N, 3, 2): d(foot)/d(u, v); up (3,): the floor's unit normal in the same frame; box_heights (N,) px. Returns
+    the body centres ``feet + body_height * up`` (N, 3) and their covariances (N, 3, 3): the foot pixel's
+    isotropic noise ``pixel_sigma + pixel_sigma_rel * box height`` through the Jacobian, plus ``height_sigma``
+    along ``up`` (the body centre's height above the foot)."""
+    up = np.asarray(up, float).reshape(3)
+    sigma = pixel_sigma + pixel_sigma_rel * np.asarray(box_heights, float)
+    pos = feet + body_height * up[None, :]
+    cov = np.einsum('nik,njk->nij', jacobians, jacobians) * (sigma ** 2)[:, None, None]
+    cov = cov + height_sigma ** 2 * np.outer(up, up)[None]
+    return pos, cov
+
+
 def lift_boxes(boxes_xyxy, K, normal, offset, config: GroundPlaneConfig = GroundPlaneConfig()
                ) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Boxes (N, 4: x1, y1, x2, y2 pixels) -> body-centre positions (N, 3) and covariances (N, 3, 3) in the
@@ -112,14 +133,12 @@ def lift_boxes(boxes_xyxy, K, normal, offset, config: GroundPlaneConfig = Ground
     b = np.asarray(boxes_xyxy, float).reshape(-1, 4)
     F, s, J = intersect_ground(foot_pixels(b), K, n, d)
     valid = np.isfinite(F).all(axis=1) & (np.linalg.norm(F, axis=1) <= config.max_range)
-    pos = F + config.body_height * n[None, :]
-    sigma = config.pixel_sigma + config.pixel_sigma_rel * np.abs(b[:, 3] - b[:, 1])
-    cov = np.einsum('nik,njk->nij', J, J) * (sigma ** 2)[:, None, None]
-    cov = cov + config.height_sigma ** 2 * np.outer(n, n)[None]
+    pos, cov = lift_feet(F, J, n, np.abs(b[:, 3] - b[:, 1]), config.pixel_sigma, config.pixel_sigma_rel,
+                         config.body_height, config.height_sigma)
     pos[~valid] = np.nan
     cov[~valid] = np.nan
     return pos, cov, valid
 
 
 __all__ = ['GroundPlaneConfig', 'GroundPlaneError', 'plane_from_transform', 'foot_pixels', 'intersect_ground',
-           'lift_boxes']
+           'lift_feet', 'lift_boxes']

@@ -33,6 +33,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from .ground_plane import lift_feet
+
 
 class CalibrationError(ValueError):
     """A calibration file or matrix that cannot be used; the message says which and why."""
@@ -580,20 +582,17 @@ def load_ground_model(path) -> GroundModel:
 def ground_positions(model: GroundModel, boxes_xywh, sigma_px: float = 2.0, sigma_rel: float = 0.0,
                      z: float = 0.0, sigma_z: float = 0.1) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Foot points of MOT boxes -> ground positions (N, 3) at height z, covariances (N, 3, 3) and a validity
-    mask. The foot pixel's noise is ``sigma_px + sigma_rel * box height`` (a box's bottom edge is less
+    mask: the one lift (ground_plane.lift_feet) with z as the body height and sigma_z as its std. The foot pixel's noise is ``sigma_px + sigma_rel * box height`` (a box's bottom edge is less
     certain for large boxes, and a truncated box even more); z gets sigma_z."""
     b = np.asarray(boxes_xywh, float).reshape(-1, 4)
     uv = foot_points(b)
     xy = model.image_to_ground(uv)
-    valid = np.isfinite(xy).all(axis=1)
-    cov = np.zeros((len(b), 3, 3))
+    feet = np.concatenate([xy, np.zeros((len(b), 1))], axis=1)
+    jacobians = np.zeros((len(b), 3, 2))
     if len(b):
-        s = sigma_px + sigma_rel * b[:, 3]
-        c2 = model.ground_covariance(uv, s)
-        cov[:, :2, :2] = c2
-        cov[:, 2, 2] = sigma_z ** 2
-        valid &= np.isfinite(cov).all(axis=(1, 2))
-    pos = np.concatenate([xy, np.full((len(b), 1), z)], axis=1)
+        jacobians[:, :2, :] = model.ground_jacobian(uv)
+    pos, cov = lift_feet(feet, jacobians, (0.0, 0.0, 1.0), b[:, 3], sigma_px, sigma_rel, z, sigma_z)
+    valid = np.isfinite(pos).all(axis=1) & np.isfinite(cov).all(axis=(1, 2))
     return pos, cov, valid
 
 
