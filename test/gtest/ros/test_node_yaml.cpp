@@ -90,14 +90,12 @@ void expectYamlHoldsTheDefaults(const std::string& file, Load load)
   load(defaults);
   EXPECT_TRUE(from_yaml.unknownKeys().empty()) << file << " sets a key the node does not read: "
                                                << from_yaml.unknownKeys().front();
+  // The loader reads the same keys from either source; the yaml must give each its default.
   for (const auto& kv : defaults.taken())
   {
     ASSERT_TRUE(from_yaml.taken().count(kv.first));
     EXPECT_EQ(from_yaml.taken().at(kv.first), kv.second) << file << ": ~" << kv.first << " differs from the default";
   }
-  XmlRpc::XmlRpcValue yaml = readFlatYaml(path);
-  for (const auto& kv : yaml)
-    EXPECT_TRUE(defaults.taken().count(kv.first)) << file << ": ~" << kv.first << " is not read by the node";
   EXPECT_GT(defaults.taken().size(), 5u);
 }
 

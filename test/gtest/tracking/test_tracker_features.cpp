@@ -67,6 +67,13 @@ std::vector<uint64_t> confirmedIds(const Tracker& tracker)
     ids.push_back(s.id);
   return ids;
 }
+
+// Three frames dt apart from t = 0, each with detection d: confirms one track at plain()'s n_init.
+void confirm(Tracker& tracker, double dt, const Detection& d)
+{
+  for (int k = 0; k < 3; ++k)
+    tracker.update(batch(dt * k, {d}));
+}
 }  // namespace
 
 TEST(OutputRule, AConfirmedTrackMissedForCoastAfterIsReportedCoastingUntilSeenAgain)
@@ -74,8 +81,7 @@ TEST(OutputRule, AConfirmedTrackMissedForCoastAfterIsReportedCoastingUntilSeenAg
   TrackerConfig c = plain();
   c.track.coast_after = 0.3;
   Tracker tracker(c);
-  for (int k = 0; k < 3; ++k)
-    tracker.update(batch(0.1 * k, {at(3.0, 0.0)}));
+  confirm(tracker, 0.1, at(3.0, 0.0));
   EXPECT_EQ(confirmedIds(tracker), std::vector<uint64_t>{1});
   tracker.update(batch(0.3, {}));  // the first frame that misses it starts the clock
   tracker.update(batch(0.5, {}));  // missed 0.2 s: still here
@@ -90,8 +96,7 @@ TEST(OutputRule, AConfirmedTrackMissedForCoastAfterIsReportedCoastingUntilSeenAg
   // Negative control: coast_after >= max_age never reports Coasting.
   c.track.coast_after = 2.0;
   Tracker never(c);
-  for (int k = 0; k < 3; ++k)
-    never.update(batch(0.1 * k, {at(3.0, 0.0)}));
+  confirm(never, 0.1, at(3.0, 0.0));
   never.update(batch(1.9, {}));
   EXPECT_EQ(confirmedIds(never), std::vector<uint64_t>{1});
 }
@@ -103,22 +108,19 @@ TEST(OutputRule, ASlowDetectorsNextFrameIsWaitedForAndASilentOneIsNot)
   // 2.5 Hz: the frame at 1.2 s misses the person (0.4 s after its last update): still here in that frame's
   // tracks; the next frame misses it too (0.4 s after the first miss): coasting.
   Tracker slow(c);
-  for (int k = 0; k < 3; ++k)
-    slow.update(batch(0.4 * k, {at(3.0, 0.0)}));
+  confirm(slow, 0.4, at(3.0, 0.0));
   slow.update(batch(1.2, {}));
   EXPECT_EQ(confirmedIds(slow), std::vector<uint64_t>{1});
   slow.update(batch(1.6, {}));
   EXPECT_TRUE(confirmedIds(slow).empty());
   // No batch at all: coasting coast_after + 1 s after the last update (the detector stopped).
   Tracker silent(c);
-  for (int k = 0; k < 3; ++k)
-    silent.update(batch(0.1 * k, {at(3.0, 0.0)}));
+  confirm(silent, 0.1, at(3.0, 0.0));
   EXPECT_EQ(silent.predict(1.4, true).size(), 1u);
   EXPECT_EQ(silent.predict(1.6, true).size(), 0u);
   // Another camera that does not see its place is no miss.
   Tracker other(c);
-  for (int k = 0; k < 3; ++k)
-    other.update(batch(0.1 * k, {at(3.0, 0.0)}));
+  confirm(other, 0.1, at(3.0, 0.0));
   for (int k = 3; k < 9; ++k)
     other.update(batch(0.1 * k, {}, "back"));
   EXPECT_EQ(confirmedIds(other), std::vector<uint64_t>{1});
@@ -129,8 +131,7 @@ TEST(LowScoreStage, ALowScoreDetectionContinuesAConfirmedTrackButStartsNone)
   TrackerConfig c = plain();
   c.new_track_min_score = 0.5;
   Tracker tracker(c);
-  for (int k = 0; k < 3; ++k)
-    tracker.update(batch(0.1 * k, {at(3.0, 0.0, 0, 0.9f)}));
+  confirm(tracker, 0.1, at(3.0, 0.0, 0, 0.9f));
   // The person, partly hidden, scores 0.3; clutter far away scores 0.3 too.
   UpdateResult r = tracker.update(batch(0.3, {at(3.05, 0.0, 0, 0.3f), at(6.0, 2.0, 2, 0.3f)}));
   ASSERT_EQ(r.detections.size(), 2u);
@@ -142,8 +143,7 @@ TEST(LowScoreStage, ALowScoreDetectionContinuesAConfirmedTrackButStartsNone)
   EXPECT_DOUBLE_EQ(tracker.tracks()[0].time_since_update, 0.0);
   // Negative control: without the threshold the clutter starts a track.
   Tracker any(plain());
-  for (int k = 0; k < 3; ++k)
-    any.update(batch(0.1 * k, {at(3.0, 0.0, 0, 0.9f)}));
+  confirm(any, 0.1, at(3.0, 0.0, 0, 0.9f));
   r = any.update(batch(0.3, {at(3.05, 0.0, 0, 0.3f), at(6.0, 2.0, 2, 0.3f)}));
   EXPECT_EQ(r.detections[0].outcome, AssociationOutcome::Matched);
   EXPECT_EQ(r.detections[1].outcome, AssociationOutcome::NewTrack);
