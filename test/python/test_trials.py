@@ -131,3 +131,21 @@ def test_tracker_param_reaches_the_trials(tmp_path):
     row = [line for line in text.splitlines() if line.startswith('| sim (no embeddings) | all |')][0]
     cells = [c.strip() for c in row.strip('|').split('|')]
     assert float(cells[3]) == pytest.approx(0.0) and int(cells[9]) == 0       # MOTA, FP
+
+
+def test_with_a_perfect_detector_the_tracker_keeps_every_visible_person_through_the_blind_spot():
+    """The reference row: people crossing from the front camera through the blind spot into the back camera, and
+    two people occluding each other, detected perfectly -- the tracker's own losses are no ID switch and no
+    interruption while a person is visible (what Frag still counts is the ground truth dropping hidden people)."""
+    specs = [s for s in trials.make_specs(8, 150, 0) if s.robot == 'stationary' and s.people == 2]
+    assert {s.path for s in specs} == {'in_view', 'crossing'}
+    for spec in specs:
+        r = trials.run_trial(spec, trials.DETECTOR_CONFIGS[trials.PERFECT_CONFIG])
+        assert r.clear.idsw == 0, spec.name
+        assert r.clear.frag_present == 0, (spec.name, r.summary())
+        assert r.clear.fp == 0, spec.name
+    # negative control: without the blind-spot memory (tracks dropped after 0.5 s) the crossing people come back
+    # under new ids
+    crossing = [s for s in specs if s.path == 'crossing'][0]
+    short = trials.tracker_config_from(['max_age=0.5', 'reid_max_age=0'])
+    assert trials.run_trial(crossing, trials.DETECTOR_CONFIGS[trials.PERFECT_CONFIG], short).clear.idsw > 0

@@ -329,11 +329,17 @@ DETECTOR_CONFIGS: Dict[str, SimDetectorConfig] = {
 }
 
 
-def perfect_detector_config() -> SimDetectorConfig:
+def perfect_detector_config(embedding_dim: int = 0) -> SimDetectorConfig:
     """Every person at or above VISIBLE_MIN detected, exactly where it is, no false positives."""
     return SimDetectorConfig(min_visible_fraction=VISIBLE_MIN, full_visible_fraction=VISIBLE_MIN, detect_prob=1.0,
                              detect_prob_at_min=1.0, noise_a=1e-4, noise_b=0.0, pixel_sigma=1e-3, box_sigma=0.0,
-                             false_positive_rate=0.0, max_range=20.0)
+                             false_positive_rate=0.0, max_range=20.0, embedding_dim=embedding_dim)
+
+
+# The reference row: what the tracker scores when the detector is perfect. Its Frag is the devkit's floor for these
+# trials (ground truth that drops a person hidden from every camera), its Frag vis. what the tracker itself loses.
+PERFECT_CONFIG = 'perfect detector, embeddings (reference)'
+DETECTOR_CONFIGS[PERFECT_CONFIG] = perfect_detector_config(embedding_dim=128)
 
 
 def run_all(specs: Sequence[TrialSpec], configs: Dict[str, object], tracker_config=None):
@@ -370,7 +376,9 @@ def format_markdown(rows, header: str) -> str:
 
 FRAG_NOTE = ('Frag counts every interruption of a person\'s match, the devkit\'s way: a frame in which the person '
              'is hidden from every camera (less than 10 % visible, so not in the ground truth) interrupts it too, '
-             'which no tracker can bridge. Frag vis. counts the interruptions while the person is visible only.')
+             'which no tracker can bridge. Frag vis. counts the interruptions while the person is visible only. The '
+             'perfect detector\'s row is the reference: its Frag is that floor, its Frag vis. what the tracker itself '
+             'loses; the other rows\' Frag vis. above it are frames in which the detector missed a visible person.')
 
 
 def format_csv(rows) -> str:
