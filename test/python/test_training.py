@@ -392,3 +392,30 @@ def test_varied_sim_views_render_high_pitched_cameras_with_smaller_people_and_cr
     feet = {name: np.concatenate([s.boxes[:, 3] for s in smp]) for name, smp in (('level', level),
                                                                                   ('varied', varied))}
     assert feet['level'].min() > 240 and feet['varied'].min() < 240 - 100
+
+
+def test_evaluate_scores_weights_on_the_runs_validation_split(tmp_path, capsys):
+    """`train_detector --evaluate`: the validation split by part is build_split's, and each weights file's AP on
+    it is the one the run's own validation computes (here the shipped weights on two renders)."""
+    from map_tracking.training import train_detector as td
+    lines = [f'{f},1,{2 + f},3,12,20,1,1,1.0' for f in range(1, 11)]
+    _write_seq(tmp_path, 'MOT16-fake', lines, frames=range(1, 11), size=(64, 48))
+    cfg = TrainConfig(data=str(tmp_path), sequences=('MOT16-fake',), val_split=0.2, val_sim=2, sim_frames=0,
+                      input_size=256, imagenet='none', seed=3, progress=False, fp16=False)
+    sets = td.validation_sets(cfg)
+    assert list(sets) == ['MOT16-fake', 'sim']
+    assert [s.source for s in sets['MOT16-fake'] + sets['sim']] == [s.source for s in td.build_split(cfg)[1]]
+    assert [s.source for s in sets['MOT16-fake']] == ['MOT16-fake/000009', 'MOT16-fake/000010']
+    shipped = os.path.join(os.path.dirname(__file__), '..', '..', 'models', 'centernet_mobilenetv2_person.pth')
+    result = td.evaluate_weights(cfg, [shipped], sets)[shipped]
+    assert set(result) == {'MOT16-fake', 'sim', 'all'}
+    model = CenterNetDetector(CenterNetConfig(model='mobilenetv2', weights=shipped, num_classes=1, input_size=256)).model
+    assert result['sim'] > 0.3
+    assert result['sim'] == pytest.approx(td.validation_ap(model, sets['sim'], 256), abs=1e-6)
+    assert td.main(['--evaluate', shipped, '--data', str(tmp_path), '--sequences', 'MOT16-fake', '--val-split',
+                    '0.2', '--input-size', '256']) == 0
+    assert '| MOT16-fake (2) | all (2) |' in capsys.readouterr().out
+    with pytest.raises(SystemExit):      # no split, nothing to evaluate on
+        td.main(['--evaluate', shipped, '--data', str(tmp_path), '--sequences', 'MOT16-fake'])
+    with pytest.raises(ValueError, match='held-out'):
+        td.validation_sets(TrainConfig(sequences=('PETS09-S2L1',), val_split=0.2))

@@ -184,6 +184,50 @@ def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
     return samples, val
 
 
+def validation_sets(cfg: TrainConfig) -> Dict[str, List[Sample]]:
+    """The validation split of build_split by part: {train sequence: its last val_split of frames, 'sim': the
+    val_sim renders}, without rendering the training worlds."""
+    bad = [s for s in cfg.sequences if s in HELDOUT_SEQUENCES]
+    if bad:
+        raise ValueError(f'sequences {bad} are held-out (data README): never validate on them')
+    sets: Dict[str, List[Sample]] = {}
+    if cfg.sequences:
+        for seq in cfg.sequences:
+            sets[seq] = split_validation(mot_samples(data_root(cfg.data), [seq], cfg.min_visibility),
+                                         cfg.val_split)[1]
+    if cfg.val_sim > 0:
+        views = None if cfg.sim_views == 'level' else SIM_VIEWS[cfg.sim_views]
+        sets['sim'] = sim_samples(cfg.val_sim, cfg.val_sim_seed, views=views)
+    return {k: v for k, v in sets.items() if v}
+
+
+def evaluate_weights(cfg: TrainConfig, weights: Sequence[str],
+                     sets: Optional[Dict[str, List[Sample]]] = None) -> Dict[str, Dict[str, float]]:
+    """{weights file: {validation part or 'all': AP@0.5}} at cfg.input_size: the comparison by which a run's
+    model_best.pth may replace the shipped weights (both on the same split of the train data)."""
+    from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
+    from map_tracking.training.eval_detector import eval_model
+    sets = validation_sets(cfg) if sets is None else sets
+    everything = [x for v in sets.values() for x in v]
+    out = {}
+    for w in weights:
+        det = CenterNetDetector(CenterNetConfig(model=cfg.model, weights=w, num_classes=1, input_size=cfg.input_size,
+                                                score_threshold=0.01, num_threads=cfg.threads or None))
+        row = {name: float(eval_model(det, list(smp))[0]['ap']) for name, smp in sets.items()}
+        row['all'] = float(eval_model(det, everything)[0]['ap'])
+        out[w] = row
+    return out
+
+
+def format_evaluation(result: Dict[str, Dict[str, float]], sets: Dict[str, int]) -> str:
+    names = list(sets) + ['all']
+    lines = ['| weights | ' + ' | '.join(f'{n} ({sets.get(n, sum(sets.values()))})' for n in names) + ' |',
+             '|---|' + '---:|' * len(names)]
+    for w, row in result.items():
+        lines.append(f'| {w} | ' + ' | '.join(f'{row[n]:.3f}' for n in names) + ' |')
+    return '\n'.join(lines)
+
+
 def validation_ap(model, samples: Sequence[Sample], input_size: int) -> float:
     """AP@0.5 (eval_detector's COCO 101-point) of `model` on `samples`, eager, at input_size."""
     from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
@@ -423,9 +467,12 @@ def main(argv=None) -> int:
     p.add_argument('--val-sim', type=int, default=d.val_sim, help='simulator renders in the validation split')
     p.add_argument('--sim-views', default=d.sim_views, choices=sorted(SIM_VIEWS),
                    help='camera placement of the renders: level (robot) or varied (high, pitched down, crowds)')
+    p.add_argument('--evaluate', nargs='+', metavar='WEIGHTS',
+                   help='train nothing: print the AP@0.5 of these weights on the validation split that --val-split, '
+                        '--val-sim, --sim-views and --input-size make (per train sequence, the renders, all)')
     a = p.parse_args(argv)
     imagenet = a.imagenet
-    if a.init or a.resume:
+    if a.init or a.resume or a.evaluate:
         imagenet = 'none'
     elif not imagenet:
         from map_tracking.training.imagenet_init import FETCH_HINT, find_wheel
@@ -442,6 +489,12 @@ def main(argv=None) -> int:
                       val_split=a.val_split, val_sim=a.val_sim, sim_views=a.sim_views)
     if cfg.input_size % 32:
         p.error(f'--input-size {cfg.input_size}: expected a multiple of 32')
+    if a.evaluate:
+        if cfg.val_split <= 0 and cfg.val_sim <= 0:
+            p.error('--evaluate needs a validation split: --val-split and/or --val-sim')
+        sets = validation_sets(cfg)
+        print(format_evaluation(evaluate_weights(cfg, a.evaluate, sets), {k: len(v) for k, v in sets.items()}))
+        return 0
     s = train(cfg)
     print(json.dumps(s, indent=1))
     return 0
