@@ -409,7 +409,8 @@ def test_evaluate_scores_weights_on_the_runs_validation_split(tmp_path, capsys):
     shipped = os.path.join(os.path.dirname(__file__), '..', '..', 'models', 'centernet_mobilenetv2_person.pth')
     result = td.evaluate_weights(cfg, [shipped], sets)[shipped]
     assert set(result) == {'MOT16-fake', 'sim', 'all'}
-    model = CenterNetDetector(CenterNetConfig(model='mobilenetv2', weights=shipped, num_classes=1, input_size=256)).model
+    model = CenterNetDetector(CenterNetConfig(model='mobilenetv2', weights=shipped, num_classes=1,
+                                              input_size=256)).model
     assert result['sim'] > 0.3
     assert result['sim'] == pytest.approx(td.validation_ap(model, sets['sim'], 256), abs=1e-6)
     assert td.main(['--evaluate', shipped, '--data', str(tmp_path), '--sequences', 'MOT16-fake', '--val-split',
