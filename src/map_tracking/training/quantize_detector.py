@@ -44,7 +44,9 @@ class QuantConfig:
     per_channel: bool = True
     reduce_range: bool = True            # 7-bit weights (u8s8 saturation on AVX2 without VNNI; chosen on validation)
     weight_type: str = 'int8'            # int8 (symmetric) | uint8 (asymmetric: the u8u8 kernels, no saturation)
-    fp32_heads: bool = False             # keep the heads' last convolutions in fp32
+    # Keep the heads' last convolutions (1x1 to the heatmap, size and offset) in fp32: they are a sliver of the
+    # compute, and quantising them cost 0.031 AP on the validation split (docs/runtime.md).
+    fp32_heads: bool = True
     fp32_depthwise: bool = False         # keep the depthwise (grouped) convolutions in fp32
     # Keep Relu/Clip as nodes. By default the quantiser removes them and lets the next QuantizeLinear's range
     # do the clipping, which a consumer left in fp32 has not got: exclusions force this on.
@@ -262,7 +264,8 @@ def main(argv=None) -> int:
     p.add_argument('--no-per-channel', action='store_true', help='one weight scale per tensor')
     p.add_argument('--full-range', action='store_true', help='8-bit weights (default: 7-bit, --reduce-range)')
     p.add_argument('--weight-type', default=d.weight_type, choices=('int8', 'uint8'))
-    p.add_argument('--fp32-heads', action='store_true', help="keep the heads' last convolutions in fp32")
+    p.add_argument('--int8-heads', action='store_true',
+                   help="quantise the heads' last convolutions too (default: they stay fp32)")
     p.add_argument('--fp32-depthwise', action='store_true', help='keep the depthwise convolutions in fp32')
     p.add_argument('--threads', type=int, default=0)
     p.add_argument('--compare', action='store_true',
@@ -274,7 +277,7 @@ def main(argv=None) -> int:
     weights = resolve_weights_path(a.weights, package_dir())
     cfg = QuantConfig(weights=weights, model=a.model, task=a.task, input_size=a.input_size, out=a.out, data=a.data,
                       sequences=tuple(a.sequences), calib_step=a.calib_step, calib_sim=a.calib_sim, method=a.method,
-                      per_channel=not a.no_per_channel, reduce_range=not a.full_range, fp32_heads=a.fp32_heads,
+                      per_channel=not a.no_per_channel, reduce_range=not a.full_range, fp32_heads=not a.int8_heads,
                       fp32_depthwise=a.fp32_depthwise, weight_type=a.weight_type,
                       threads=a.threads, val_sim=a.val_sim)
     summary = quantize(cfg)
