@@ -217,6 +217,22 @@ def test_int8_network_loads_only_for_its_weights_and_size(tmp_path):
     import onnx as onnx_pkg
     ops = {n.op_type for n in onnx_pkg.load(out).graph.node}
     assert {'QuantizeLinear', 'DequantizeLinear'} <= ops
+    # the heads' last convolutions stay fp32 by default (their weights are plain initializers); fp32_heads False
+    # (--int8-heads) quantises them too (their weights then come out of a DequantizeLinear)
+    def head_convs_and_producers(path):
+        g = onnx_pkg.load(path).graph
+        return [n for n in g.node if n.op_type == 'Conv'], {o: n.op_type for n in g.node for o in n.output}, \
+            {o.name for o in g.output}
+
+    convs, producer, outputs = head_convs_and_producers(out)
+    heads = [n for n in convs if set(n.output) & outputs]   # fp32 heads: the convolutions write the outputs
+    assert len(heads) == 3 and {producer.get(n.input[1]) for n in heads} == {None}   # weights: initializers
+    all_int8 = str(tmp_path / 'all.int8_64.onnx')
+    quantize(QuantConfig(weights='', input_size=64, out=all_int8, sequences=(), calib_sim=0, fp32_heads=False),
+             calib=calib, detector=fp32)
+    convs, producer, _ = head_convs_and_producers(all_int8)
+    names = {n.name for n in heads}
+    assert {producer.get(n.input[1]) for n in convs if n.name in names} == {'DequantizeLinear'}
 
     q = CenterNetDetector(CenterNetConfig(runtime='onnxruntime_int8', int8_model=out, weights=weights, **base))
     assert q.runtime == 'onnxruntime_int8', q.runtime_note
