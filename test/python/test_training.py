@@ -420,3 +420,14 @@ def test_evaluate_scores_weights_on_the_runs_validation_split(tmp_path, capsys):
         td.main(['--evaluate', shipped, '--data', str(tmp_path), '--sequences', 'MOT16-fake'])
     with pytest.raises(ValueError, match='held-out'):
         td.validation_sets(TrainConfig(sequences=('PETS09-S2L1',), val_split=0.2))
+
+
+def test_mixed_sim_views_are_half_level_half_varied_from_disjoint_worlds():
+    from map_tracking.training import train_detector as td
+    mixed = td.renders(4, 1000, 'mixed')
+    assert [s.source for s in mixed[:2]] == [s.source for s in td.renders(2, 1000, 'level')]
+    assert [s.source for s in mixed[2:]] == [s.source for s in td.renders(2, 1000 + td.MIXED_SEED_OFFSET, 'varied')]
+    assert not {s.source.split('/')[1] for s in mixed[:2]} & {s.source.split('/')[1] for s in mixed[2:]}
+    assert td.renders(0, 1000, 'mixed') == []
+    with pytest.raises(ValueError, match='sim_views'):
+        td.renders(2, 1000, 'aerial')

@@ -49,7 +49,7 @@ class TrainConfig:
     sequences: Sequence[str] = TRAIN_SEQUENCES
     sim_frames: int = 200                # simulator renders added to the training set (0 = none)
     sim_seed: int = 1000                 # first simulator world seed of the training renders
-    sim_views: str = 'level'             # data.SIM_VIEWS: level (robot cameras) | varied (high, pitched, crowds)
+    sim_views: str = 'level'             # VIEW_CHOICES: level (robot cameras) | varied (high, pitched, crowds) | mixed
     model: str = 'mobilenetv2'
     input_size: int = 320
     batch_size: int = 8
@@ -161,6 +161,24 @@ def split_validation(samples: Sequence[Sample], fraction: float) -> Tuple[List[S
     return train_s, val_s
 
 
+# level: the robot's cameras (the renders of the shipped weights); varied: high, pitched cameras, crowds, far
+# people; mixed: half of each, so that learning the views the real data has does not cost the robot's own
+VIEW_CHOICES = ('level', 'mixed', 'varied')
+MIXED_SEED_OFFSET = 500   # the varied half's worlds: seed + 500.. (each world gives 10 renders)
+
+
+def renders(count: int, seed: int, sim_views: str) -> List[Sample]:
+    """`count` simulator renders of worlds seeded from `seed`, with the cameras of `sim_views`."""
+    if sim_views not in VIEW_CHOICES:
+        raise ValueError(f'sim_views {sim_views!r}: expected one of {VIEW_CHOICES}')
+    if count <= 0:
+        return []
+    if sim_views == 'mixed':
+        level = count // 2
+        return renders(level, seed, 'level') + renders(count - level, seed + MIXED_SEED_OFFSET, 'varied')
+    return sim_samples(count, seed, views=None if sim_views == 'level' else SIM_VIEWS[sim_views])
+
+
 def build_samples(cfg: TrainConfig) -> List[Sample]:
     return build_split(cfg)[0]
 
@@ -172,13 +190,8 @@ def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
         raise ValueError(f'sequences {bad} are held-out (data README): never train on them')
     real = mot_samples(data_root(cfg.data), cfg.sequences, cfg.min_visibility) if cfg.sequences else []
     samples, val = split_validation(real, cfg.val_split)
-    if cfg.sim_views not in SIM_VIEWS:
-        raise ValueError(f'sim_views {cfg.sim_views!r}: expected one of {tuple(SIM_VIEWS)}')
-    views = None if cfg.sim_views == 'level' else SIM_VIEWS[cfg.sim_views]
-    if cfg.sim_frames > 0:
-        samples += sim_samples(cfg.sim_frames, cfg.sim_seed, views=views)
-    if cfg.val_sim > 0:
-        val += sim_samples(cfg.val_sim, cfg.val_sim_seed, views=views)
+    samples += renders(cfg.sim_frames, cfg.sim_seed, cfg.sim_views)
+    val += renders(cfg.val_sim, cfg.val_sim_seed, cfg.sim_views)
     if not samples:
         raise ValueError('no training samples (no sequences and sim_frames 0)')
     return samples, val
@@ -195,9 +208,7 @@ def validation_sets(cfg: TrainConfig) -> Dict[str, List[Sample]]:
         for seq in cfg.sequences:
             sets[seq] = split_validation(mot_samples(data_root(cfg.data), [seq], cfg.min_visibility),
                                          cfg.val_split)[1]
-    if cfg.val_sim > 0:
-        views = None if cfg.sim_views == 'level' else SIM_VIEWS[cfg.sim_views]
-        sets['sim'] = sim_samples(cfg.val_sim, cfg.val_sim_seed, views=views)
+    sets['sim'] = renders(cfg.val_sim, cfg.val_sim_seed, cfg.sim_views)
     return {k: v for k, v in sets.items() if v}
 
 
@@ -465,8 +476,9 @@ def main(argv=None) -> int:
     p.add_argument('--val-split', type=float, default=d.val_split,
                    help='last fraction of each train sequence kept for validation (model_best.pth by its AP)')
     p.add_argument('--val-sim', type=int, default=d.val_sim, help='simulator renders in the validation split')
-    p.add_argument('--sim-views', default=d.sim_views, choices=sorted(SIM_VIEWS),
-                   help='camera placement of the renders: level (robot) or varied (high, pitched down, crowds)')
+    p.add_argument('--sim-views', default=d.sim_views, choices=VIEW_CHOICES,
+                   help='camera placement of the renders: level (robot), varied (high, pitched down, crowds) or mixed '
+                        '(half each)')
     p.add_argument('--evaluate', nargs='+', metavar='WEIGHTS',
                    help='train nothing: print the AP@0.5 of these weights on the validation split that --val-split, '
                         '--val-sim, --sim-views and --input-size make (per train sequence, the renders, all)')
