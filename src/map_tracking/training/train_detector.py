@@ -183,11 +183,15 @@ def build_samples(cfg: TrainConfig) -> List[Sample]:
     return build_split(cfg)[0]
 
 
+def refuse_heldout(sequences: Sequence[str], use: str) -> None:
+    bad = [s for s in sequences if s in HELDOUT_SEQUENCES]
+    if bad:
+        raise ValueError(f'sequences {bad} are held-out (data README): never {use} on them')
+
+
 def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
     """(training samples, validation samples) of the config, both from train data only."""
-    bad = [s for s in cfg.sequences if s in HELDOUT_SEQUENCES]
-    if bad:
-        raise ValueError(f'sequences {bad} are held-out (data README): never train on them')
+    refuse_heldout(cfg.sequences, 'train')
     real = mot_samples(data_root(cfg.data), cfg.sequences, cfg.min_visibility) if cfg.sequences else []
     samples, val = split_validation(real, cfg.val_split)
     samples += renders(cfg.sim_frames, cfg.sim_seed, cfg.sim_views)
@@ -200,14 +204,9 @@ def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
 def validation_sets(cfg: TrainConfig) -> Dict[str, List[Sample]]:
     """The validation split of build_split by part: {train sequence: its last val_split of frames, 'sim': the
     val_sim renders}, without rendering the training worlds."""
-    bad = [s for s in cfg.sequences if s in HELDOUT_SEQUENCES]
-    if bad:
-        raise ValueError(f'sequences {bad} are held-out (data README): never validate on them')
-    sets: Dict[str, List[Sample]] = {}
-    if cfg.sequences:
-        for seq in cfg.sequences:
-            sets[seq] = split_validation(mot_samples(data_root(cfg.data), [seq], cfg.min_visibility),
-                                         cfg.val_split)[1]
+    refuse_heldout(cfg.sequences, 'validate')
+    sets = {seq: split_validation(mot_samples(data_root(cfg.data), [seq], cfg.min_visibility), cfg.val_split)[1]
+            for seq in cfg.sequences}
     sets['sim'] = renders(cfg.val_sim, cfg.val_sim_seed, cfg.sim_views)
     return {k: v for k, v in sets.items() if v}
 
@@ -217,16 +216,13 @@ def evaluate_weights(cfg: TrainConfig, weights: Sequence[str],
     """{weights file: {validation part or 'all': AP@0.5}} at cfg.input_size: the comparison by which a run's
     model_best.pth may replace the shipped weights (both on the same split of the train data)."""
     from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
-    from map_tracking.training.eval_detector import eval_model
     sets = validation_sets(cfg) if sets is None else sets
-    everything = [x for v in sets.values() for x in v]
+    parts = {**sets, 'all': [x for v in sets.values() for x in v]}
     out = {}
     for w in weights:
-        det = CenterNetDetector(CenterNetConfig(model=cfg.model, weights=w, num_classes=1, input_size=cfg.input_size,
-                                                score_threshold=0.01, num_threads=cfg.threads or None))
-        row = {name: float(eval_model(det, list(smp))[0]['ap']) for name, smp in sets.items()}
-        row['all'] = float(eval_model(det, everything)[0]['ap'])
-        out[w] = row
+        model = CenterNetDetector(CenterNetConfig(model=cfg.model, weights=w, num_classes=1,
+                                                  num_threads=cfg.threads or None)).model
+        out[w] = {name: validation_ap(model, smp, cfg.input_size) for name, smp in parts.items()}
     return out
 
 
