@@ -243,6 +243,65 @@ def test_images_are_required_where_a_peer_needs_them(tmp_path):
         P.run_peers(seq, _walkers(), 0.0, MODEL, tmp_path / 'out', peers, tmp_path / 'envs')
 
 
+def test_a_file_stem_keeps_letters_digits_dots_and_dashes():
+    assert P.file_stem('synthetic:ucy/zara01') == 'synthetic_ucy_zara01'
+    assert P.file_stem('MOT16-09-half') == 'MOT16-09-half'
+
+
+def test_the_synthetic_variant_runs_the_peers_without_images_on_the_tunes_synthetic_sets(tmp_path, monkeypatch):
+    """The synthetic variants score the peers that need no images on the sequences tune.synthetic_sets makes (here
+    one, of two walkers seen by an elevated camera, no detection noise), each variant with its source's noise;
+    a peer that needs images is left out, saying so; file names hold no ':' or '/'."""
+    import math
+    from map_tracking.benchmark import synthetic as S, tune
+    cam = S.ElevatedCamera(np.array([-10.0, 0.0, 6.0]), 0.0, math.atan2(6.0, 10.0))
+    walkers = {1: np.array([[0.0, 0.0, -2.0], [4.0, 0.0, 2.0]]), 2: np.array([[0.0, 3.0, -2.0], [4.0, 3.0, 2.0]])}
+    noise = S.DetectionNoise(recall_visible=1.0, fp_per_frame=0.0, fp_mean_length=1.0, sigma_x_rel=0.0,
+                             sigma_foot_rel=0.0, sigma_log_height=0.0)
+    asked = []
+
+    def synthetic_sets(data_root, source, min_score):
+        asked.append((source, min_score))
+        seq, gt, det = S.synthesize('synthetic:two/walkers', walkers, cam, noise, fps=5.0, window=4.0, start=0.0)
+        return [(seq, gt, det, cam.ground_model())]
+
+    def prepare(data_root, source, embedder, min_score, extra=(), synthetic=False):
+        """tune.prepare's synthetic sets: the frames our tracker gets (no real sets, no appearance here)."""
+        from map_tracking.benchmark.mot_benchmark import ground_lift, height_cues, prepare_detections
+        from map_tracking.geometry.cameras import camera_view
+        out = []
+        for seq, gt, det, model in synthetic_sets(data_root, source, min_score):
+            frames = prepare_detections(seq, det, ground_lift(model, rc), 0.0, None, cues=height_cues(model, rc))
+            seq.view = camera_view(model, seq.width, seq.height)
+            out.append((seq, gt, frames))
+        return out
+
+    from map_tracking.benchmark.mot_benchmark import RunConfig
+    rc = RunConfig()
+    monkeypatch.setattr(tune, 'synthetic_sets', synthetic_sets)
+    monkeypatch.setattr(tune, 'prepare', prepare)
+    peers = _stand_in(tmp_path)[:1] + [P.Peer('fake-app', 'stand-in app', 'fake', 'x.py', 'image', images=True)]
+    said = []
+    cfg = {'min_score': {'sort_frcnn': 0.7, 'public': 10.0}}
+    report = P.train_table(tmp_path / 'no-data', cfg, peers, tmp_path / 'work', tmp_path / 'envs',
+                           variants=['synthetic', 'synthetic_public'], ours=(None, rc, {}, True), log=said.append)
+    assert list(report) == ['synthetic', 'synthetic_public']
+    assert asked[::2] == [('sort_frcnn', 0.7), ('public', 10.0)]      # (each variant: ours, then the peers)
+    assert any('no images' in m and 'fake-app' in m for m in said)
+    for variant, source in P.SYNTHETIC_VARIANTS.items():
+        v = report[variant]
+        assert [s['sequence'] for s in v['sets']] == ['synthetic:two/walkers'] and source in v['sets'][0]['detections']
+        assert list(v['rows']) == [P.OURS_ROW, P.OURS_MOTION_ROW, 'stand-in image']
+        # the stand-in's ids are the detections' rows in their frame: the two walkers, found exactly, keep them
+        cell = v['rows']['stand-in image']['synthetic:two/walkers']
+        assert cell['MOTA'] == pytest.approx(1.0) and cell['IDF1'] == pytest.approx(1.0)
+        # ours: the same two people, each found once confirmed (n_init frames missed at the start); no
+        # embeddings here, so the motion-only row is the same
+        ours, motion = (v['rows'][r]['synthetic:two/walkers'] for r in (P.OURS_ROW, P.OURS_MOTION_ROW))
+        assert 0.8 < ours['MOTA'] < 1.0 and ours['IDF1'] > 0.8 and motion == ours
+    assert (tmp_path / 'work' / 'synthetic' / 'synthetic_two_walkers_synthetic_fake-image.txt').is_file()
+
+
 # --- the command line ----------------------------------------------------------------------------------------
 def test_the_run_flag_and_the_peers_command_parse():
     from map_tracking.benchmark.cli import build_parser
@@ -252,6 +311,9 @@ def test_the_run_flag_and_the_peers_command_parse():
     assert p.parse_args(['run', '--peers', 'norfair-image']).peers == ['norfair-image']
     a = p.parse_args(['peers', '--train', '--peers', 'boxmot-ocsort', '--norfair-ground-thresholds', '1', '2'])
     assert a.train and a.peers == ['boxmot-ocsort'] and a.norfair_ground_thresholds == [1.0, 2.0]
+    a = p.parse_args(['peers', '--train', '--ours', '--motion-only', '--variants', 'synthetic', 'synthetic_public'])
+    assert a.ours and a.motion_only and a.variants == ['synthetic', 'synthetic_public']
+    assert not p.parse_args(['peers', '--train']).motion_only
     with pytest.raises(SystemExit):
         p.parse_args(['peers'])          # --train is the only mode, and it is said
 

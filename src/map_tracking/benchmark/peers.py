@@ -27,9 +27,12 @@ Choices the peers' defaults leave open (docs/peers.md has the why of each):
   download at first use, which this machine cannot do); their row names say so.
 
 ``train_table`` scores the peers on the TRAIN sequences as ``tune.objective`` scores our tracker (world, 1 m,
-against the level-camera pseudo ground truth): ``benchmark_mot peers --train``.
+against the level-camera pseudo ground truth): ``benchmark_mot peers --train``; its ``synthetic`` variant runs the
+peers that need no images on the tune's synthetic elevated-camera sequences (tune.synthetic_sets), and
+``synthetic_public`` on the same sequences with the public detections' noise.
 """
 import json
+import re
 import os
 import subprocess
 import sys
@@ -172,6 +175,11 @@ def job_detections(dets: MotTable, min_score: float, model) -> Tuple[np.ndarray,
     return rows, rule
 
 
+def file_stem(name: str) -> str:
+    """A sequence name as a file-name part (a synthetic sequence's, 'synthetic:eth/seq_eth', has ':' and '/')."""
+    return re.sub(r'[^A-Za-z0-9._-]+', '_', name)
+
+
 def update_rate(fps: float, frames: Sequence[int]) -> float:
     """Updates per second: the sequence's frame rate over the frame numbers it keeps (MOT16-09-half keeps
     every 2nd frame of a 30 fps video: 15)."""
@@ -216,7 +224,8 @@ def run_peers(seq, dets: MotTable, min_score: float, model, out_dir, peers: Sequ
         groups.setdefault((p.venv, p.runner), []).append(p)
     pythons = {venv: venv_python(venv, root) for venv, _ in groups}
     rows, rule = job_detections(dets, min_score, model)
-    det_file = out_dir / f'{seq.name}_{tag}_job_det.txt'
+    stem = file_stem(seq.name)
+    det_file = out_dir / f'{stem}_{tag}_job_det.txt'
     np.savetxt(det_file, rows, fmt='%.6g', delimiter=',')
     frames = [int(f) for f in seq.frames()]
     images = seq.path / 'img1'
@@ -228,9 +237,9 @@ def run_peers(seq, dets: MotTable, min_score: float, model, out_dir, peers: Sequ
         job = {'det': str(det_file), 'frames': frames, 'fps': update_rate(seq.fps, frames), 'width': seq.width,
                'height': seq.height, 'images': str(images) if images.is_dir() else None,
                'image_ext': seq.image_ext, 'score_rule': rule,
-               'trackers': [{'name': p.tracker, 'out': str(out_dir / f'{seq.name}_{tag}_{p.key}.txt'),
+               'trackers': [{'name': p.tracker, 'out': str(out_dir / f'{stem}_{tag}_{p.key}.txt'),
                              'options': dict(p.options)} for p in members]}
-        job_file = out_dir / f'{seq.name}_{tag}_{Path(runner).stem}.job.json'
+        job_file = out_dir / f'{stem}_{tag}_{Path(runner).stem}.job.json'
         job_file.write_text(json.dumps(job, indent=1) + '\n')
         cmd = [str(pythons[venv]), str(repo_dir() / 'tools' / 'peers' / runner), str(job_file)]
         t0 = time.perf_counter()
@@ -301,9 +310,10 @@ def _scores(result) -> Dict[str, float]:
 
 def train_table(data_root, cfg: dict, peers: Sequence[Peer] = PEERS, out_dir='/tmp/peers_train', root=None,
                 variants=None, ours=None, log=print) -> Dict[str, dict]:
-    """Per variant of ``train_sets``: per row (peer, or ours with ``ours`` = (embedder, RunConfig, score scale
-    per detection source)) the world MOTA / IDF1 / score of each set (tune.score_world_train, 1 m) and their mean
-    over the sets -- the mean tune.objective takes over the real sets."""
+    """Per variant of ``train_sets`` (and of SYNTHETIC_VARIANTS): per row (peer, or ours with ``ours`` =
+    (embedder, RunConfig, score scale per detection source[, motion only too])) the world MOTA / IDF1 / score of
+    each set (tune.score_world_train, 1 m) and their mean over the sets -- the mean tune.objective takes over the
+    real sets."""
     from .tune import TRAIN_SETS, score_world_train
     report: Dict[str, dict] = {}
     for variant, sets in train_sets(data_root, cfg).items():
@@ -316,19 +326,81 @@ def train_table(data_root, cfg: dict, peers: Sequence[Peer] = PEERS, out_dir='/t
             if ours is not None:
                 # the extra set (MOT16-09-half's DPM scores) runs unscaled, as tune.train_sets runs it
                 scale = ours[2].get(tag, 1.0) if seq_name in {s[0] for s in TRAIN_SETS[tag]} else 1.0
-                table = _ours_train(seq, model, dets, min_score, ours[0], replace(ours[1], score_scale=scale))
-                per_row.setdefault(OURS_ROW, {})[seq_name] = _scores(score_world_train(gt, table))
+                for row, rc in _our_rows(ours):
+                    table = _ours_train(seq, model, dets, min_score, ours[0] if rc.appearance else None,
+                                        replace(rc, score_scale=scale))
+                    per_row.setdefault(row, {})[seq_name] = _scores(score_world_train(gt, table))
             for r in run_peers(seq, dets, min_score, model, Path(out_dir) / variant, peers, root, tag, log):
                 per_row.setdefault(r.peer.label, {})[seq_name] = _scores(score_world_train(gt, r.table))
-        names = [s[0] for s in sets]
-        report[variant] = {'sets': [{'sequence': s, 'detections': d, 'min_score': m} for s, d, _, m in sets],
-                           'rows': {name: {**cells, 'mean': {k: float(np.mean([cells[s][k] for s in names]))
-                                                              for k in ('MOTA', 'IDF1', 'score')}}
-                                    for name, cells in per_row.items()}}
+        report[variant] = _variant_report([(s, d, m) for s, d, _, m in sets], per_row)
+    for variant, source in SYNTHETIC_VARIANTS.items():
+        if not variants or variant in variants:
+            report[variant] = _synthetic_table(data_root, cfg, source, peers, Path(out_dir) / variant, root, ours,
+                                               log)
     return report
 
 
+def _variant_report(sets, per_row) -> dict:
+    """One variant's report: its sets ((sequence, detections, min score)) and per row each set's scores and
+    their mean."""
+    names = [s[0] for s in sets]
+    return {'sets': [{'sequence': s, 'detections': d, 'min_score': m} for s, d, m in sets],
+            'rows': {name: {**cells, 'mean': {k: float(np.mean([cells[s][k] for s in names]))
+                                              for k in ('MOTA', 'IDF1', 'score')}}
+                     for name, cells in per_row.items()}}
+
+
+# variant -> the detection source whose train detections the synthetic sets' noise is measured on: 'synthetic' is
+# what the tune scores (SORT's Faster R-CNN), 'synthetic_public' the same sequences with the public ACF detections'
+# noise (not in the tune)
+SYNTHETIC_VARIANTS = {'synthetic': 'sort_frcnn', 'synthetic_public': 'public'}
+SYNTHETIC_DETECTIONS = 'synthetic elevated-camera detections, noise of {source} (tune.synthetic_sets)'
+
+
+def _synthetic_table(data_root, cfg: dict, source: str, peers: Sequence[Peer], out_dir, root, ours, log) -> dict:
+    """A synthetic variant: the tune's three synthetic elevated-camera train sequences (tune.synthetic_sets, the
+    noise measured on ``source``'s train detections at its min_score) -- the peers that need no images on their
+    boxes, and with ``ours`` our tracker on the frames the tune makes of them (appearance borrowed from
+    ``source``'s real train detections, tune.prepare)."""
+    from .mot_benchmark import gate_heights, run_tracker
+    from .tune import EXTRA_TRACKER_SETS, prepare, score_world_train, synthetic_sets
+    min_score = float(cfg['min_score'][source])
+    blind = [p for p in peers if not p.images]
+    if len(blind) < len(peers):
+        log(f'synthetic sets: no images; peers {", ".join(p.key for p in peers if p.images)} left out')
+    sets = synthetic_sets(data_root, source, min_score)
+    if not sets:
+        log(f'synthetic sets: no train trajectories under {data_root}/trajectories; variant left out')
+        return _variant_report([], {})
+    per_row: Dict[str, Dict[str, dict]] = {}
+    if ours is not None:
+        extra = EXTRA_TRACKER_SETS if source == 'sort_frcnn' else ()    # the tune's appearance bank
+        prepared = [x for x in prepare(data_root, source, ours[0], min_score, extra, synthetic=True)
+                    if x[0].synthetic]
+        for row, rc in _our_rows(ours):
+            rc = replace(rc, score_scale=1.0)     # their scores are 1, as the tune runs them
+            for seq, gt, frames in prepared:
+                table = run_tracker(gate_heights(frames, rc.height_range, rc.short_boxes), seq.fps, rc,
+                                    view=seq.view).table
+                per_row.setdefault(row, {})[seq.name] = _scores(score_world_train(gt, table))
+    for seq, gt, dets, model in sets:
+        for r in run_peers(seq, dets, 0.0, model, out_dir, blind, root, 'synthetic', log):
+            per_row.setdefault(r.peer.label, {})[seq.name] = _scores(score_world_train(gt, r.table))
+    return _variant_report([(seq.name, SYNTHETIC_DETECTIONS.format(source=source), 0.0) for seq, _, _, _ in sets],
+                           per_row)
+
+
 OURS_ROW = 'ours online (config/tracker.yaml)'
+OURS_MOTION_ROW = 'ours online, motion only (config/tracker.yaml, no embeddings)'
+
+
+def _our_rows(ours):
+    """(row name, RunConfig) of our rows: config/tracker.yaml as the tune runs it, and with ``ours``' 4th item
+    (motion only) the same without embeddings -- the comparison a motion-only peer can have."""
+    rows = [(OURS_ROW, ours[1])]
+    if len(ours) > 3 and ours[3]:
+        rows.append((OURS_MOTION_ROW, replace(ours[1], appearance=False)))
+    return rows
 
 
 def _ours_train(seq, model, dets, min_score, embedder, rc):
@@ -367,9 +439,12 @@ def add_subparser(sub, default_cfg: str) -> None:
     p.add_argument('--data')
     p.add_argument('--config', default=default_cfg)
     p.add_argument('--peers', nargs='+', metavar='PEER', help=f'a subset of {", ".join(PEER_KEYS)}')
-    p.add_argument('--variants', nargs='+', choices=('sort_frcnn', 'public'))
+    p.add_argument('--variants', nargs='+', choices=('sort_frcnn', 'public', *SYNTHETIC_VARIANTS),
+                   help='default: all (synthetic*: the elevated-camera train sets, the peers that need no images)')
     p.add_argument('--ours', action='store_true',
                    help="also our tracker (config/tracker.yaml's values), with the config's embedder")
+    p.add_argument('--motion-only', action='store_true',
+                   help='with --ours: also our tracker without embeddings (as the motion-only peers run)')
     p.add_argument('--norfair-ground-thresholds', nargs='+', type=float, metavar='M',
                    help='norfair on the ground at each of these distance thresholds (m) instead of the chosen one')
     p.add_argument('--work', default='/tmp/peers_train', help='folder for the jobs and track files')
@@ -398,7 +473,7 @@ def cmd_peers(args) -> int:
         from .mot_benchmark import RunConfig
         embedder = make_embedder(cfg.get('embedder', 'cnn'),
                                  str(_resolve(cfg.get('reid_weights', 'models/reid_mot.pt'), repo_dir())))
-        ours = (embedder, RunConfig(**cfg['run']), dict(cfg.get('score_scale', {})))
+        ours = (embedder, RunConfig(**cfg['run']), dict(cfg.get('score_scale', {})), args.motion_only)
     try:
         report = train_table(data, cfg, peers, args.work, args.peers_dir, args.variants, ours,
                              log=lambda m: print(m, file=sys.stderr))

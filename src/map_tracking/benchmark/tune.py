@@ -129,31 +129,39 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
     noise measured on ``source``'s train detections at ``min_score``."""
     from .mot_benchmark import ground_lift
     sets = []
-    pairs = []   # (gt, detections) of source's own sets: what the synthetic detection noise is measured on
     own = [(*s, min_score) for s in TRAIN_SETS[source]]
-    for k, (seq_name, det_rel, focal, min_score) in enumerate(own + list(extra)):
+    for seq_name, det_rel, focal, min_score in own + list(extra):
         seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
         gt = read_mot(seq.gt_path)
         model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
         lift = ground_lift(model, run)
         dets = read_mot(f'{data_root}/{det_rel}')
-        if k < len(own):
-            pairs.append((gt, dets.select(dets.conf >= min_score), seq.fps))   # fps: the temporal noise fields
         frames = prepare_detections(seq, dets, lift, min_score, embedder, cues=height_cues(model, run))
         seq.view = camera_view(model, seq.width, seq.height)
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     if synthetic:
-        from .synthetic import DetectionNoise, appearance_bank, measure_detection_noise, synthetic_train_sets, \
-            with_appearance
-        noise = DetectionNoise(**measure_detection_noise(pairs))
+        from .synthetic import appearance_bank, with_appearance
         bank = appearance_bank(sets) if embedder is not None else None
-        for k, (seq, gt, dets, model) in enumerate(synthetic_train_sets(data_root, noise)):
+        for k, (seq, gt, dets, model) in enumerate(synthetic_sets(data_root, source, own[0][3])):
             frames = prepare_detections(seq, dets, ground_lift(model, run), 0.0, None, cues=height_cues(model, run))
             seq.view = camera_view(model, seq.width, seq.height)
             if bank is not None and bank[0]:
                 frames = with_appearance(frames, dets, *bank, seed=k)
             sets.append((seq, gt, frames))
     return sets
+
+
+def synthetic_sets(data_root, source: str, min_score: float):
+    """The synthetic elevated-camera train sequences as the tune makes them (benchmark.synthetic): (sequence,
+    ground truth with world x, y, detections, the camera's ground model), with a detection noise measured on
+    ``source``'s own train sets (TRAIN_SETS) at ``min_score``."""
+    from .synthetic import DetectionNoise, measure_detection_noise, synthetic_train_sets
+    pairs = []   # (gt, detections, fps): what the noise is measured on (fps: its temporal fields)
+    for seq_name, det_rel, _ in TRAIN_SETS[source]:
+        seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
+        dets = read_mot(f'{data_root}/{det_rel}')
+        pairs.append((read_mot(seq.gt_path), dets.select(dets.conf >= min_score), seq.fps))
+    return synthetic_train_sets(data_root, DetectionNoise(**measure_detection_noise(pairs)))
 
 
 def _scaled(frames, scale: float):

@@ -404,6 +404,8 @@ def build_parser() -> argparse.ArgumentParser:
                         '(models/, with --embedder); both (default %(default)s)')
     p.add_argument('--weights', default='', help='cnn: CenterNet checkpoint (default: the shipped one)')
     p.add_argument('--input-size', type=int, default=384, help='cnn: network input (default %(default)s)')
+    p.add_argument('--score-threshold', type=float, default=None,
+                   help="cnn: the detector's score threshold (default: the detector node's, config/detector.yaml)")
     p.add_argument('--embedder', action='append', choices=('cnn', 'histogram', 'none'),
                    help='cnn: appearance embedder(s) (default: cnn, the shipped re-ID network)')
     p.add_argument('--threads', type=int, default=0, help='cnn: torch CPU threads (default: all cores)')
@@ -446,11 +448,12 @@ def main(argv: Optional[List[str]] = None) -> int:
         configs.update({k: DETECTOR_CONFIGS[k] for k in (args.config or DETECTOR_CONFIGS)})
     if args.detector in ('cnn', 'both'):
         from .trials_cnn import CnnTrialConfig, build_pipeline
+        threshold = {} if args.score_threshold is None else {'score_threshold': args.score_threshold}
         for emb in args.embedder or ['cnn']:
             try:
                 configs[f'CNN {args.input_size} px + {"re-ID CNN" if emb == "cnn" else emb}'] = build_pipeline(
                     CnnTrialConfig(weights=args.weights, input_size=args.input_size, embedder=emb,
-                                   threads=args.threads))
+                                   threads=args.threads, **threshold))
             except (FileNotFoundError, ValueError) as e:
                 print(f'run_trials: {e}', file=sys.stderr)
                 return 2
