@@ -44,8 +44,10 @@ seed: 0
 #   renders, README).
 input_size: 384
 
-# score_threshold: detections below this score (0..1) are dropped. Default: 0.3.
-score_threshold: 0.3
+# score_threshold: detections below this score (0..1) are dropped. Default: 0.3 (the official CenterNet
+#   demo's). This file: 0.4 (the shipped mobilenetv2 weights: benchmark_mot tune --detector on the train
+#   sequences, docs/benchmark.md).
+score_threshold: 0.4
 
 # max_detections: top-K detections per frame before the threshold. Default: 100 (official K).
 max_detections: 100

@@ -485,9 +485,12 @@ def cmd_tune(args) -> int:
         from .tune import detector_sweep
         sweep = detector_sweep(data, str(_resolve(cfg['detector']['weights'], repo_root())),
                                [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], configured, embedder, args.cache,
-                               int(cfg['detector'].get('input_size', 384)), metric=args.objective)
+                               int(cfg['detector'].get('input_size', 384)), metric=args.objective,
+                               new_track_min_scores=args.new_track_min_scores or ())
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
+        if 'new_track_min_score' in best:
+            report['new_track_min_score'] = best['new_track_min_score']
     elif args.ablation:
         from .tune import ablation
         report = {'config': str(args.config), 'rows': ablation(data, embedder, min_scores, scales,
@@ -589,6 +592,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--threads', type=int, default=1)
     t.add_argument('--detector', action='store_true',
                    help="only the min_score of our detector, with the config's tracker parameters")
+    t.add_argument('--new-track-min-scores', nargs='+', type=float, metavar='S',
+                   help="with --detector: also each min_score with the tracker's new_track_min_score at each S "
+                        'above it (the low-score stage fed by the weaker detections)')
     t.add_argument('--config', default=default_cfg)
     t.add_argument('--write', action='store_true',
                    help='put the proposed values into config/tracker.yaml (comments kept)')

@@ -317,9 +317,12 @@ def objective(sets, config: RunConfig, metric: str = 'world', trials=()) -> Dict
 
 
 def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunConfig, embedder, cache_dir,
-                   input_size: int = 384, log=print, metric: str = 'world') -> List[dict]:
+                   input_size: int = 384, log=print, metric: str = 'world',
+                   new_track_min_scores: Sequence[float] = ()) -> List[dict]:
     """min_score of OUR detector on the train sequences (the detector runs once per sequence, cached in
-    cache_dir as MOT det files)."""
+    cache_dir as MOT det files); with ``new_track_min_scores``, each min_score with each of these tracker
+    new_track_min_score values above it as well (a floor below the tracker's threshold feeds its low-score
+    stage)."""
     from pathlib import Path
     from .mot_benchmark import detect_sequence, write_det
     sets = []
@@ -338,9 +341,14 @@ def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunCo
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     out = []
     for v in values:
-        out.append({'min_score': v, **objective([(a, b, [_above(f, v) for f in c]) for a, b, c in sets], base,
-                                                metric)})
+        kept = [(a, b, [_above(f, v) for f in c]) for a, b, c in sets]
+        out.append({'min_score': v, **objective(kept, base, metric)})
         log(f'ours min_score {v:g}: MOTA {out[-1]["MOTA"]:.3f} IDF1 {out[-1]["IDF1"]:.3f}')
+        for t in (t for t in new_track_min_scores if t > v):
+            config = replace(base, tracker={**base.tracker, 'new_track_min_score': t})
+            out.append({'min_score': v, 'new_track_min_score': t, **objective(kept, config, metric)})
+            log(f'ours min_score {v:g}, new_track_min_score {t:g}: MOTA {out[-1]["MOTA"]:.3f} '
+                f'IDF1 {out[-1]["IDF1"]:.3f}')
     return out
 
 

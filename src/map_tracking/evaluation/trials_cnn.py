@@ -13,7 +13,7 @@ from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 
-from map_tracking.detection.pipeline import DetectionPipeline, FrameInput, PipelineConfig
+from map_tracking.detection.pipeline import DETECTOR_PARAMS, DetectionPipeline, FrameInput, PipelineConfig
 
 
 @dataclass
@@ -21,7 +21,7 @@ class CnnTrialConfig:
     weights: str = ''                 # CenterNet checkpoint ('' = the package's models/centernet_mobilenetv2_person.pth)
     model: str = 'mobilenetv2'
     input_size: int = 384
-    score_threshold: float = 0.3
+    score_threshold: float = DETECTOR_PARAMS['score_threshold'].yaml_value   # the detector node's (its yaml)
     embedder: str = 'cnn'             # cnn (embedder_weights) | histogram | none
     embedder_weights: str = ''        # '' = the package's models/reid_mot.pt
     threads: int = 0                  # torch CPU threads; 0 = all cores
