@@ -149,3 +149,43 @@ def test_with_a_perfect_detector_the_tracker_keeps_every_visible_person_through_
     crossing = [s for s in specs if s.path == 'crossing'][0]
     short = trials.tracker_config_from(['max_age=0.5', 'reid_max_age=0'])
     assert trials.run_trial(crossing, trials.DETECTOR_CONFIGS[trials.PERFECT_CONFIG], short).clear.idsw > 0
+
+
+def _walker_frames(missed=(), clutter=None, n=60, rate=15.0):
+    """One person walking along x at 1 m/s, 3 m ahead of one camera, detected exactly every frame except those in
+    ``missed``; ``clutter``: a frame -> (x, y) of a detection that is nobody."""
+    from map_tracking.tracking import Detection, DetectionBatch
+    frames = []
+    for f in range(n):
+        t = f / rate
+        p = np.array([t, 3.0, 0.85])
+        dets = [] if f in missed else [Detection(p, np.eye(3) * 0.01, 'person', [], index=0, score=0.9)]
+        if clutter and f in clutter:
+            dets.append(Detection(np.array([*clutter[f], 0.85]), np.eye(3) * 0.01, 'person', [], index=1, score=0.9))
+        frames.append(trials.TrialFrame(t, [DetectionBatch(t, 'front', 'sim_detector', dets)], [1], p[None],
+                                        np.array([True])))
+    return frames
+
+
+def test_visible_fragmentation_causes_name_what_was_near_the_unmatched_person():
+    """A person missed by the detector for 1 s while visible: their track coasts (unpublished) and is matched again
+    -- one visible fragmentation, the detector's miss with the track held; the counts equal the table's column.
+    Negative controls: detected every frame, nothing; with a detection 0.9 m from the person in two of the
+    missed frames and still no published track there, the cause is 'detected, not published'."""
+    missed = set(range(20, 35))
+    frames = _walker_frames(missed)
+    causes = trials.visible_fragmentation_causes(frames)
+    assert causes == {trials.FRAG_CAUSES[0]: 0, trials.FRAG_CAUSES[1]: 1, trials.FRAG_CAUSES[2]: 0}
+    assert sum(causes.values()) == trials.score_trial(frames).clear.frag_present == 1
+    assert sum(trials.visible_fragmentation_causes(_walker_frames()).values()) == 0
+    near = {f: (f / 15.0, 3.9) for f in (25, 26)}      # 0.9 m beside the person, inside the gap
+    causes = trials.visible_fragmentation_causes(_walker_frames(missed, near))
+    assert causes[trials.FRAG_CAUSES[0]] == 1 and sum(causes.values()) == 1
+
+
+def test_frag_causes_flag_adds_the_causes_table(tmp_path, capsys):
+    out = tmp_path / 't.md'
+    assert trials.main(['--trials', '2', '--frames', '40', '--config', 'sim + embeddings (128-d)', '--frag-causes',
+                        '--output', str(out)]) == 0
+    text = out.read_text()
+    assert 'Causes of the visible fragmentations' in text and '| sim + embeddings (128-d) |' in text.split('Causes')[1]

@@ -136,8 +136,11 @@ class GroundTruthBuffer:
 class OnlineEvaluation:
     """Pairs tracks with ground truth (see the module docstring) and feeds the Evaluator."""
 
-    def __init__(self, config: Optional[OnlineEvalConfig] = None):
+    def __init__(self, config: Optional[OnlineEvalConfig] = None, record_matches: bool = False):
+        """``record_matches``: keep, per scored frame, (stamp, the visible ground-truth ids, {ground-truth id:
+        track id} of its matches) in ``matches`` (for diagnoses such as trials.visible_fragmentation_causes)."""
         self.config = config or OnlineEvalConfig()
+        self.matches: Optional[List[Tuple[float, List[int], Dict[int, int]]]] = [] if record_matches else None
         self.config.validate()
         self.evaluator = Evaluator(EvaluatorConfig(matching='distance', max_distance=self.config.max_distance,
                                                    hota=self.config.hota))
@@ -209,8 +212,11 @@ class OnlineEvaluation:
             keep = ~((~gt.visible[nearest]) & (d[np.arange(len(ids)), nearest] <= self.config.max_distance))
             self.ignored_hypotheses += int((~keep).sum())
         vis = gt.visible
-        self.evaluator.update(stamp, [gt.ids[j] for j in np.flatnonzero(vis)], gt_xy[vis],
-                              [i for i, k in zip(ids, keep) if k], hyp_xy[keep])
+        visible_ids = [gt.ids[j] for j in np.flatnonzero(vis)]
+        pairs = self.evaluator.update(stamp, visible_ids, gt_xy[vis], [i for i, k in zip(ids, keep) if k],
+                                      hyp_xy[keep])
+        if self.matches is not None:
+            self.matches.append((stamp, visible_ids, dict(pairs)))
         self.last_stamp = stamp
         self.evaluated += 1
         for i, p in zip(ids, xyz):

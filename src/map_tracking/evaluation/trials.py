@@ -289,11 +289,19 @@ def score_trial(frames: Sequence[TrialFrame], tracker_config=None, views: bool =
     mot_evaluator node scores it: the tracks reported Confirmed (the output rule) against the visible people, 1 m.
     ``views``: the batches carry their camera's view (as the detector node's do); ``appearance`` False: their
     embeddings are left out (motion only)."""
+    evaluation = OnlineEvaluation(OnlineEvalConfig(hota=False))
+    _track_trial(frames, evaluation, tracker_config, views, appearance)
+    return evaluation.result()
+
+
+def _track_trial(frames: Sequence[TrialFrame], evaluation: OnlineEvaluation, tracker_config=None, views: bool = True,
+                 appearance: bool = True, observe=None) -> None:
+    """score_trial's run: the tracker on the frames, its Confirmed tracks into ``evaluation`` (flushed at the end);
+    ``observe(frame, tracker)`` after each frame's update."""
     from map_tracking.tracking import Detection, DetectionBatch, Tracker
     from map_tracking.tracking.config import tracker_config as yaml_config
     tracker = Tracker(tracker_config or yaml_config())
     latency = tracker.config.reorder_latency
-    evaluation = OnlineEvaluation(OnlineEvalConfig(hota=False))
     for fr in frames:
         for b in fr.batches:
             if views and appearance:
@@ -304,12 +312,53 @@ def score_trial(frames: Sequence[TrialFrame], tracker_config=None, views: bool =
                 dets = [Detection(d.position, d.covariance, d.label, [], index=d.index, score=d.score) for d in dets]
             tracker.add_batch(DetectionBatch(b.stamp, b.camera, b.detector, dets, b.view if views else None))
         tracker.process(fr.stamp + latency)
+        if observe is not None:
+            observe(fr, tracker)
         evaluation.add_ground_truth(fr.stamp, fr.gt_ids, fr.gt_xyz, fr.visible)
         states = tracker.tracks(confirmed_only=True)
         evaluation.add_tracks(fr.stamp, [s.id for s in states], np.array([s.position for s in states]).reshape(-1, 3),
                               [True] * len(states))
     evaluation.flush()
-    return evaluation.result()
+
+
+# The causes of a visible fragmentation (visible_fragmentation_causes), in the order they are tested.
+FRAG_CAUSES = ('detected, not published', 'missed by the detector, track held', 'missed by the detector, no track')
+
+
+def visible_fragmentation_causes(frames: Sequence[TrialFrame], tracker_config=None,
+                                 max_distance: float = 1.0) -> Dict[str, int]:
+    """Why a trial's visible fragmentations (the Frag vis. column) happened, from the same run and matches as
+    score_trial. Each is a run of frames in which a visible person went unmatched after having been matched, ended
+    by a match (frames in which the person is not visible are skipped, as the column skips them). Its cause is what
+    lay within ``max_distance`` of the person in those frames: a detection in any of them -> 'detected, not
+    published' (the tracker had the measurement and published no track there); else a track the tracker held
+    there (coasting, or tentative) -> 'missed by the detector, track held'; else 'missed by the detector, no
+    track'. Returns {cause: count} over FRAG_CAUSES; the counts sum to the trial's Frag vis."""
+    near: Dict[float, Dict[int, Tuple[bool, bool]]] = {}     # stamp -> gt id -> (a detection, a held track)
+
+    def observe(fr: TrialFrame, tracker) -> None:
+        dets = np.array([d.position for b in fr.batches for d in b.detections]).reshape(-1, 3)[:, :2]
+        held = np.array([s.position for s in tracker.tracks() if not s.confirmed]).reshape(-1, 3)[:, :2]
+        close = (lambda pts, p: bool(len(pts)) and bool((np.linalg.norm(pts - p, axis=1) <= max_distance).any()))
+        near[fr.stamp] = {g: (close(dets, p[:2]), close(held, p[:2])) for g, p in zip(fr.gt_ids, fr.gt_xyz)}
+
+    evaluation = OnlineEvaluation(OnlineEvalConfig(hota=False, max_distance=max_distance), record_matches=True)
+    _track_trial(frames, evaluation, tracker_config, observe=observe)
+    causes = dict.fromkeys(FRAG_CAUSES, 0)
+    tracked_before: Dict[int, bool] = {}
+    gap: Dict[int, List[Tuple[bool, bool]]] = {}             # gt id -> the unmatched visible frames since a match
+    for stamp, visible, matched in evaluation.matches:
+        for g in visible:
+            if g in matched:
+                if tracked_before.get(g) and gap.get(g):
+                    detected = any(d for d, _ in gap[g])
+                    held = any(h for _, h in gap[g])
+                    causes[FRAG_CAUSES[0] if detected else FRAG_CAUSES[1] if held else FRAG_CAUSES[2]] += 1
+                tracked_before[g] = True
+                gap[g] = []
+            elif tracked_before.get(g):
+                gap.setdefault(g, []).append(near[stamp][g])
+    return causes
 
 
 def run_trial(spec: TrialSpec, detector_config, tracker_config=None,
@@ -381,6 +430,24 @@ FRAG_NOTE = ('Frag counts every interruption of a person\'s match, the devkit\'s
              'loses; the other rows\' Frag vis. above it are frames in which the detector missed a visible person.')
 
 
+def _summed_causes(specs: Sequence[TrialSpec], detector_config, tracker_config=None) -> Dict[str, int]:
+    total = dict.fromkeys(FRAG_CAUSES, 0)
+    for spec in specs:
+        for cause, n in visible_fragmentation_causes(trial_frames(spec, detector_config), tracker_config).items():
+            total[cause] += n
+    return total
+
+
+def format_frag_causes(causes: Dict[str, Dict[str, int]]) -> str:
+    """{config: {cause: count}} as a Markdown table (visible_fragmentation_causes)."""
+    lines = ['Causes of the visible fragmentations (Frag vis.; visible_fragmentation_causes: what lay within 1 m of '
+             'the person while they were visible and unmatched):', '',
+             '| detector | Frag vis. | ' + ' | '.join(FRAG_CAUSES) + ' |', '|---|---:|' + '---:|' * len(FRAG_CAUSES)]
+    for cname, c in causes.items():
+        lines.append(f'| {cname} | {sum(c.values())} | ' + ' | '.join(str(c[k]) for k in FRAG_CAUSES) + ' |')
+    return '\n'.join(lines)
+
+
 def format_csv(rows) -> str:
     lines = ['detector,trials,frames,mota,idsw,frag,frag_visible,motp,idf1,fp,fn']
     for cname, tname, r in rows:
@@ -409,6 +476,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument('--embedder', action='append', choices=('cnn', 'histogram', 'none'),
                    help='cnn: appearance embedder(s) (default: cnn, the shipped re-ID network)')
     p.add_argument('--threads', type=int, default=0, help='cnn: torch CPU threads (default: all cores)')
+    p.add_argument('--frag-causes', action='store_true',
+                   help='also the causes of the visible fragmentations per detector configuration (runs every '
+                        'trial a second time)')
     p.add_argument('--tracker-param', action='append', default=[], metavar='KEY=VALUE',
                    help="a TrackerConfig value instead of config/tracker.yaml's (repeatable), e.g. "
                         'second_stage_max_cosine_distance=0.4')
@@ -472,6 +542,8 @@ def main(argv: Optional[List[str]] = None) -> int:
               f'detector configuration, seeds {args.seed}..{args.seed + args.trials - 1}. Detector: {which}. '
               f'Tracker: config/tracker.yaml{tracker_text}. Matching: 1 m in the map ground plane.')
     text = format_markdown(rows, header)
+    if args.frag_causes:
+        text += '\n\n' + format_frag_causes({c: _summed_causes(specs, d, tracker_config) for c, d in configs.items()})
     print(text)
     print(f'\n({elapsed:.1f} s)')
     if args.output:
