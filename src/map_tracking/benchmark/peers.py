@@ -32,8 +32,8 @@ peers that need no images on the tune's synthetic elevated-camera sequences (tun
 ``synthetic_public`` on the same sequences with the public detections' noise.
 """
 import json
-import re
 import os
+import re
 import subprocess
 import sys
 import time

@@ -130,19 +130,19 @@ def prepare(data_root, source: str, embedder, min_score: float, extra=(), run: R
     from .mot_benchmark import ground_lift
     sets = []
     own = [(*s, min_score) for s in TRAIN_SETS[source]]
-    for seq_name, det_rel, focal, min_score in own + list(extra):
+    for seq_name, det_rel, focal, floor in own + list(extra):
         seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
         gt = read_mot(seq.gt_path)
         model, _, _ = level_camera_homography(gt, focal or seq.height, seq.width / 2.0, seq.width, seq.height)
         lift = ground_lift(model, run)
         dets = read_mot(f'{data_root}/{det_rel}')
-        frames = prepare_detections(seq, dets, lift, min_score, embedder, cues=height_cues(model, run))
+        frames = prepare_detections(seq, dets, lift, floor, embedder, cues=height_cues(model, run))
         seq.view = camera_view(model, seq.width, seq.height)
         sets.append((seq, with_ground_truth_world(gt, model), frames))
     if synthetic:
         from .synthetic import appearance_bank, with_appearance
         bank = appearance_bank(sets) if embedder is not None else None
-        for k, (seq, gt, dets, model) in enumerate(synthetic_sets(data_root, source, own[0][3])):
+        for k, (seq, gt, dets, model) in enumerate(synthetic_sets(data_root, source, min_score)):
             frames = prepare_detections(seq, dets, ground_lift(model, run), 0.0, None, cues=height_cues(model, run))
             seq.view = camera_view(model, seq.width, seq.height)
             if bank is not None and bank[0]:

@@ -336,28 +336,28 @@ def visible_fragmentation_causes(frames: Sequence[TrialFrame], tracker_config=No
     track'. Returns {cause: count} over FRAG_CAUSES; the counts sum to the trial's Frag vis."""
     near: Dict[float, Dict[int, Tuple[bool, bool]]] = {}     # stamp -> gt id -> (a detection, a held track)
 
+    def close(points: np.ndarray, p: np.ndarray) -> bool:
+        return bool(len(points)) and bool((np.linalg.norm(points - p, axis=1) <= max_distance).any())
+
     def observe(fr: TrialFrame, tracker) -> None:
         dets = np.array([d.position for b in fr.batches for d in b.detections]).reshape(-1, 3)[:, :2]
         held = np.array([s.position for s in tracker.tracks() if not s.confirmed]).reshape(-1, 3)[:, :2]
-        close = (lambda pts, p: bool(len(pts)) and bool((np.linalg.norm(pts - p, axis=1) <= max_distance).any()))
         near[fr.stamp] = {g: (close(dets, p[:2]), close(held, p[:2])) for g, p in zip(fr.gt_ids, fr.gt_xyz)}
 
     evaluation = OnlineEvaluation(OnlineEvalConfig(hota=False, max_distance=max_distance), record_matches=True)
     _track_trial(frames, evaluation, tracker_config, observe=observe)
     causes = dict.fromkeys(FRAG_CAUSES, 0)
-    tracked_before: Dict[int, bool] = {}
-    gap: Dict[int, List[Tuple[bool, bool]]] = {}             # gt id -> the unmatched visible frames since a match
+    gap: Dict[int, List[Tuple[bool, bool]]] = {}   # gt id matched before -> its unmatched visible frames since
     for stamp, visible, matched in evaluation.matches:
         for g in visible:
             if g in matched:
-                if tracked_before.get(g) and gap.get(g):
+                if gap.get(g):
                     detected = any(d for d, _ in gap[g])
                     held = any(h for _, h in gap[g])
                     causes[FRAG_CAUSES[0] if detected else FRAG_CAUSES[1] if held else FRAG_CAUSES[2]] += 1
-                tracked_before[g] = True
                 gap[g] = []
-            elif tracked_before.get(g):
-                gap.setdefault(g, []).append(near[stamp][g])
+            elif g in gap:
+                gap[g].append(near[stamp][g])
     return causes
 
 
