@@ -431,3 +431,65 @@ def test_mixed_sim_views_are_half_level_half_varied_from_disjoint_worlds():
     assert td.renders(0, 1000, 'mixed') == []
     with pytest.raises(ValueError, match='sim_views'):
         td.renders(2, 1000, 'aerial')
+
+
+# ---------------------------------------------------------------- mosaics: small, far real people
+def _tile(h, w, value, box):
+    img = np.zeros((h, w, 3), np.uint8)
+    x1, y1, x2, y2 = box
+    img[y1:y2, x1:x2] = value
+    return img, np.array([box], np.float32), np.zeros((0, 4), np.float32)
+
+
+def test_mosaic_places_each_tile_and_its_boxes_on_the_canvas():
+    from map_tracking.training.augment import mosaic
+    tiles = [_tile(40, 60, 50 * (k + 1), (10, 5, 30, 35)) for k in range(3)]
+    tiles.append(_tile(80, 120, 250, (20, 10, 60, 70)))                    # another size: resized to 40 x 60
+    tiles[1] = tiles[1][:2] + (np.array([[0, 0, 6, 6]], np.float32),)      # an ignore box goes along
+    img, boxes, ign = mosaic(tiles, 2)
+    assert img.shape == (80, 120, 3)
+    np.testing.assert_allclose(boxes, [[10, 5, 30, 35], [70, 5, 90, 35], [10, 45, 30, 75], [70, 45, 90, 75]])
+    np.testing.assert_allclose(ign, [[60, 0, 66, 6]])
+    for (x1, y1, x2, y2), value in zip(boxes.astype(int), (50, 100, 150, 250)):
+        assert (img[y1 + 1:y2 - 1, x1 + 1:x2 - 1, 0] == value).all()       # the content under each box
+        assert img[y1 - 2, x1 - 2, 0] == 0
+    with pytest.raises(ValueError, match='4 tiles'):
+        mosaic(tiles[:3], 2)
+
+
+def test_mosaic_samples_join_frames_a_quarter_of_each_sequence_apart():
+    smp = [tdata.Sample(boxes=np.array([[i, 1, i + 4, 9]], np.float32), image=np.full((10, 20, 3), i, np.uint8),
+                        source=f'{seq}/{i:06d}') for seq, n in (('A', 9), ('B', 3)) for i in range(n)]
+    out = tdata.mosaic_samples(smp, 2)
+    assert [s.source for s in out] == ['A-mosaic2/000000', 'A-mosaic2/000001']   # B: too short for 4 tiles
+    assert out[1].image.shape == (20, 40, 3)
+    assert [int(out[1].image[y, x, 0]) for y, x in ((0, 0), (0, 20), (10, 0), (10, 20))] == [1, 3, 5, 7]
+    np.testing.assert_allclose(out[1].boxes[:, 0], [1, 23, 5, 27])
+
+
+def test_mosaic_training_batches_hold_more_smaller_people():
+    def sample(k):
+        img, box, _ = _tile(64, 64, 200, (16, 8, 48, 56))
+        return tdata.Sample(boxes=box, image=img, source=f'S/{k:06d}')
+    pool = [sample(k) for k in range(4)]
+    one = np.array([1.0])
+    plain = make_batch(pool, 64, np.random.default_rng(0), scales=one)
+    mixed = make_batch(pool, 64, np.random.default_rng(0), scales=one, mosaic_p=1.0, pool=pool)
+    assert (plain['reg_mask'].sum(1) == 1).all() and (mixed['reg_mask'].sum(1) >= 2).all()
+    assert float(mixed['wh'][mixed['reg_mask'] > 0][:, 1].max()) < float(plain['wh'][plain['reg_mask'] > 0][:, 1].min())
+    again = make_batch(pool, 64, np.random.default_rng(0), scales=one, mosaic_p=1.0, pool=pool)
+    assert torch.equal(mixed['input'], again['input'])                      # seeded
+
+
+def test_validation_split_gains_the_mosaics_of_its_real_frames(tmp_path):
+    from map_tracking.training import train_detector as td
+    lines = [f'{f},1,{2 + f},3,12,20,1,1,1.0' for f in range(1, 11)]
+    _write_seq(tmp_path, 'MOT16-fake', lines, frames=range(1, 11), size=(64, 48))
+    cfg = TrainConfig(data=str(tmp_path), sequences=('MOT16-fake',), val_split=0.4, val_mosaic=2, sim_frames=0,
+                      imagenet='none')
+    sets = td.validation_sets(cfg)
+    assert list(sets) == ['MOT16-fake', 'mosaic']
+    assert [s.source for s in sets['mosaic']] == ['MOT16-fake-mosaic2/000000']
+    assert len(sets['mosaic'][0].boxes) == 4 and sets['mosaic'][0].image.shape == (96, 128, 3)
+    assert [s.source for s in td.build_split(TrainConfig(**{**cfg.__dict__, 'sim_frames': 1}))[1]] == \
+        [s.source for s in sets['MOT16-fake'] + sets['mosaic']]

@@ -85,6 +85,27 @@ def augment(img: np.ndarray, boxes: np.ndarray, input_size: int, rng: Optional[n
     return out, b[keep], keep
 
 
+def mosaic(tiles, grid: int = 2) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """grid x grid tiles (RGB uint8 image, boxes [N, 4], ignore boxes [M, 4]) -> (one RGB image, its boxes, its
+    ignore boxes): each tile resized to the first one's size and placed row by row. Real people, as small as a
+    camera farther away (or higher up) would see them, among the real backgrounds of the other tiles instead of
+    a blank border."""
+    if grid < 1 or len(tiles) != grid * grid:
+        raise ValueError(f'mosaic: expected {grid * grid} tiles for a {grid} x {grid} grid, got {len(tiles)}')
+    th, tw = tiles[0][0].shape[:2]
+    canvas = np.zeros((grid * th, grid * tw, 3), np.uint8)
+    boxes, ignore = [], []
+    for k, (img, b, ign) in enumerate(tiles):
+        h, w = img.shape[:2]
+        y0, x0 = (k // grid) * th, (k % grid) * tw
+        canvas[y0:y0 + th, x0:x0 + tw] = img if (h, w) == (th, tw) else cv2.resize(img, (tw, th),
+                                                                                    interpolation=cv2.INTER_AREA)
+        to_canvas = np.array([tw / w, th / h, tw / w, th / h], np.float32), np.array([x0, y0, x0, y0], np.float32)
+        boxes.append(np.asarray(b, np.float32).reshape(-1, 4) * to_canvas[0] + to_canvas[1])
+        ignore.append(np.asarray(ign, np.float32).reshape(-1, 4) * to_canvas[0] + to_canvas[1])
+    return canvas, np.concatenate(boxes, 0), np.concatenate(ignore, 0)
+
+
 def normalize(rgb: np.ndarray) -> np.ndarray:
     """RGB uint8 [S, S, 3] -> float32 [3, S, S] normalised as detection.preprocess (BGR mean/std)."""
     bgr = rgb[:, :, ::-1].astype(np.float32)

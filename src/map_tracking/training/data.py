@@ -223,3 +223,25 @@ def sim_samples(count: int, seed: int, min_visible: float = 0.3, people: int = 6
                                   source=f'sim/seed{seed + world}/{cam}/{t:.2f}'))
         world += 1
     return out
+
+
+def mosaic_samples(samples: Sequence[Sample], grid: int = 2) -> List[Sample]:
+    """Validation images of small, far real people: per sequence (the first part of `source`), one grid x grid
+    mosaic (augment.mosaic) of frames i, i + n/grid², i + 2n/grid², ... for i < n/grid²: each frame (but the
+    last n mod grid²) in one mosaic, with frames a quarter of the sequence apart rather than near-copies."""
+    from map_tracking.training.augment import mosaic
+    groups: Dict[str, List[Sample]] = {}
+    for smp in samples:
+        groups.setdefault(smp.source.split('/')[0], []).append(smp)
+    out = []
+    cells = grid * grid
+    for name, group in groups.items():
+        n = len(group)
+        if n < cells:
+            continue
+        step = n // cells
+        for i in range(step):
+            parts = [group[i + j * step] for j in range(cells)]
+            img, boxes, ign = mosaic([(p.load_rgb(), p.boxes, p.ignore) for p in parts], grid)
+            out.append(Sample(boxes=boxes, ignore=ign, image=img, source=f'{name}-mosaic{grid}/{i:06d}'))
+    return out

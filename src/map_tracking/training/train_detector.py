@@ -34,9 +34,9 @@ import torch
 import torch.nn.functional as F
 
 from map_tracking.detection.models.registry import DOWN_RATIO, build_model
-from map_tracking.training.augment import augment, normalize, scale_choices
-from map_tracking.training.data import (HELDOUT_SEQUENCES, SIM_VIEWS, TRAIN_SEQUENCES, Sample, data_root, mot_samples,
-                                       sim_samples)
+from map_tracking.training.augment import augment, mosaic, normalize, scale_choices
+from map_tracking.training.data import (HELDOUT_SEQUENCES, SIM_VIEWS, TRAIN_SEQUENCES, Sample, data_root, mosaic_samples,
+                                       mot_samples, sim_samples)
 from map_tracking.training.targets import ctdet_targets
 
 HM_WEIGHT, WH_WEIGHT, OFF_WEIGHT = 1.0, 0.1, 1.0
@@ -71,6 +71,9 @@ class TrainConfig:
     val_split: float = 0.0               # last fraction of each train sequence held out for validation
     val_sim: int = 0                     # simulator renders in the validation split
     val_sim_seed: int = 5000             # their first world seed (disjoint from sim_seed's training worlds)
+    val_mosaic: int = 0                  # also validate on grid x grid mosaics of the real validation frames
+                                         # (data.mosaic_samples: small, far real people); 0 = none
+    mosaic: float = 0.0                  # probability that a training sample is a 2 x 2 mosaic of 4 samples
 
 
 class ProgressBar:
@@ -131,12 +134,19 @@ def ctdet_loss(out: Dict[str, torch.Tensor], batch: Dict[str, torch.Tensor]) -> 
 
 
 def make_batch(samples: Sequence[Sample], input_size: int, rng: np.random.Generator, train: bool = True,
-               scales: Optional[np.ndarray] = None) -> Dict[str, torch.Tensor]:
+               scales: Optional[np.ndarray] = None, mosaic_p: float = 0.0,
+               pool: Sequence[Sample] = ()) -> Dict[str, torch.Tensor]:
+    """With probability mosaic_p a sample becomes a 2 x 2 mosaic (augment.mosaic) of itself and three samples
+    drawn from `pool`, before the augmentation's warp: people at half their size among real backgrounds."""
     out = input_size // DOWN_RATIO
     imgs, tg = [], []
     extra = {} if scales is None else {'scales': scales}
     for s in samples:
-        img, boxes, _ = augment(s.load_rgb(), s.boxes, input_size, rng, train=train, **extra)
+        img, boxes = s.load_rgb(), s.boxes
+        if mosaic_p > 0 and pool and rng.random() < mosaic_p:
+            others = [pool[i] for i in rng.integers(0, len(pool), 3)]
+            img, boxes, _ = mosaic([(img, boxes, s.ignore)] + [(o.load_rgb(), o.boxes, o.ignore) for o in others])
+        img, boxes, _ = augment(img, boxes, input_size, rng, train=train, **extra)
         imgs.append(normalize(img))
         tg.append(ctdet_targets(boxes / DOWN_RATIO, out, out))
     batch = {'input': torch.from_numpy(np.stack(imgs))}
@@ -194,6 +204,8 @@ def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
     refuse_heldout(cfg.sequences, 'train')
     real = mot_samples(data_root(cfg.data), cfg.sequences, cfg.min_visibility) if cfg.sequences else []
     samples, val = split_validation(real, cfg.val_split)
+    if cfg.val_mosaic > 0:
+        val += mosaic_samples(val, cfg.val_mosaic)
     samples += renders(cfg.sim_frames, cfg.sim_seed, cfg.sim_views)
     val += renders(cfg.val_sim, cfg.val_sim_seed, cfg.sim_views)
     if not samples:
@@ -202,11 +214,13 @@ def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
 
 
 def validation_sets(cfg: TrainConfig) -> Dict[str, List[Sample]]:
-    """The validation split of build_split by part: {train sequence: its last val_split of frames, 'sim': the
-    val_sim renders}, without rendering the training worlds."""
+    """The validation split of build_split by part: {train sequence: its last val_split of frames, 'mosaic': the
+    val_mosaic mosaics of all of them, 'sim': the val_sim renders}, without rendering the training worlds."""
     refuse_heldout(cfg.sequences, 'validate')
     sets = {seq: split_validation(mot_samples(data_root(cfg.data), [seq], cfg.min_visibility), cfg.val_split)[1]
             for seq in cfg.sequences}
+    if cfg.val_mosaic > 0:
+        sets['mosaic'] = mosaic_samples([x for seq in cfg.sequences for x in sets[seq]], cfg.val_mosaic)
     sets['sim'] = renders(cfg.val_sim, cfg.val_sim_seed, cfg.sim_views)
     return {k: v for k, v in sets.items() if v}
 
@@ -348,7 +362,8 @@ def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None,
                     order, pos, epoch = rng.permutation(len(samples)), 0, epoch + 1
                 idx.append(order[pos])
                 pos += 1
-            batch = make_batch([samples[i] for i in idx], cfg.input_size, rng, scales=scales)
+            batch = make_batch([samples[i] for i in idx], cfg.input_size, rng, scales=scales, mosaic_p=cfg.mosaic,
+                               pool=samples)
             out = model(batch['input'])
             losses = ctdet_loss(out, batch)
             opt.zero_grad()
@@ -472,6 +487,10 @@ def main(argv=None) -> int:
     p.add_argument('--val-split', type=float, default=d.val_split,
                    help='last fraction of each train sequence kept for validation (model_best.pth by its AP)')
     p.add_argument('--val-sim', type=int, default=d.val_sim, help='simulator renders in the validation split')
+    p.add_argument('--val-mosaic', type=int, default=d.val_mosaic, metavar='GRID',
+                   help='also validate on GRID x GRID mosaics of the real validation frames (small, far real people)')
+    p.add_argument('--mosaic', type=float, default=d.mosaic, metavar='P',
+                   help='probability that a training sample is a 2 x 2 mosaic of four samples (0 = never)')
     p.add_argument('--sim-views', default=d.sim_views, choices=VIEW_CHOICES,
                    help='camera placement of the renders: level (robot), varied (high, pitched down, crowds) or mixed '
                         '(half each)')
@@ -494,7 +513,8 @@ def main(argv=None) -> int:
                       time_limit=a.time_limit, seed=a.seed, imagenet=imagenet, init=a.init, threads=a.threads,
                       fp16=not a.fp32, progress=not a.no_progress, scale_range=tuple(a.scale_range),
                       checkpoint_every=a.checkpoint_every, resume=a.resume, stop_after=a.stop_after,
-                      val_split=a.val_split, val_sim=a.val_sim, sim_views=a.sim_views)
+                      val_split=a.val_split, val_sim=a.val_sim, sim_views=a.sim_views, val_mosaic=a.val_mosaic,
+                      mosaic=a.mosaic)
     if cfg.input_size % 32:
         p.error(f'--input-size {cfg.input_size}: expected a multiple of 32')
     if a.evaluate:
