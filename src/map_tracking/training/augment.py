@@ -100,9 +100,10 @@ def mosaic(tiles, grid: int = 2) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
         y0, x0 = (k // grid) * th, (k % grid) * tw
         canvas[y0:y0 + th, x0:x0 + tw] = img if (h, w) == (th, tw) else cv2.resize(img, (tw, th),
                                                                                     interpolation=cv2.INTER_AREA)
-        to_canvas = np.array([tw / w, th / h, tw / w, th / h], np.float32), np.array([x0, y0, x0, y0], np.float32)
-        boxes.append(np.asarray(b, np.float32).reshape(-1, 4) * to_canvas[0] + to_canvas[1])
-        ignore.append(np.asarray(ign, np.float32).reshape(-1, 4) * to_canvas[0] + to_canvas[1])
+        scale = np.array([tw / w, th / h, tw / w, th / h], np.float32)
+        offset = np.array([x0, y0, x0, y0], np.float32)
+        boxes.append(np.asarray(b, np.float32).reshape(-1, 4) * scale + offset)
+        ignore.append(np.asarray(ign, np.float32).reshape(-1, 4) * scale + offset)
     return canvas, np.concatenate(boxes, 0), np.concatenate(ignore, 0)
 
 

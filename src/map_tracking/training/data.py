@@ -225,17 +225,22 @@ def sim_samples(count: int, seed: int, min_visible: float = 0.3, people: int = 6
     return out
 
 
+def by_sequence(samples: Sequence[Sample]) -> Dict[str, List[Sample]]:
+    """{sequence: its samples, in the given order}; the sequence is the first part of each sample's `source`."""
+    groups: Dict[str, List[Sample]] = {}
+    for smp in samples:
+        groups.setdefault(smp.source.split('/')[0], []).append(smp)
+    return groups
+
+
 def mosaic_samples(samples: Sequence[Sample], grid: int = 2) -> List[Sample]:
     """Validation images of small, far real people: per sequence (the first part of `source`), one grid x grid
     mosaic (augment.mosaic) of frames i, i + n/grid², i + 2n/grid², ... for i < n/grid²: each frame (but the
     last n mod grid²) in one mosaic, with frames a quarter of the sequence apart rather than near-copies."""
     from map_tracking.training.augment import mosaic
-    groups: Dict[str, List[Sample]] = {}
-    for smp in samples:
-        groups.setdefault(smp.source.split('/')[0], []).append(smp)
     out = []
     cells = grid * grid
-    for name, group in groups.items():
+    for name, group in by_sequence(samples).items():
         n = len(group)
         if n < cells:
             continue

@@ -35,8 +35,8 @@ import torch.nn.functional as F
 
 from map_tracking.detection.models.registry import DOWN_RATIO, build_model
 from map_tracking.training.augment import augment, mosaic, normalize, scale_choices
-from map_tracking.training.data import (HELDOUT_SEQUENCES, SIM_VIEWS, TRAIN_SEQUENCES, Sample, data_root, mosaic_samples,
-                                       mot_samples, sim_samples)
+from map_tracking.training.data import (HELDOUT_SEQUENCES, SIM_VIEWS, TRAIN_SEQUENCES, Sample, by_sequence, data_root,
+                                       mosaic_samples, mot_samples, sim_samples)
 from map_tracking.training.targets import ctdet_targets
 
 HM_WEIGHT, WH_WEIGHT, OFF_WEIGHT = 1.0, 0.1, 1.0
@@ -160,11 +160,8 @@ def split_validation(samples: Sequence[Sample], fraction: float) -> Tuple[List[S
     A block at the end, not every n-th frame: neighbouring video frames are nearly the same image."""
     if not 0.0 <= fraction < 1.0:
         raise ValueError(f'val_split {fraction}: expected 0 <= fraction < 1')
-    groups: Dict[str, List[Sample]] = {}
-    for smp in samples:
-        groups.setdefault(smp.source.split('/')[0], []).append(smp)
     train_s, val_s = [], []
-    for group in groups.values():
+    for group in by_sequence(samples).values():
         n_val = int(math.ceil(fraction * len(group))) if fraction > 0 else 0
         train_s += group[:len(group) - n_val]
         val_s += group[len(group) - n_val:]
