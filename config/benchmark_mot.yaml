@@ -32,12 +32,12 @@ world_gt: all
 # min_score per detection source: detections below it are dropped before the tracker (the source's floor, in its
 #   own score units). public: the sequences' det/det.txt (MOT15 ACF, scores about 0..120); sort_frcnn: SORT's
 #   Faster R-CNN detections (0.5..1); ours: our CenterNet detector (0..1). Train: public 10, sort_frcnn 0.7,
-#   ours 0.4 (benchmark_mot tune --detector for ours; rerun it when the weights change; config/detector.yaml's
+#   ours 0.5 (benchmark_mot tune --detector for ours; rerun it when the weights change; config/detector.yaml's
 #   score_threshold is the same, so that these rows are what the robot runs).
 min_score:
   public: 10.0
   sort_frcnn: 0.7
-  ours: 0.4
+  ours: 0.5
 # score_scale per detection source: the tracker sees min(1, score * score_scale), so that its
 #   new_track_min_score (0..1, config/tracker.yaml) means one confidence for every source. > 0; default 1.
 #   public: 0.01 (ACF scores reach about 100 for a clear person).

@@ -45,9 +45,9 @@ seed: 0
 input_size: 384
 
 # score_threshold: detections below this score (0..1) are dropped. Default: 0.3 (the official CenterNet
-#   demo's). This file: 0.4 (the shipped mobilenetv2 weights: benchmark_mot tune --detector on the train
+#   demo's). This file: 0.5 (the shipped mobilenetv2 weights: benchmark_mot tune --detector on the train
 #   sequences, docs/benchmark.md).
-score_threshold: 0.4
+score_threshold: 0.5
 
 # max_detections: top-K detections per frame before the threshold. Default: 100 (official K).
 max_detections: 100

@@ -108,7 +108,7 @@ reupdate_min_gap: 0.0
 # new_track_min_score: 0..1. A detection scoring below this never starts a track: it only continues a confirmed
 #   track the other stages left unmatched, within the narrow gate and the second stage's appearance test
 #   (ByteTrack's second association), and adds nothing to its appearance gallery. The shipped detector's
-#   score_threshold (0.4) is above 0.2 (on train, feeding the stage with its weaker detections scored lower:
+#   score_threshold (0.5) is above 0.2 (on train, feeding the stage with its weaker detections scored lower:
 #   docs/benchmark.md). 0: off. (train)
 new_track_min_score: 0.2
 # reid_max_age: s, >= 0. Re-identification: a track confirmed now takes the id of a confirmed track that lost
