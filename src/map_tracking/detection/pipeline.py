@@ -337,7 +337,7 @@ DETECTOR_PARAMS = ParamTable('detector', 'config/detector.yaml', [
     Param('input_size', 'int', 512, 'network input side (square, a multiple of 32)', 'px', low=32,
           check=lambda v: v % 32 == 0, expect='an integer >= 32, a multiple of 32 (px)', shipped=384),
     Param('score_threshold', 'float', 0.3, 'detections below this score are dropped', low=0.0, high=1.0,
-          shipped=0.4),
+          shipped=0.5),
     Param('max_detections', 'int', 100, 'top-K detections per frame before the threshold', low=1),
     Param('labels', 'str_list', [], 'class names to keep; [] = all classes',
           check=lambda v: all(v), expect='a list of class names ([] = all classes)'),
