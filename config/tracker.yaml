@@ -122,6 +122,14 @@ new_track_min_score: 0.2
 reid_max_age: 10.0
 reid_max_cosine_distance: 0.2
 reid_max_speed: 2.0
+# recovery_max_distance: m, >= 0. Observation-centric recovery (OC-SORT): a confirmed track that no stage matched
+#   takes a detection left over within this distance of its last detection (the observation, not the
+#   prediction) -- a person who turned or stopped, whose prediction went on past the gate -- instead of the
+#   detection starting a second track beside it; the track's filter restarts at the detection. Where both have
+#   appearance, also within second_stage_max_cosine_distance. 0: off. 0.5: with appearance the train objective
+#   is the same on or off (re-identification joins such tracks too); motion only it rises 0.6435 -> 0.6574 (1.0 m
+#   takes other people's detections: 0.7314 with appearance), see docs/tracker.md.
+recovery_max_distance: 0.5
 
 # ---- Output rule -------------------------------------------------------------------------------------------
 # coast_after: s, >= 0. A confirmed track missed for this long or longer is published with state COASTING (held

@@ -72,6 +72,7 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   t.reid_max_age = p.getDouble("reid_max_age", t.reid_max_age, 0.0, 86400.0);
   t.reid_max_cosine_distance = p.getDouble("reid_max_cosine_distance", t.reid_max_cosine_distance, 0.0, 2.0);
   t.reid_max_speed = p.getDouble("reid_max_speed", t.reid_max_speed, 0.0, 100.0, true);
+  t.recovery_max_distance = p.getDouble("recovery_max_distance", t.recovery_max_distance, 0.0, 100.0);
   // Output rule.
   tr.coast_after = p.getDouble("coast_after", tr.coast_after, 0.0, 3600.0);
   // Multiple cameras.
@@ -520,6 +521,7 @@ void TrackerRos::publishDiagnostics(const ros::WallTimerEvent&)
   add("tracks_confirmed_total", n(s.tracks_confirmed));
   add("tracks_deleted", n(s.tracks_deleted));
   add("tracks_reidentified", n(s.tracks_reidentified));
+  add("tracks_recovered", n(s.tracks_recovered));
   add("detections_low_score_dropped", n(s.detections_low_score_dropped));
   add("resets", n(s.resets));
   add("tracks_messages_published", n(c.tracks_published));

@@ -46,6 +46,22 @@ void Track::update(const KalmanFilter& kf, const Detection& detection, const Eig
   if (config_.reupdate_min_gap > 0.0 && detection.stamp - last_update_ >= config_.reupdate_min_gap - 1e-9)
     reupdateAlongGap(kf, detection.position, R);
   KalmanFilter::update(mean_, covariance_, detection.position, R);
+  registerHit(detection, unit_embedding, yaw_variance);
+}
+
+void Track::recover(const KalmanFilter& kf, const Detection& detection, const Eigen::Matrix3d& R,
+                    const std::vector<float>& unit_embedding, double yaw_variance)
+{
+  // The prediction that the gate rejected was wrong (the person turned or stopped): restart the filter at
+  // the detection with a new track's uncertainty, keeping the velocity's mean as its best guess.
+  const Eigen::Vector3d velocity = mean_.tail<3>();
+  kf.initiate(detection.position, R, mean_, covariance_);
+  mean_.tail<3>() = velocity;
+  registerHit(detection, unit_embedding, yaw_variance);
+}
+
+void Track::registerHit(const Detection& detection, const std::vector<float>& unit_embedding, double yaw_variance)
+{
   rememberUpdate(detection.position);
   miss_penalty_ = 0.0;
   ++hits_;

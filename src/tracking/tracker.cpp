@@ -89,6 +89,8 @@ std::string TrackerConfig::validate() const
   if (!(reid_max_cosine_distance >= 0.0 && reid_max_cosine_distance <= 2.0))
     return bad("reid_max_cosine_distance", reid_max_cosine_distance, "0 .. 2");
   if (!positiveFinite(reid_max_speed)) return bad("reid_max_speed", reid_max_speed, "finite, > 0 m/s");
+  if (!nonNegativeFinite(recovery_max_distance))
+    return bad("recovery_max_distance", recovery_max_distance, "finite, >= 0 m; 0 disables");
   if (!nonNegativeFinite(reorder_latency)) return bad("reorder_latency", reorder_latency, "finite, >= 0 s");
   if (max_buffered_batches < 1) return bad("max_buffered_batches", max_buffered_batches, ">= 1");
   return std::string();
@@ -167,6 +169,7 @@ private:
   void matchByAppearance(double t);                                     // 4
   void matchByMotion(const DetectionBatch& batch, double t);            // 5
   void matchLowScore(const DetectionBatch& batch, double t);            // 5b
+  void matchByLastDetection(const DetectionBatch& batch, double t);     // 5c
   void updateMatched(DetectionBatch& batch, UpdateResult& result);      // 6
   void handleMisses(const DetectionBatch& batch);                       // 6
   int duplicateOf(const DetectionBatch& batch, int j) const;            // 7
@@ -203,6 +206,7 @@ private:
   std::vector<int> stage_tracks, stage_levels, stage_dets;
   std::vector<char> track_matched, det_done;
   std::vector<std::pair<int, int>> matches;  // (i, j) of every stage, in stage order
+  std::size_t first_recovery = 0;            // matches[first_recovery..] are stage 5c's
   std::vector<Eigen::Vector3d> occluders;
   std::vector<int> newly_confirmed;
   std::vector<uint64_t> retired;             // ids continued by a re-identified track
@@ -225,6 +229,7 @@ void Tracker::Impl::processBatch(DetectionBatch& batch, UpdateResult& result)
   matchByAppearance(t);
   matchByMotion(batch, t);
   matchLowScore(batch, t);
+  matchByLastDetection(batch, t);
   updateMatched(batch, result);
   handleMisses(batch);
   handleUnmatched(batch, result);
@@ -424,21 +429,69 @@ void Tracker::Impl::matchLowScore(const DetectionBatch& batch, double t)
   matchCascade(metric, metricMatcherBound(), true, t);
 }
 
+// 5c. Observation-centric recovery (OC-SORT): a confirmed track that no stage matched, not updated at this
+//     stamp, takes a high-score detection left over near its last detection -- the person turned or stopped
+//     and the prediction went on beyond the gate. Otherwise the detection would start a second track beside
+//     the first, which coasts on, published, until coast_after.
+void Tracker::Impl::matchByLastDetection(const DetectionBatch& batch, double t)
+{
+  first_recovery = matches.size();
+  if (!(config.recovery_max_distance > 0.0))
+    return;
+  stage_dets.clear();
+  for (int j = 0; j < static_cast<int>(prepared.size()); ++j)
+    if (!det_done[j] && !prepared[j].low_score)
+      stage_dets.push_back(j);
+  if (stage_dets.empty())
+    return;
+  const CostFunction near_last = [&](int i, int j) -> double {
+    const Track& track = tracks[i];
+    if (!(track.lastUpdateStamp() < t) || track_label[i] != prepared[j].label)
+      return kInfeasibleCost;
+    const double distance = (batch.detections[prepared[j].k].position - track.lastDetection()).norm();
+    if (!(distance <= config.recovery_max_distance))
+      return kInfeasibleCost;
+    const std::vector<float>& e = prepared[j].unit;
+    if (!e.empty() && hasAppearance(track) &&
+        track.gallery().minCosineDistance(e.data()) > config.second_stage_max_cosine_distance)
+      return kInfeasibleCost;
+    return distance;
+  };
+  stage_tracks.clear();
+  stage_levels.clear();
+  for (int i = 0; i < static_cast<int>(tracks.size()); ++i)
+    if (!track_matched[i] && tracks[i].isConfirmed())
+    {
+      stage_tracks.push_back(i);
+      stage_levels.push_back(cascadeLevel(tracks[i], t));
+    }
+  // No candidate list: these pairs lie outside the gate by construction.
+  matcher.matchingCascade(near_last, config.recovery_max_distance, stage_tracks, stage_levels, stage_dets, stage);
+  record(stage);
+}
+
 // 6. Updates of the matched tracks.
 void Tracker::Impl::updateMatched(DetectionBatch& batch, UpdateResult& result)
 {
   static const std::vector<float> kNoEmbedding;
   const double t = batch.stamp;
   newly_confirmed.clear();
-  for (const auto& m : matches)
+  for (std::size_t n = 0; n < matches.size(); ++n)
   {
+    const auto& m = matches[n];
     Track& track = tracks[m.first];
     const Prepared& p = prepared[m.second];
     const Detection& d = batch.detections[p.k];
     const bool was_confirmed = track.isConfirmed();
     // A low-score box is often a partly hidden person: its position continues the track, its
     // crop would blur the gallery.
-    track.update(kf, d, p.R, p.low_score ? kNoEmbedding : p.unit, p.yaw_variance);
+    if (n >= first_recovery)
+    {
+      track.recover(kf, d, p.R, p.unit, p.yaw_variance);
+      ++stats.tracks_recovered;
+    }
+    else
+      track.update(kf, d, p.R, p.low_score ? kNoEmbedding : p.unit, p.yaw_variance);
     if (!was_confirmed && track.isConfirmed())
     {
       ++stats.tracks_confirmed;

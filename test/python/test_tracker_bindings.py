@@ -92,7 +92,8 @@ def test_core_agrees_with_the_numpy_reference_implementation():
     from map_tracking.tracking import TrackerConfig
     # the scenario's objects turn harder than walkers: the acceleration noise of a random-motion model
     figures = run_size(40, seed=5, frames=(20, 40), config=TrackerConfig(
-        reorder_latency=0.0, same_source_duplicate_distance=0.0, n_init_time=0.0, accel_noise_xy=1.5))
+        reorder_latency=0.0, same_source_duplicate_distance=0.0, n_init_time=0.0, recovery_max_distance=0.0,
+        accel_noise_xy=1.5))
     assert figures['agreement'] == 1.0
     assert figures['tracks'] == 40
 
@@ -105,7 +106,7 @@ def test_core_agrees_with_the_reference_with_appearance_in_the_second_stage():
     # the rules the reference does not implement off (tracking.bench.run_size), a random-motion model's noise
     config = TrackerConfig(reorder_latency=0.0, max_cosine_distance=0.01, second_stage_max_cosine_distance=0.5,
                            second_stage_appearance_weight=1.0, same_source_duplicate_distance=0.0, n_init_time=0.0,
-                           new_track_min_score=0.0, reid_max_age=0.0, accel_noise_xy=1.5)
+                           new_track_min_score=0.0, reid_max_age=0.0, recovery_max_distance=0.0, accel_noise_xy=1.5)
     assert config.validate() == ''
     figures = run_size(40, seed=5, frames=(20, 40), config=config)
     assert figures['agreement'] == 1.0

@@ -97,6 +97,12 @@ public:
   void update(const KalmanFilter& kf, const Detection& detection, const Eigen::Matrix3d& R,
               const std::vector<float>& unit_embedding, double yaw_variance);
 
+  /// Fuses a detection that the gate rejected but that lies near the track's last detection
+  /// (the tracker's observation-centric recovery): the filter restarts at the detection with a new
+  /// track's covariance, the velocity's mean kept; the rest as update().
+  void recover(const KalmanFilter& kf, const Detection& detection, const Eigen::Matrix3d& R,
+               const std::vector<float>& unit_embedding, double yaw_variance);
+
   /// A batch from the source (camera and detector) that last updated this track did not
   /// contain it: a tentative track is deleted.
   void markMissed();
@@ -145,6 +151,8 @@ public:
   /// Filtered position right after the last update, and the first detection's position.
   const Eigen::Vector3d& lastUpdatePosition() const { return last_update_position_; }
   const Eigen::Vector3d& firstPosition() const { return first_position_; }
+  /// Position of the last detection fused (the observation itself, not the filtered state).
+  const Eigen::Vector3d& lastDetection() const { return last_detection_; }
   uint32_t hits() const { return hits_; }
   const std::string& lastCamera() const { return last_camera_; }
   const std::string& lastDetector() const { return last_detector_; }
@@ -154,6 +162,8 @@ public:
 private:
   void addToHistory();
   void rememberUpdate(const Eigen::Vector3d& detection);
+  /// What every fused detection does besides the filter: hits, confirmation, gallery, heading, history.
+  void registerHit(const Detection& detection, const std::vector<float>& unit_embedding, double yaw_variance);
   void reupdateAlongGap(const KalmanFilter& kf, const Eigen::Vector3d& z, const Eigen::Matrix3d& R);
 
   uint64_t id_;

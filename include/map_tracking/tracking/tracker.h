@@ -41,6 +41,12 @@
 //     the low-score detections, on the second stage's cost within the narrow gate (a low score is
 //     weaker evidence); one that matches nothing is dropped
 //     (AssociationOutcome::LowScore): it never starts a track;
+//  5c. observation-centric recovery (recovery_max_distance > 0; OC-SORT): a confirmed track still
+//     unmatched and not updated at this stamp takes a high-score detection left over that lies within
+//     recovery_max_distance of its last detection (the observation, not the prediction), nearest first
+//     (and, both with appearance, within second_stage_max_cosine_distance): the person turned or
+//     stopped and the coasted prediction went on past the gate. Its filter restarts at the detection
+//     with a new track's covariance (the velocity's mean kept): the track, not a second one beside it;
 //  6. matched tracks are updated (a track re-found after at least reupdate_min_gap seconds is
 //     first re-filtered along a straight path from its last detection to this one: OC-SORT's
 //     observation-centric re-update, so its velocity follows the observations, not the coasted
@@ -146,6 +152,9 @@ struct TrackerConfig
   double reid_max_age = 10.0;              ///< s after a track's last update (>= 0; 0 = off)
   double reid_max_cosine_distance = 0.2;   ///< 0..2, mean over the new track's gallery
   double reid_max_speed = 2.0;             ///< m/s (> 0), plus max_euclidean_distance of slack
+  /// m (>= 0; 0 = off): observation-centric recovery (step 5c), the largest distance of a
+  /// detection from a confirmed track's last detection.
+  double recovery_max_distance = 0.5;
   // Multiple cameras (rule 7 above).
   double duplicate_time_window = 0.1;   ///< s; 0 disables the rule
   double duplicate_distance = 0.75;     ///< m
@@ -213,6 +222,7 @@ struct TrackerStats
   uint64_t tracks_confirmed = 0;
   uint64_t tracks_deleted = 0;
   uint64_t tracks_reidentified = 0;
+  uint64_t tracks_recovered = 0;    ///< step 5c matches
   uint64_t detections_low_score_dropped = 0;
   uint64_t resets = 0;
 };

@@ -70,6 +70,9 @@ TRACKER_GRID = {
     'reid_max_age': [0.0, 2.0, 5.0, 10.0, 20.0],
     'reid_max_cosine_distance': [0.1, 0.15, 0.2, 0.25, 0.3],
     'reid_max_speed': [1.0, 1.5, 2.0, 3.0],
+    # OC-SORT's observation-centric recovery: a detection this near a lost track's last detection continues it (m;
+    # 0 = off)
+    'recovery_max_distance': [0.0, 0.3, 0.5, 0.75, 1.0],
 }
 
 # Pairs of keys where one switches a step off and the other acts only while it is on: the descent varies one key
@@ -416,6 +419,7 @@ FEATURES = (
     ('low-score stage (ByteTrack) off', lambda v: {'new_track_min_score': 0.0}),
     ('re-identification off', lambda v: {'reid_max_age': 0.0}),
     ('re-update after a gap (OC-SORT) on, 0.5 s', lambda v: {'reupdate_min_gap': 0.5}),
+    ('observation-centric recovery (OC-SORT) off', lambda v: {'recovery_max_distance': 0.0}),
     ('in-view miss aging on, 2x', lambda v: {'in_view_miss_aging': 2.0}),
     ('confirmation span n_init_time 0.2 s', lambda v: {'n_init_time': 0.2}),
     ('same-source duplicate rule off', lambda v: {'same_source_duplicate_distance': 0.0}),

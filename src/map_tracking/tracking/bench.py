@@ -247,9 +247,9 @@ def run_size(n, seed=0, quick=False, reference=True, config=None, frames=None):
     Returns a dict of figures; 'agreement' is the fraction of detections given the same id."""
     # The reference implements the association and life cycle of tracker.h, not the optional rules that this
     # scenario switches off (one camera, no scores, no views: the same-source duplicate rule, n_init_time, the
-    # low-score stage and re-identification).
+    # low-score stage, re-identification and the observation-centric recovery).
     config = config or TrackerConfig(reorder_latency=0.0, same_source_duplicate_distance=0.0, n_init_time=0.0,
-                                     new_track_min_score=0.0, reid_max_age=0.0)
+                                     new_track_min_score=0.0, reid_max_age=0.0, recovery_max_distance=0.0)
     warm, timed = frames or _frames_for(n, quick)
     frames = make_frames(n, warm + timed, seed)
     batches = [DetectionBatch.from_arrays(t, 'cam', 'det', 'person', z, cov, emb) for t, z, cov, emb, _ in frames]

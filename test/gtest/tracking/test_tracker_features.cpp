@@ -1,6 +1,6 @@
 // The tracker's features of issue 24, each with its negative control: the published output rule (Coasting),
-// ByteTrack's low-score stage, re-identification, OC-SORT's re-update after a gap, the camera-view miss rules
-// and confirmation that a few frames of clutter cannot reach.
+// ByteTrack's low-score stage, re-identification, OC-SORT's re-update after a gap and its observation-centric
+// recovery, the camera-view miss rules and confirmation that a few frames of clutter cannot reach.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -57,6 +57,7 @@ TrackerConfig plain()
   c.track.reupdate_min_gap = 0.0;
   c.in_view_miss_aging = 1.0;
   c.same_source_duplicate_distance = 0.0;
+  c.recovery_max_distance = 0.0;
   return c;
 }
 
@@ -240,6 +241,69 @@ TEST(Reupdate, AfterAGapTheVelocityFollowsWhatWasSeen)
   const Eigen::Vector2d reupdated = velocity_after(0.5);
   EXPECT_LT((reupdated - observed).norm(), 0.5 * (coasted - observed).norm())
       << "coasted " << coasted.transpose() << ", re-updated " << reupdated.transpose();
+}
+
+namespace
+{
+// A person walking +x at 1.5 m/s, seen at 15 Hz, who turns back at once after 1 s (a turn the constant-velocity
+// prediction cannot follow: 0.2 m off after one frame, 0.4 m after two, far outside the narrow gate), plus
+// `other` from the turn on. Returns the ids of the tracks ever created.
+std::vector<uint64_t> turningBack(const TrackerConfig& c, std::vector<Detection> other = {},
+                                  TrackerStats* stats = nullptr, int appearance = -1)
+{
+  Tracker tracker(c);
+  std::vector<uint64_t> created;
+  const double dt = 1.0 / 15.0;
+  for (int k = 0; k <= 30; ++k)
+  {
+    const double x = k <= 15 ? 1.5 * dt * k : 1.5 * dt * (30 - k);
+    std::vector<Detection> dets{at(x, 0.0, appearance)};
+    if (k > 15)
+      dets.insert(dets.end(), other.begin(), other.end());
+    for (uint64_t id : tracker.update(batch(dt * k, dets)).created_track_ids)
+      created.push_back(id);
+  }
+  if (stats)
+    *stats = tracker.stats();
+  return created;
+}
+}  // namespace
+
+TEST(Recovery, APersonWhoTurnsBackKeepsTheTrackInsteadOfStartingASecond)
+{
+  TrackerConfig c = plain();
+  c.recovery_max_distance = 0.5;
+  TrackerStats stats;
+  EXPECT_EQ(turningBack(c, {}, &stats), std::vector<uint64_t>{1});
+  EXPECT_GE(stats.tracks_recovered, 1u);
+  c.recovery_max_distance = 0.0;
+  EXPECT_EQ(turningBack(c), (std::vector<uint64_t>{1, 2})) << "negative control: a second track at the turn";
+}
+
+TEST(Recovery, OnlyDetectionsNearTheLastDetectionAndLookingLikeTheTrackAreTaken)
+{
+  TrackerConfig c = plain();
+  c.recovery_max_distance = 0.5;
+  // Someone else standing 1 m beside the turning point starts a track of their own and takes nothing.
+  std::vector<uint64_t> created = turningBack(c, {at(1.5, 1.0)});
+  EXPECT_EQ(created.size(), 2u);
+  EXPECT_EQ(created[0], 1u);
+  // With appearance: the turning person's detections look like the track, recovered; detections near the
+  // last one that look like someone else are not.
+  c.second_stage_max_cosine_distance = 0.4;
+  EXPECT_EQ(turningBack(c, {}, nullptr, 0), std::vector<uint64_t>{1});
+  auto another_look = [](const TrackerConfig& config) {
+    Tracker tracker(config);
+    const double dt = 1.0 / 15.0;
+    for (int k = 0; k <= 15; ++k)
+      tracker.update(batch(dt * k, {at(1.5 * dt * k, 0.0, 0)}));
+    tracker.update(batch(dt * 17, {at(1.5 * dt * 13, 0.0, 3)}));
+    return tracker.stats();
+  };
+  EXPECT_EQ(another_look(c).tracks_created, 2u) << "another look: a track of its own";
+  EXPECT_EQ(another_look(c).tracks_recovered, 0u);
+  c.second_stage_max_cosine_distance = 2.0;
+  EXPECT_EQ(another_look(c).tracks_recovered, 1u) << "negative control: without the veto it is taken";
 }
 
 TEST(Visibility, ATentativeTrackIsDeletedByAnyCameraThatSeesAndMissesIt)
