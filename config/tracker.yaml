@@ -126,7 +126,9 @@ reid_max_speed: 2.0
 #   takes a detection left over within this distance of its last detection (the observation, not the
 #   prediction) -- a person who turned or stopped, whose prediction went on past the gate -- instead of the
 #   detection starting a second track beside it; the track's filter restarts at the detection. Where both have
-#   appearance, also within second_stage_max_cosine_distance. 0: off. 0.5: with appearance the train objective
+#   appearance, also within second_stage_max_cosine_distance. The detection must come from the camera and detector
+#   that last updated the track, or the track must have been missed since (another camera's view of a person
+#   just seen is the duplicate rule's). 0: off. 0.5: with appearance the train objective
 #   is the same on or off (re-identification joins such tracks too); motion only it rises 0.6435 -> 0.6574 (1.0 m
 #   takes other people's detections: 0.7314 with appearance), see docs/tracker.md.
 recovery_max_distance: 0.5

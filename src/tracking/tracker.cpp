@@ -432,7 +432,8 @@ void Tracker::Impl::matchLowScore(const DetectionBatch& batch, double t)
 // 5c. Observation-centric recovery (OC-SORT): a confirmed track that no stage matched, not updated at this
 //     stamp, takes a high-score detection left over near its last detection -- the person turned or stopped
 //     and the prediction went on beyond the gate. Otherwise the detection would start a second track beside
-//     the first, which coasts on, published, until coast_after.
+//     the first, which coasts on, published, until coast_after. The detection must come from the track's own
+//     source (camera and detector), or the track must have been missed since its last update.
 void Tracker::Impl::matchByLastDetection(const DetectionBatch& batch, double t)
 {
   first_recovery = matches.size();
@@ -447,6 +448,10 @@ void Tracker::Impl::matchByLastDetection(const DetectionBatch& batch, double t)
   const CostFunction near_last = [&](int i, int j) -> double {
     const Track& track = tracks[i];
     if (!(track.lastUpdateStamp() < t) || track_label[i] != prepared[j].label)
+      return kInfeasibleCost;
+    // Another camera's view of a person just seen (extrinsics that disagree) is the duplicate rule's, unless
+    // the track's own source has already missed it.
+    if (!(track.lastCamera() == batch.camera && track.lastDetector() == batch.detector) && !track.missedSinceUpdate())
       return kInfeasibleCost;
     const double distance = (batch.detections[prepared[j].k].position - track.lastDetection()).norm();
     if (!(distance <= config.recovery_max_distance))

@@ -124,6 +124,8 @@ public:
   /// or detector that stopped). A slow detector's next frame is waited for: at 2.5 Hz a person is
   /// not dropped between two of its frames.
   bool isCoastingAt(double t) const;
+  /// Some batch has missed the track (markMissedAt) since its last update.
+  bool missedSinceUpdate() const { return first_miss_ >= last_update_; }
   static constexpr double kSilentSource = 1.0;  ///< s
   /// Seconds of evidence against the track at time t: time since its last update plus the
   /// in-view miss penalty collected since then.

@@ -44,8 +44,9 @@
 //  5c. observation-centric recovery (recovery_max_distance > 0; OC-SORT): a confirmed track still
 //     unmatched and not updated at this stamp takes a high-score detection left over that lies within
 //     recovery_max_distance of its last detection (the observation, not the prediction), nearest first
-//     (and, both with appearance, within second_stage_max_cosine_distance): the person turned or
-//     stopped and the coasted prediction went on past the gate. Its filter restarts at the detection
+//     (and, both with appearance, within second_stage_max_cosine_distance), from the source that last
+//     updated it or after a miss (another camera's view of a person just seen is rule 7's): the
+//     person turned or stopped and the coasted prediction went on past the gate. Its filter restarts at the detection
 //     with a new track's covariance (the velocity's mean kept): the track, not a second one beside it;
 //  6. matched tracks are updated (a track re-found after at least reupdate_min_gap seconds is
 //     first re-filtered along a straight path from its last detection to this one: OC-SORT's

@@ -306,6 +306,27 @@ TEST(Recovery, OnlyDetectionsNearTheLastDetectionAndLookingLikeTheTrackAreTaken)
   EXPECT_EQ(another_look(c).tracks_recovered, 1u) << "negative control: without the veto it is taken";
 }
 
+TEST(Recovery, AnotherCamerasViewOfAPersonJustSeenIsLeftToTheDuplicateRule)
+{
+  // A person standing still, seen by the front camera; 0.01 s later a camera whose extrinsics disagree by
+  // 0.45 m sees them too: far outside the gate, within recovery_max_distance of the last detection.
+  auto outcome = [](const std::string& camera, TrackerStats* stats) {
+    TrackerConfig c = plain();
+    c.recovery_max_distance = 0.5;
+    Tracker tracker(c);
+    for (int k = 0; k < 10; ++k)
+      tracker.update(batch(0.1 * k, {at(3.0, 0.0)}));
+    const UpdateResult r = tracker.update(batch(0.91, {at(3.0, 0.45)}, camera));
+    *stats = tracker.stats();
+    return r.detections.at(0).outcome;
+  };
+  TrackerStats stats;
+  EXPECT_EQ(outcome("back", &stats), AssociationOutcome::Duplicate);
+  EXPECT_EQ(stats.tracks_recovered, 0u);
+  EXPECT_EQ(outcome("front", &stats), AssociationOutcome::Matched) << "negative control: its own camera";
+  EXPECT_EQ(stats.tracks_recovered, 1u);
+}
+
 TEST(Visibility, ATentativeTrackIsDeletedByAnyCameraThatSeesAndMissesIt)
 {
   // Started by the back camera, then a batch of the front camera (another source) that sees its place empty.
