@@ -48,7 +48,7 @@ score_scale:
 
 # ---- Appearance ---------------------------------------------------------------------------------------------
 # embedder: cnn (models/reid_mot.pt, the re-ID CNN trained on the train sequences; what config/detector.yaml
-#   runs), histogram or fused (both; cosine distance = the mean of the two). Train: cnn.
+#   runs), histogram or fused (both; cosine distance = the mean of the two). Train: cnn (docs/benchmark.md).
 embedder: cnn
 reid_weights: models/reid_mot.pt
 

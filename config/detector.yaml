@@ -170,12 +170,14 @@ crop_size: [64, 128]
 # embedder: appearance embedding per detection. histogram (weight-free: HSV histograms of the upper and lower
 #   crop halves, 256-d), cnn (the DeepSORT-style re-ID CNN, 128-d, needs ~embedder_weights), fused (both side
 #   by side, 384-d, the cosine distance is the mean of the two; needs ~embedder_weights) or none (empty
-#   embedding: the tracker associates on motion only). Default: histogram -- on the real held-out identities the
-#   shipped re-ID network does not beat it yet (README, model card); the demo (simulated people) uses cnn.
-embedder: histogram
+#   embedding: the tracker associates on motion only). Default: histogram (no weights). The yaml: cnn, the
+#   embedder config/tracker.yaml's appearance thresholds were tuned with and every figure of the README runs
+#   (benchmark, trials, demo). Train objective with tracker.yaml's values: cnn 0.736, fused 0.713, histogram
+#   0.683 (0.722 with values tuned for it); docs/benchmark.md.
+embedder: cnn
 # embedder_weights: weights file of the cnn / fused embedder (relative: to the package), e.g. models/reid_mot.pt; a
 #   missing file stops the node. Default: "".
-embedder_weights: ""
+embedder_weights: models/reid_mot.pt
 
 # diagnostics_period: seconds between /diagnostics messages. Default: 1.0.
 diagnostics_period: 1.0

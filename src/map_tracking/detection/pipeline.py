@@ -386,8 +386,9 @@ DETECTOR_PARAMS = ParamTable('detector', 'config/detector.yaml', [
     # crops and embeddings
     Param('crop_size', 'any', list(_PIPE.crop_size), '[width, height] of the crop in each detection; [0, 0] = none',
           'px', check=_crop_size_ok, expect='[width, height] in pixels ([0, 0] = no crops)'),
-    Param('embedder', 'str', 'histogram', 'appearance embedding per detection', choices=EMBEDDERS),
-    Param('embedder_weights', 'str', '', 'weights of the cnn / fused embedder, relative to the package'),
+    Param('embedder', 'str', 'histogram', 'appearance embedding per detection', choices=EMBEDDERS, shipped='cnn'),
+    Param('embedder_weights', 'str', '', 'weights of the cnn / fused embedder, relative to the package',
+          shipped='models/reid_mot.pt'),
     Param('diagnostics_period', 'float', 1.0, 'time between /diagnostics messages', 's', low=0.0, low_open=True),
     Param('max_image_pixels', 'int', 4096 * 4096, 'most pixels of a colour or depth image; larger frames are dropped',
           low=1),

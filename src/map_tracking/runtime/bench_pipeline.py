@@ -54,36 +54,37 @@ class DetectorSetup:
     model: str
     input_size: int
     weights: str                  # path, relative to the package, or 'random'
-    embedder: str = 'histogram'
-    embedder_weights: str = ''
+    embedder: str = 'cnn'                        # config/detector.yaml's
+    embedder_weights: str = 'models/reid_mot.pt'
     extra: Dict[str, object] = field(default_factory=dict)
 
 
 def default_setups() -> Dict[str, DetectorSetup]:
     return {
-        'default': DetectorSetup('mobilenetv2 384 (shipped weights, histogram embeddings)', 'mobilenetv2', 384,
+        'default': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN embeddings)', 'mobilenetv2', 384,
                                  'models/centernet_mobilenetv2_person.pth', extra={'labels': ['person']}),
-        'default_eager': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), eager, NCHW', 'mobilenetv2', 384,
+        'histogram': DetectorSetup('mobilenetv2 384 (shipped weights, histogram embeddings)', 'mobilenetv2', 384,
+                                   'models/centernet_mobilenetv2_person.pth', 'histogram', '',
+                                   extra={'labels': ['person']}),
+        'default_eager': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN), eager, NCHW', 'mobilenetv2', 384,
                                        'models/centernet_mobilenetv2_person.pth',
                                        extra={'labels': ['person'], 'runtime': 'eager', 'channels_last': False}),
-        'default_1thread': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), 1 torch thread', 'mobilenetv2',
+        'default_1thread': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN), 1 torch thread', 'mobilenetv2',
                                          384, 'models/centernet_mobilenetv2_person.pth',
                                          extra={'labels': ['person'], 'num_threads': 1}),
-        'reid': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN embeddings)', 'mobilenetv2', 384,
-                              'models/centernet_mobilenetv2_person.pth', 'cnn', 'models/reid_mot.pt',
-                              extra={'labels': ['person']}),
         # The runtimes side by side (--configs torchscript onnxruntime onnxruntime_int8), whatever the yaml's default.
-        'torchscript': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), torchscript + channels_last',
+        'torchscript': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN), torchscript + channels_last',
                                      'mobilenetv2', 384, 'models/centernet_mobilenetv2_person.pth',
                                      extra={'labels': ['person'], 'runtime': 'torchscript', 'channels_last': True}),
-        'onnxruntime': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), onnxruntime fp32', 'mobilenetv2',
+        'onnxruntime': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN), onnxruntime fp32', 'mobilenetv2',
                                      384, 'models/centernet_mobilenetv2_person.pth',
                                      extra={'labels': ['person'], 'runtime': 'onnxruntime'}),
-        'onnxruntime_int8': DetectorSetup('mobilenetv2 384 (shipped weights, histogram), onnxruntime int8',
+        'onnxruntime_int8': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN), onnxruntime int8',
                                           'mobilenetv2', 384, 'models/centernet_mobilenetv2_person.pth',
                                           extra={'labels': ['person'], 'runtime': 'onnxruntime_int8'}),
-        'resdcn18': DetectorSetup('resdcn18 512 (random weights: timing only)', 'resdcn18', 512, 'random'),
-        'dla34': DetectorSetup('dla34 512 (random weights: timing only)', 'dla34', 512, 'random'),
+        'resdcn18': DetectorSetup('resdcn18 512 (random weights: timing only)', 'resdcn18', 512, 'random', 'histogram',
+                                  ''),
+        'dla34': DetectorSetup('dla34 512 (random weights: timing only)', 'dla34', 512, 'random', 'histogram', ''),
     }
 
 
@@ -589,7 +590,7 @@ def format_soak(samples: Sequence[dict]) -> str:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog='bench_pipeline', description=__doc__.split('\n\n')[0])
-    p.add_argument('--configs', nargs='+', default=['default', 'reid'], choices=sorted(default_setups()),
+    p.add_argument('--configs', nargs='+', default=['default', 'histogram'], choices=sorted(default_setups()),
                    help='detector configurations (default: %(default)s)')
     p.add_argument('--cameras', nargs='+', type=int, default=[1, 2, 3, 4], help='camera counts (1..4)')
     p.add_argument('--duration', type=float, default=20.0, help='measured seconds per cell (default %(default)s)')
