@@ -125,7 +125,7 @@ bool Track::isCoastingAt(double t) const
 {
   if (!(t - last_update_ > config_.coast_after))
     return false;
-  const bool missed = first_miss_ >= last_update_ && t - first_miss_ >= config_.coast_after;
+  const bool missed = missedSinceUpdate() && t - first_miss_ >= config_.coast_after;
   return missed || t - last_update_ > config_.coast_after + kSilentSource;
 }
 

@@ -195,6 +195,14 @@ private:
   {
     return !track.gallery().empty() && track.gallery().dim() == embedding_dim;
   }
+  /// Smallest cosine distance of detection j to track i's gallery; NaN when either has no appearance (so
+  /// that no bound rejects the pair).
+  double appearanceDistance(int i, int j) const
+  {
+    const std::vector<float>& e = prepared[j].unit;
+    return e.empty() || !hasAppearance(tracks[i]) ? std::numeric_limits<double>::quiet_NaN()
+                                                  : tracks[i].gallery().minCosineDistance(e.data());
+  }
 
   Matcher matcher;
   Gate gate;
@@ -384,10 +392,9 @@ double Tracker::Impl::metricCost(const DetectionBatch& batch, int i, int j, doub
   const double weight = config.second_stage_appearance_weight;
   if (!(weight > 0.0 || config.second_stage_max_cosine_distance < 2.0))
     return cost;
-  const std::vector<float>& e = prepared[j].unit;
-  if (e.empty() || !hasAppearance(tracks[i]))
+  const double cosine = appearanceDistance(i, j);
+  if (std::isnan(cosine))
     return cost;
-  const double cosine = tracks[i].gallery().minCosineDistance(e.data());
   if (cosine > config.second_stage_max_cosine_distance)
     return kInfeasibleCost;
   return cost + weight * cosine;
@@ -456,9 +463,7 @@ void Tracker::Impl::matchByLastDetection(const DetectionBatch& batch, double t)
     const double distance = (batch.detections[prepared[j].k].position - track.lastDetection()).norm();
     if (!(distance <= config.recovery_max_distance))
       return kInfeasibleCost;
-    const std::vector<float>& e = prepared[j].unit;
-    if (!e.empty() && hasAppearance(track) &&
-        track.gallery().minCosineDistance(e.data()) > config.second_stage_max_cosine_distance)
+    if (appearanceDistance(i, j) > config.second_stage_max_cosine_distance)
       return kInfeasibleCost;
     return distance;
   };

@@ -116,7 +116,7 @@ public:
   /// place): the first such stamp since the last update starts the coasting clock.
   void markMissedAt(double t)
   {
-    if (!(first_miss_ >= last_update_))
+    if (!missedSinceUpdate())
       first_miss_ = t;
   }
   /// Confirmed but not "here now" at time t: missed (markMissedAt) coast_after seconds ago or more,
