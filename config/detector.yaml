@@ -78,8 +78,10 @@ num_threads: 0
 #   onnxruntime is not a Debian package: `make build` installs it into the workspace (docs/runtime.md; by hand
 #   for a ~/catkin_ws). Where it is missing, or cannot run the model, the node says so once at start-up and
 #   runs torchscript (onnxruntime_int8 without its int8 file: onnxruntime fp32). Speed of each:
-#   bench_detector --runtime torchscript onnxruntime onnxruntime_int8 (docs/runtime.md). Default: torchscript.
-runtime: torchscript
+#   bench_detector --runtime torchscript onnxruntime onnxruntime_int8 (docs/runtime.md). Default: torchscript
+#   (the node without this file: onnxruntime may be absent). The yaml: onnxruntime, with the re-ID CNN in
+#   onnxruntime too (embedder_runtime auto): 1.2-2.0x torchscript's Hz at 1-4 cameras (docs/runtime.md).
+runtime: onnxruntime
 # channels_last: NHWC memory format for the convolutions (faster with oneDNN on CPUs; torch runtimes only).
 #   Default: true.
 channels_last: true
@@ -178,6 +180,11 @@ embedder: cnn
 # embedder_weights: weights file of the cnn / fused embedder (relative: to the package), e.g. models/reid_mot.pt; a
 #   missing file stops the node. Default: "".
 embedder_weights: models/reid_mot.pt
+# embedder_runtime: how the re-ID CNN (cnn, fused) runs: torch, onnxruntime (exported and cached like the
+#   detector's, the same embeddings within 1e-5; 2.5-3x faster on the CPU: docs/runtime.md) or auto (onnxruntime
+#   when ~runtime is onnxruntime or onnxruntime_int8 on the CPU, else torch). Without onnxruntime the node says so
+#   once and runs torch. Default: auto.
+embedder_runtime: auto
 
 # diagnostics_period: seconds between /diagnostics messages. Default: 1.0.
 diagnostics_period: 1.0

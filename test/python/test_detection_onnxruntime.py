@@ -280,3 +280,79 @@ def test_bench_pipeline_refuses_an_onnxruntime_row_that_would_run_torch(monkeypa
         missing.weights = str(tmp_path / 'w.pth')
         assert 'no int8 network' in runtime_problem(missing)
         assert runtime_problem(setups['onnxruntime']) == ''
+
+
+# ---- the re-ID CNN ---------------------------------------------------------------------------------------------
+SHIPPED_REID = REPO / 'models' / 'reid_mot.pt'
+
+
+def _crops(n=7, seed=0):
+    rng = np.random.default_rng(seed)
+    return [rng.integers(0, 256, (int(rng.integers(40, 200)), int(rng.integers(20, 100)), 3), np.uint8)
+            for _ in range(n)]
+
+
+@needs_ort
+@pytest.mark.parametrize('flip', [False, True])
+def test_reid_cnn_gives_torch_embeddings_in_onnxruntime(cache, flip):
+    from map_tracking.detection.embedding import CnnEmbedder
+    ref = CnnEmbedder(str(SHIPPED_REID), flip_average=flip)
+    ort_emb = CnnEmbedder(str(SHIPPED_REID), flip_average=flip, runtime='onnxruntime', threads=1)
+    assert ref.runtime == 'torch' and ort_emb.runtime == 'onnxruntime' and ort_emb.runtime_note == ''
+    assert str(ort_emb.onnx_path).startswith(str(cache)) and os.path.isfile(ort_emb.onnx_path)
+    crops = _crops()
+    a, b = ref.embed(crops), ort_emb.embed(crops)
+    assert a.shape == b.shape == (7, 128)
+    np.testing.assert_allclose(b, a, atol=1e-5)
+    np.testing.assert_allclose(np.linalg.norm(b, axis=1), 1.0, atol=1e-5)
+    assert np.abs(a[0] - a[1]).max() > 1e-2            # different crops, different embeddings (not a constant)
+    assert ort_emb.embed([]).shape == (0, 128)
+    again = CnnEmbedder(str(SHIPPED_REID), runtime='onnxruntime', threads=1)   # the cached file, no export
+    assert again.onnx_path == ort_emb.onnx_path
+
+
+@needs_ort
+def test_reid_export_is_keyed_by_the_weights(cache, tmp_path):
+    from map_tracking.detection.embedding import CnnEmbedder, build_cnn_model
+    torch.manual_seed(1)
+    other = build_cnn_model('deepsort')
+    torch.save({'state_dict': other.state_dict(), 'arch': 'deepsort'}, tmp_path / 'other.pt')
+    a = CnnEmbedder(str(SHIPPED_REID), runtime='onnxruntime', threads=1)
+    b = CnnEmbedder(str(tmp_path / 'other.pt'), runtime='onnxruntime', threads=1)
+    assert a.onnx_path != b.onnx_path
+    np.testing.assert_allclose(b.embed(_crops(3)), CnnEmbedder(str(tmp_path / 'other.pt')).embed(_crops(3)),
+                               atol=1e-5)
+
+
+def test_without_onnxruntime_the_reid_cnn_runs_torch_and_says_why(monkeypatch):
+    from map_tracking.detection.embedding import CnnEmbedder
+    real_import = builtins.__import__
+
+    def no_ort(name, *args, **kwargs):
+        if name == 'onnxruntime' or name.startswith('onnxruntime.'):
+            raise ImportError('No module named onnxruntime (test)')
+        return real_import(name, *args, **kwargs)
+
+    monkeypatch.setattr(builtins, '__import__', no_ort)
+    emb = CnnEmbedder(str(SHIPPED_REID), runtime='onnxruntime')
+    assert emb.runtime == 'torch' and emb.onnx_path is None
+    assert 'onnxruntime is not importable' in emb.runtime_note and 'make build' in emb.runtime_note
+    assert emb.embed(_crops(2)).shape == (2, 128)
+    with pytest.raises(ValueError, match='runtime'):
+        CnnEmbedder(str(SHIPPED_REID), runtime='tensorrt')
+
+
+def test_embedder_runtime_follows_the_detector_runtime_unless_set(tmp_path):
+    def params(**kw):
+        return detector_params({'weights': 'random', 'model': 'mobilenetv2', 'embedder': 'cnn',
+                                'embedder_weights': str(SHIPPED_REID), **kw}, str(tmp_path))
+    assert params().embedder_runtime == 'torch'                          # torchscript detector
+    assert params(runtime='onnxruntime').embedder_runtime == 'onnxruntime'
+    assert params(runtime='onnxruntime_int8').embedder_runtime == 'onnxruntime'
+    assert params(runtime='onnxruntime', embedder_runtime='torch').embedder_runtime == 'torch'
+    assert params(embedder_runtime='onnxruntime').embedder_runtime == 'onnxruntime'
+    assert params(runtime='eager', device='cuda').embedder_runtime == 'torch'
+    with pytest.raises(ParamError, match='embedder_runtime'):
+        params(embedder_runtime='onnxruntime', device='cuda')
+    with pytest.raises(ParamError, match='embedder_runtime'):
+        params(embedder_runtime='tensorrt')

@@ -90,7 +90,8 @@ def test_the_detector_without_its_yaml_differs_only_in_the_declared_shipped_keys
     from map_tracking.detection.pipeline import DETECTOR_PARAMS, detector_params
     _, values = _load(DETECTOR_PARAMS)
     shipped = {p.name: p.shipped for p in DETECTOR_PARAMS if p.shipped is not None}
-    assert sorted(shipped) == ['embedder', 'embedder_weights', 'input_size', 'model', 'score_threshold', 'weights']
+    assert sorted(shipped) == ['embedder', 'embedder_weights', 'input_size', 'model', 'runtime', 'score_threshold',
+                              'weights']
     assert repr(detector_params(shipped, '/pkg')) == repr(detector_params(values, '/pkg'))
 
 

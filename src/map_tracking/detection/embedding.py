@@ -76,6 +76,7 @@ CNN_DIM = 128
 
 
 CNN_ARCHS = ('mobilenetv2', 'deepsort')
+CNN_RUNTIMES = ('torch', 'onnxruntime')
 # torchvision mobilenet_v2().features[:MOBILENET_STAGES]: through the 320-channel stride-32 block (the
 # 1280-channel 1x1 expansion of the classifier is left out: 410 k parameters that only ImageNet needs).
 MOBILENET_STAGES = 18
@@ -166,10 +167,16 @@ class CnnEmbedder:
 
     flip_average: embed each crop and its mirror image and average the two (then re-normalise): a person
     seen walking left or right gets one embedding; twice the forward cost. None: what the weights file's
-    meta['flip_average'] says (False when absent)."""
+    meta['flip_average'] says (False when absent).
+
+    runtime: 'torch' or 'onnxruntime' (the loaded network exported to ONNX, cached as the detector's is, and run
+    by onnxruntime's CPU provider with ``threads`` threads, 0 = its default; the same embeddings within
+    rounding). Where onnxruntime is missing or cannot run it, the network runs in torch and ``runtime_note``
+    says why; ``runtime`` is what actually runs."""
 
     def __init__(self, weights: str, device: str = 'cpu', batch_size: int = 32,
-                 flip_average: Optional[bool] = None):
+                 flip_average: Optional[bool] = None, runtime: str = 'torch', threads: int = 0,
+                 onnx_cache: Optional[str] = None):
         import torch
         if not weights or not os.path.isfile(weights):
             raise FileNotFoundError(
@@ -194,32 +201,59 @@ class CnnEmbedder:
         except RuntimeError as e:
             raise ValueError(f"CNN embedder weights '{weights}' do not fit the {self.arch} network: {e}") from e
         self.model.to(self.device).float().eval()
+        if runtime not in CNN_RUNTIMES:
+            raise ValueError(f"CNN embedder runtime {runtime!r}: allowed {', '.join(CNN_RUNTIMES)}")
+        self.runtime, self.runtime_note, self.onnx_path = 'torch', '', None
+        self._ort = None
+        if runtime == 'onnxruntime':
+            self._setup_onnxruntime(int(threads), onnx_cache, device)
         self.dim = CNN_DIM
         self.batch_size = int(batch_size)
         self._mean = np.array(CNN_MEAN, np.float32)
         self._std = np.array(CNN_STD, np.float32)
 
-    def _tensor(self, crops: Sequence[np.ndarray]):
-        import torch
+    def _setup_onnxruntime(self, threads: int, onnx_cache: Optional[str], device: str) -> None:
+        if device != 'cpu':
+            self.runtime_note = f're-ID CNN: onnxruntime runs on the CPU here, not {device}; running it in torch'
+            return
+        from . import onnx_backend as ob
+        try:
+            w, h = CNN_INPUT_SIZE
+            self.onnx_path, _ = ob.cached_embedder_export(self.model, self.arch, h, w, onnx_cache)
+            self._ort = ob.OrtForward(self.onnx_path, threads, ['embedding'])
+            self.runtime = 'onnxruntime'
+        except ob.OrtUnavailable as e:
+            self.runtime_note = f're-ID CNN: {e}; running it in torch instead'
+
+    def _batch(self, crops: Sequence[np.ndarray]) -> np.ndarray:
+        """Normalised NCHW float32 array of the crops at the network's input size."""
         w, h = CNN_INPUT_SIZE
         batch = np.stack([cv2.resize(np.ascontiguousarray(c), (w, h), interpolation=cv2.INTER_LINEAR)
                           for c in crops]).astype(np.float32) / 255.0
         batch = (batch - self._mean) / self._std
-        return torch.from_numpy(batch.transpose(0, 3, 1, 2).copy()).to(self.device)
+        return np.ascontiguousarray(batch.transpose(0, 3, 1, 2))
+
+    def _forward(self, x: np.ndarray) -> np.ndarray:
+        if self._ort is not None:
+            return self._ort.forward(x)['embedding']
+        import torch
+        with torch.no_grad():
+            return self.model(torch.from_numpy(x).to(self.device)).cpu().numpy()
 
     def embed(self, crops: List[np.ndarray]) -> np.ndarray:
-        import torch
         for i, c in enumerate(crops):
             _check_crop(i, c)
         out = np.zeros((len(crops), self.dim), np.float32)
-        with torch.no_grad():
-            for start in range(0, len(crops), self.batch_size):
-                part = crops[start:start + self.batch_size]
-                x = self._tensor(part)
-                e = self.model(x)
-                if self.flip_average:
-                    e = torch.nn.functional.normalize(e + self.model(torch.flip(x, dims=[3])), dim=1)
-                out[start:start + len(part)] = e.cpu().numpy()
+        for start in range(0, len(crops), self.batch_size):
+            part = crops[start:start + self.batch_size]
+            x = self._batch(part)
+            if self.flip_average:   # one forward pass over the crops and their mirror images
+                both = self._forward(np.concatenate([x, x[:, :, :, ::-1]]))
+                e = both[:len(part)] + both[len(part):]
+                e /= np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-12)
+            else:
+                e = self._forward(x)
+            out[start:start + len(part)] = e
         return out
 
 
@@ -243,13 +277,16 @@ class FusedEmbedder:
 EMBEDDERS = ('histogram', 'cnn', 'fused', 'none')
 
 
-def make_embedder(name: str, weights: Optional[str] = None, device: str = 'cpu') -> Optional[Embedder]:
+def make_embedder(name: str, weights: Optional[str] = None, device: str = 'cpu', runtime: str = 'torch',
+                  threads: int = 0) -> Optional[Embedder]:
+    """runtime, threads: the re-ID CNN's (CnnEmbedder), for cnn and fused."""
     if name == 'histogram':
         return HistogramEmbedder()
     if name == 'cnn':
-        return CnnEmbedder(weights or '', device=device)
+        return CnnEmbedder(weights or '', device=device, runtime=runtime, threads=threads)
     if name == 'fused':
-        return FusedEmbedder(HistogramEmbedder(), CnnEmbedder(weights or '', device=device))
+        return FusedEmbedder(HistogramEmbedder(), CnnEmbedder(weights or '', device=device, runtime=runtime,
+                                                               threads=threads))
     if name == 'none':
         return None
     raise ValueError(f"~embedder: got {name!r}, allowed: {', '.join(EMBEDDERS)}")

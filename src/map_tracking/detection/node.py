@@ -100,7 +100,11 @@ class DetectorNode:
         self.detector = CenterNetDetector(config)
         if self.detector.runtime_note:   # ~runtime onnxruntime* fell back (not installed, no int8 file, ...)
             rospy.logwarn('%s: %s', self.name, self.detector.runtime_note)
-        embedder = make_embedder(p.embedder, p.embedder_weights, p.centernet['device'])
+        threads = p.centernet['num_threads'] or os.cpu_count() or 1   # as the detector's onnxruntime session
+        embedder = make_embedder(p.embedder, p.embedder_weights, p.centernet['device'], p.embedder_runtime, threads)
+        cnn = getattr(embedder, 'cnn', embedder)   # a fused embedder's CNN
+        if getattr(cnn, 'runtime_note', ''):   # ~embedder_runtime onnxruntime fell back to torch
+            rospy.logwarn('%s: %s', self.name, cnn.runtime_note)
         self.pipeline = DetectionPipeline(self.detector, p.pipeline, embedder)
 
         self._tf_buffer = None
@@ -133,9 +137,10 @@ class DetectorNode:
         rospy.on_shutdown(self._join_worker)
         self._update_subscription()
         self.diag_timer = rospy.Timer(rospy.Duration(p.diagnostics_period), self._publish_diagnostics, reset=True)
-        rospy.loginfo('%s: %s/%s on %s (%s), input %d, batch window %.3f s, embedder %s, listening on %s',
+        rospy.loginfo('%s: %s/%s on %s (%s), input %d, batch window %.3f s, embedder %s%s, listening on %s',
                       self.name, p.centernet['model'], p.centernet['task'], p.centernet['device'],
                       self.detector.runtime, p.centernet['input_size'], p.batch_timeout, p.embedder,
+                      f' ({cnn.runtime})' if hasattr(cnn, 'runtime') else '',
                       rospy.resolve_name('~rgbd'))
 
     def _update_subscription(self, peers: Optional[Dict[str, int]] = None) -> None:

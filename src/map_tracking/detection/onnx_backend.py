@@ -1,7 +1,8 @@
 """ONNX Runtime back end of the CenterNet detector (no rospy): export, cache, sessions.
 
 ``OrtForward`` runs a CenterNet network in onnxruntime's CPU provider and returns the same head outputs
-(logits) as the torch model, so the decoding is shared. The network is exported from the *loaded* model
+(logits) as the torch model, so the decoding is shared; the re-ID CNN of embedding.CnnEmbedder runs the same
+way (``cached_embedder_export``). The network is exported from the *loaded* model
 with ``torch.onnx.export`` (opset 13, dynamic batch, fixed square input) into a cache file whose name is a
 hash of everything the file depends on: the weights (a digest of the loaded state dict), the architecture,
 task, class count, input size, opset, the torch and onnxruntime versions and this module's export version.
@@ -186,6 +187,46 @@ def cached_export(model: torch.nn.Module, arch: str, task: str, num_classes: int
     return path, False
 
 
+def export_embedder(model: torch.nn.Module, height: int, width: int, path: str) -> None:
+    """Export a re-ID network (crops [N, 3, height, width] -> 'embedding' [N, D]) with a dynamic batch, written
+    to a temporary file first and renamed (as export_onnx)."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix='.onnx.tmp', dir=folder)
+    os.close(fd)
+    was_training = model.training
+    try:
+        model.eval()
+        with torch.no_grad(), warnings.catch_warnings():
+            warnings.simplefilter('ignore')
+            torch.onnx.export(model, torch.zeros(1, 3, height, width), tmp, opset_version=OPSET,
+                              input_names=['input'], output_names=['embedding'],
+                              dynamic_axes={'input': {0: 'batch'}, 'embedding': {0: 'batch'}},
+                              do_constant_folding=True)
+        os.replace(tmp, path)
+    finally:
+        model.train(was_training)
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def cached_embedder_export(model: torch.nn.Module, arch: str, height: int, width: int,
+                           folder: Optional[str] = None) -> Tuple[str, bool]:
+    """(path of the exported re-ID network, whether it came from the cache), keyed like cached_export."""
+    ort = import_onnxruntime()
+    key = {'kind': 'reid', 'arch': arch, 'input': [int(height), int(width)], 'weights_sha256': weights_digest(model),
+           'opset': OPSET, 'torch': torch.__version__, 'onnxruntime': ort.__version__,
+           'export_version': EXPORT_VERSION}
+    name = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+    path = os.path.join(folder or cache_dir(), f'reid_{arch}_{height}x{width}_{name}.onnx')
+    if os.path.isfile(path):
+        return path, True
+    export_embedder(model, height, width, path)
+    with open(path + '.json', 'w') as f:
+        json.dump(key, f, indent=1, sort_keys=True)
+    return path, False
+
+
 def session_options(ort, threads: int):
     so = ort.SessionOptions()
     so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
@@ -199,7 +240,8 @@ def session_options(ort, threads: int):
 
 
 class OrtForward:
-    """An onnxruntime CPU session of an exported CenterNet: ``forward(x [N, 3, S, S] float32) -> {head: array}``."""
+    """An onnxruntime CPU session of an exported network (a CenterNet, a re-ID CNN):
+    ``forward(x [N, 3, H, W] float32) -> {output name: array}``."""
 
     def __init__(self, path: str, threads: int = 0, expect_heads: Optional[Sequence[str]] = None):
         ort = import_onnxruntime()

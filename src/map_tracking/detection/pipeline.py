@@ -26,6 +26,7 @@ from ..params import Param, ParamTable
 
 # The detector's forward-pass runtimes (centernet.RUNTIMES; not imported from there: it imports torch).
 RUNTIMES = ('eager', 'torchscript', 'onnxruntime', 'onnxruntime_int8')
+EMBEDDER_RUNTIMES = ('auto', 'torch', 'onnxruntime')   # the re-ID CNN's (embedding.CNN_RUNTIMES and auto)
 
 COLOR_ENCODINGS = ('rgb8', 'bgr8')
 # depth: the median depth around the box centre (the paper's lift; frames without depth are dropped);
@@ -344,7 +345,7 @@ DETECTOR_PARAMS = ParamTable('detector', 'config/detector.yaml', [
     Param('device', 'str', 'cpu', 'torch device', check=lambda v: v == 'cpu' or v.startswith('cuda'),
           expect='cpu, cuda or cuda:N'),
     Param('num_threads', 'int', 0, 'torch CPU threads (process-wide); 0 = all cores', low=0),
-    Param('runtime', 'str', 'torchscript', 'how the forward pass runs', choices=RUNTIMES),
+    Param('runtime', 'str', 'torchscript', 'how the forward pass runs', choices=RUNTIMES, shipped='onnxruntime'),
     Param('channels_last', 'bool', True, 'NHWC memory format for the convolutions (torch runtimes)'),
     Param('fp16', 'bool', False, 'half-precision forward pass (CUDA only)'),
     Param('batch_timeout', 'float', 0.05, 'wall time to gather frames of several cameras into one batch', 's',
@@ -389,6 +390,8 @@ DETECTOR_PARAMS = ParamTable('detector', 'config/detector.yaml', [
     Param('embedder', 'str', 'histogram', 'appearance embedding per detection', choices=EMBEDDERS, shipped='cnn'),
     Param('embedder_weights', 'str', '', 'weights of the cnn / fused embedder, relative to the package',
           shipped='models/reid_mot.pt'),
+    Param('embedder_runtime', 'str', 'auto', "how the re-ID CNN runs; auto = onnxruntime when ~runtime is "
+          "onnxruntime*, else torch", choices=EMBEDDER_RUNTIMES),
     Param('diagnostics_period', 'float', 1.0, 'time between /diagnostics messages', 's', low=0.0, low_open=True),
     Param('max_image_pixels', 'int', 4096 * 4096, 'most pixels of a colour or depth image; larger frames are dropped',
           low=1),
@@ -405,6 +408,7 @@ class DetectorParams:
     pipeline: PipelineConfig
     embedder: str
     embedder_weights: str
+    embedder_runtime: str              # torch | onnxruntime (auto resolved)
     batch_timeout: float
     batch_early_close: bool
     up_frame: str
@@ -475,6 +479,13 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
     if v['embedder'] in ('cnn', 'fused') and not v['embedder_weights']:
         raise ConfigError(f"~embedder_weights: required with ~embedder: {v['embedder']} (a weights file of the "
                           f"appearance CNN, e.g. models/reid_mot.pt); use ~embedder: histogram without weights")
+    embedder_runtime = v['embedder_runtime']
+    if embedder_runtime == 'auto':
+        embedder_runtime = 'onnxruntime' if v['runtime'].startswith('onnxruntime') and v['device'] == 'cpu' \
+            else 'torch'
+    elif embedder_runtime == 'onnxruntime' and v['device'] != 'cpu':
+        raise ConfigError(f"~embedder_runtime: onnxruntime runs on the CPU here (its CPU provider); use torch "
+                          f"with ~device {v['device']}")
     ground = GroundPlaneConfig(body_height=v['ground_body_height'], height_sigma=v['ground_height_sigma'],
                                pixel_sigma=v['ground_pixel_sigma'], pixel_sigma_rel=v['ground_pixel_sigma_rel'],
                                max_range=v['ground_max_range'])
@@ -483,7 +494,8 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
                               drop_without_depth=v['drop_without_depth'], lift_mode=v['lift_mode'], ground=ground)
     return DetectorParams(
         centernet=centernet, random_weights=random_weights, seed=v['seed'], pipeline=pipeline,
-        embedder=v['embedder'], embedder_weights=v['embedder_weights'], batch_timeout=v['batch_timeout'],
+        embedder=v['embedder'], embedder_weights=v['embedder_weights'],
+        embedder_runtime=embedder_runtime, batch_timeout=v['batch_timeout'],
         batch_early_close=v['batch_early_close'], up_frame=v['up_frame'], tf_timeout=v['tf_timeout'],
         diagnostics_period=v['diagnostics_period'], ground_frame=v['ground_frame'],
         max_image_pixels=v['max_image_pixels'])

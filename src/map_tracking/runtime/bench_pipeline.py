@@ -82,6 +82,16 @@ def default_setups() -> Dict[str, DetectorSetup]:
         'onnxruntime_int8': DetectorSetup('mobilenetv2 384 (shipped weights, re-ID CNN), onnxruntime int8',
                                           'mobilenetv2', 384, 'models/centernet_mobilenetv2_person.pth',
                                           extra={'labels': ['person'], 'runtime': 'onnxruntime_int8'}),
+        # The re-ID CNN's runtime against the detector's (~embedder_runtime; auto follows ~runtime).
+        'onnxruntime_torch_reid': DetectorSetup('mobilenetv2 384 (shipped weights), onnxruntime fp32, re-ID CNN in '
+                                                'torch', 'mobilenetv2', 384, 'models/centernet_mobilenetv2_person.pth',
+                                                extra={'labels': ['person'], 'runtime': 'onnxruntime',
+                                                       'embedder_runtime': 'torch'}),
+        'torchscript_ort_reid': DetectorSetup('mobilenetv2 384 (shipped weights), torchscript + channels_last, '
+                                              're-ID CNN in onnxruntime', 'mobilenetv2', 384,
+                                              'models/centernet_mobilenetv2_person.pth',
+                                              extra={'labels': ['person'], 'runtime': 'torchscript',
+                                                     'channels_last': True, 'embedder_runtime': 'onnxruntime'}),
         'resdcn18': DetectorSetup('resdcn18 512 (random weights: timing only)', 'resdcn18', 512, 'random', 'histogram',
                                   ''),
         'dla34': DetectorSetup('dla34 512 (random weights: timing only)', 'dla34', 512, 'random', 'histogram', ''),
@@ -90,10 +100,10 @@ def default_setups() -> Dict[str, DetectorSetup]:
 
 # -- pure helpers (tested without ROS) -----------------------------------------------------------------------
 def runtime_problem(setup: DetectorSetup) -> str:
-    """Why the detector would not run the setup's onnxruntime runtime ('' when it would): a row must show
-    the runtime it is labelled with, not the torch fallback."""
-    runtime = setup.extra.get('runtime', '')
-    if not str(runtime).startswith('onnxruntime'):
+    """Why the detector would not run the setup's onnxruntime runtime (the detector's or the re-ID CNN's; ''
+    when it would): a row must show the runtime it is labelled with, not the torch fallback."""
+    runtime = str(setup.extra.get('runtime', ''))
+    if not runtime.startswith('onnxruntime') and setup.extra.get('embedder_runtime') != 'onnxruntime':
         return ''
     try:
         import onnxruntime  # noqa: F401
