@@ -101,6 +101,11 @@ max_age: 5.0
 #   towards max_age; a track out of every camera's view (a blind spot, behind the robot) ages at the normal
 #   rate. With a view a tentative track is also deleted when any camera sees and misses it. 1: off. (train)
 in_view_miss_aging: 1.0
+# occluded_coast_after: s, >= 0. A confirmed track that its own camera missed while a nearer detection of that
+#   batch hid it (a person behind another, in the camera's `view`) is not counted missed for the output rule
+#   until this long after its last update: it stays Confirmed for up to occluded_coast_after + coast_after.
+#   0: off.
+occluded_coast_after: 0.0
 # reupdate_min_gap: s, >= 0. A track re-found after at least this long without an update is first re-filtered
 #   along the straight path from its last detection to the new one (OC-SORT's observation-centric re-update):
 #   its velocity then follows what was seen, not the coasted prediction. 0: off. (train)

@@ -73,6 +73,7 @@ TrackerNodeConfig loadTrackerNodeConfig(ParamReader& p)
   t.reid_max_cosine_distance = p.getDouble("reid_max_cosine_distance", t.reid_max_cosine_distance, 0.0, 2.0);
   t.reid_max_speed = p.getDouble("reid_max_speed", t.reid_max_speed, 0.0, 100.0, true);
   t.recovery_max_distance = p.getDouble("recovery_max_distance", t.recovery_max_distance, 0.0, 100.0);
+  t.occluded_coast_after = p.getDouble("occluded_coast_after", t.occluded_coast_after, 0.0, 100.0);
   // Output rule.
   tr.coast_after = p.getDouble("coast_after", tr.coast_after, 0.0, 3600.0);
   // Multiple cameras.

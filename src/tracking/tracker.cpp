@@ -89,6 +89,8 @@ std::string TrackerConfig::validate() const
   if (!(reid_max_cosine_distance >= 0.0 && reid_max_cosine_distance <= 2.0))
     return bad("reid_max_cosine_distance", reid_max_cosine_distance, "0 .. 2");
   if (!positiveFinite(reid_max_speed)) return bad("reid_max_speed", reid_max_speed, "finite, > 0 m/s");
+  if (!nonNegativeFinite(occluded_coast_after))
+    return bad("occluded_coast_after", occluded_coast_after, "finite, >= 0 s; 0 disables");
   if (!nonNegativeFinite(recovery_max_distance))
     return bad("recovery_max_distance", recovery_max_distance, "finite, >= 0 m; 0 disables");
   if (!nonNegativeFinite(reorder_latency)) return bad("reorder_latency", reorder_latency, "finite, >= 0 s");
@@ -547,11 +549,12 @@ void Tracker::Impl::handleMisses(const DetectionBatch& batch)
     if (track_matched[i] || track.isDeleted())
       continue;
     const bool own_source = track.lastCamera() == batch.camera && track.lastDetector() == batch.detector;
-    bool seen = false;
+    bool seen = false, hidden = false;
     if (view)
     {
       const Eigen::Vector3d p = track.mean().head<3>();
-      seen = batch.view.sees(p) && !occluded(batch.view, p, occluders);
+      hidden = occluded(batch.view, p, occluders);
+      seen = batch.view.sees(p) && !hidden;
     }
     if (track.isTentative())
     {
@@ -559,7 +562,9 @@ void Tracker::Impl::handleMisses(const DetectionBatch& batch)
         track.markMissed();
       continue;
     }
-    if (own_source || seen)
+    // Its own camera could not have detected it behind a nearer detection: not yet a miss.
+    const bool excused = own_source && hidden && t - track.lastUpdateStamp() < config.occluded_coast_after;
+    if ((own_source || seen) && !excused)
       track.markMissedAt(t);
     if (seen && config.in_view_miss_aging > 1.0)
       track.addMissPenalty((config.in_view_miss_aging - 1.0) * dt_source);

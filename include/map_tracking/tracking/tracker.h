@@ -56,7 +56,9 @@
 //     valid CameraView, when the camera saw its position (CameraView::sees) and no nearer
 //     detection hides it: another camera not seeing it says nothing. A confirmed track the camera
 //     saw and missed that way ages in_view_miss_aging times faster towards max_age; one out of
-//     every view (a blind spot) ages at the normal rate;
+//     every view (a blind spot) ages at the normal rate. A confirmed track its own source missed
+//     while a nearer detection of the batch hid it is not counted missed (the output rule's clock
+//     does not start) until occluded_coast_after seconds after its last update;
 //  7. multi-camera duplicate rule: an unmatched detection does NOT start a new track when a
 //     track of the same label was updated within duplicate_time_window seconds of t by another
 //     source (other camera or other detector) and lies within duplicate_distance metres of it
@@ -149,6 +151,11 @@ struct TrackerConfig
   /// >= 1 (1 = off): a confirmed track that a camera saw and missed (batches with a valid
   /// CameraView) ages this many times faster towards max_age (step 6).
   double in_view_miss_aging = 1.0;
+  /// s (>= 0; 0 = off): a confirmed track that its own source missed while a nearer detection of
+  /// that batch hid it (occluded(), batches with a valid CameraView) is not counted missed for the
+  /// output rule until this long after its last update: a person behind another stays published,
+  /// Confirmed, for up to occluded_coast_after + coast_after (step 6).
+  double occluded_coast_after = 0.0;
   // Re-identification (step 8b).
   double reid_max_age = 10.0;              ///< s after a track's last update (>= 0; 0 = off)
   double reid_max_cosine_distance = 0.2;   ///< 0..2, mean over the new track's gallery

@@ -379,6 +379,50 @@ TEST(Visibility, AConfirmedTrackMissedInViewAgesFasterThanOneOutOfViewOrHidden)
   EXPECT_NEAR(lifetime(5.0, 0.0, {}), 1.05, 0.06) << "negative control: off";
 }
 
+TEST(Visibility, APersonHiddenBehindAnotherStaysPublishedForOccludedCoastAfter)
+{
+  TrackerConfig c = plain();
+  c.track.coast_after = 0.25;          // both off the 0.1 s frame grid: no ties
+  c.occluded_coast_after = 0.95;
+  // How long (s) after its last detection the person at (5, 0) is still reported Confirmed, with `hider`
+  // detections in every frame of the front camera.
+  auto published = [&](const TrackerConfig& config, std::vector<Detection> hider) {
+    Tracker tracker(config);
+    const CameraView v = forwardCamera();
+    for (int k = 0; k < 3; ++k)
+    {
+      std::vector<Detection> ds = hider;
+      ds.push_back(at(5.0, 0.0, 0));
+      tracker.update(batch(0.1 * k, ds, "front", v));
+    }
+    const uint64_t id = tracker.tracks(true).back().id;
+    for (int k = 3; k < 40; ++k)
+    {
+      tracker.update(batch(0.1 * k, hider, "front", v));
+      bool here = false;
+      for (const TrackState& s : tracker.tracks(true))
+        here = here || s.id == id;
+      if (!here)
+        return 0.1 * (k - 3);
+    }
+    return 10.0;
+  };
+  EXPECT_NEAR(published(c, {at(2.0, 0.0, 1)}), 1.2, 0.06) << "hidden: occluded_coast_after, then coast_after";
+  EXPECT_NEAR(published(c, {}), 0.3, 0.06) << "in plain view and missed: coast_after only";
+  EXPECT_NEAR(published(c, {at(2.0, 2.0, 1)}), 0.3, 0.06) << "a nearer person off its line of sight hides nothing";
+  EXPECT_NEAR(published(c, {at(7.0, 0.0, 1)}), 0.3, 0.06) << "a person behind it hides nothing";
+  TrackerConfig off = c;
+  off.occluded_coast_after = 0.0;
+  EXPECT_NEAR(published(off, {at(2.0, 0.0, 1)}), 0.3, 0.06) << "negative control: off";
+  // Without a view the batch says nothing about what hides what: the plain rule.
+  Tracker blind(c);
+  for (int k = 0; k < 3; ++k)
+    blind.update(batch(0.1 * k, {at(2.0, 0.0, 1), at(5.0, 0.0, 0)}));
+  for (int k = 3; k < 9; ++k)
+    blind.update(batch(0.1 * k, {at(2.0, 0.0, 1)}));
+  EXPECT_EQ(blind.tracks(true).size(), 1u) << "the hidden person coasts after coast_after without a view";
+}
+
 TEST(Confirmation, AFewFramesOfClutterSeenByTwoCamerasAreNoPerson)
 {
   // Clutter at one place in two 30 Hz cameras for 0.07 s: 5 hits.
