@@ -104,8 +104,9 @@ in_view_miss_aging: 1.0
 # occluded_coast_after: s, >= 0. A confirmed track that its own camera missed while a nearer detection of that
 #   batch hid it (a person behind another, in the camera's `view`) is not counted missed for the output rule
 #   until this long after its last update: it stays Confirmed for up to occluded_coast_after + coast_after.
-#   0: off.
-occluded_coast_after: 0.0
+#   0: off. Train objective 0.7359 off, 0.7390 / 0.7395 / 0.7372 at 0.3 / 0.5 / 1.0 (real sets +0.004, synthetic
+#   +0.007; motion only 0.6574 -> 0.6549; the simulated and CNN trials unchanged), see docs/tracker.md.
+occluded_coast_after: 0.5
 # reupdate_min_gap: s, >= 0. A track re-found after at least this long without an update is first re-filtered
 #   along the straight path from its last detection to the new one (OC-SORT's observation-centric re-update):
 #   its velocity then follows what was seen, not the coasted prediction. 0: off. (train)

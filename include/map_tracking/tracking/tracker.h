@@ -155,7 +155,7 @@ struct TrackerConfig
   /// that batch hid it (occluded(), batches with a valid CameraView) is not counted missed for the
   /// output rule until this long after its last update: a person behind another stays published,
   /// Confirmed, for up to occluded_coast_after + coast_after (step 6).
-  double occluded_coast_after = 0.0;
+  double occluded_coast_after = 0.5;
   // Re-identification (step 8b).
   double reid_max_age = 10.0;              ///< s after a track's last update (>= 0; 0 = off)
   double reid_max_cosine_distance = 0.2;   ///< 0..2, mean over the new track's gallery

@@ -64,6 +64,9 @@ TRACKER_GRID = {
     'reupdate_min_gap': [0.0, 0.2, 0.5, 1.0],
     # a track a camera saw and missed ages this many times faster (1 = off)
     'in_view_miss_aging': [1.0, 1.5, 2.0, 3.0],
+    # a confirmed track its own camera missed behind a nearer detection is not counted missed for this long
+    # after its last update (s; 0 = off)
+    'occluded_coast_after': [0.0, 0.3, 0.5, 1.0],
     # re-identification of coasting and lost tracks: for how long after their last update (s; 0 = off), how
     # alike (cosine; the same person's crops are 0.1-0.2 apart on the train sets, a neighbour's 0.3-0.7), and
     # how fast they may have walked meanwhile (m/s)
@@ -421,6 +424,7 @@ FEATURES = (
     ('re-update after a gap (OC-SORT) on, 0.5 s', lambda v: {'reupdate_min_gap': 0.5}),
     ('observation-centric recovery (OC-SORT) off', lambda v: {'recovery_max_distance': 0.0}),
     ('in-view miss aging on, 2x', lambda v: {'in_view_miss_aging': 2.0}),
+    ('occlusion-aware output rule off', lambda v: {'occluded_coast_after': 0.0}),
     ('confirmation span n_init_time 0.2 s', lambda v: {'n_init_time': 0.2}),
     ('same-source duplicate rule off', lambda v: {'same_source_duplicate_distance': 0.0}),
 )

@@ -58,6 +58,7 @@ TrackerConfig plain()
   c.in_view_miss_aging = 1.0;
   c.same_source_duplicate_distance = 0.0;
   c.recovery_max_distance = 0.0;
+  c.occluded_coast_after = 0.0;
   return c;
 }
 
