@@ -4,8 +4,9 @@
 # state == CONFIRMED (the costmap, the evaluator and the rviz markers do); COASTING tracks are held, at their
 # predicted position, while the tracker waits to see them again.
 uint8 TENTATIVE = 0   # not (yet) confirmed: fewer than n_init associated detections, or spanning < n_init_time
-uint8 CONFIRMED = 1   # confirmed, and updated within the tracker's coast_after seconds
-uint8 COASTING = 2    # confirmed, but not updated for more than coast_after seconds (until max_age deletes it)
+uint8 CONFIRMED = 1   # confirmed, and not missed for coast_after seconds (a miss behind a nearer person counts
+                      # only from occluded_coast_after seconds after the last update: config/tracker.yaml)
+uint8 COASTING = 2    # confirmed, but missed for coast_after seconds or more (until max_age deletes it)
 
 # Track id, unique within one tracker instance (counted from 1, never reused). A track confirmed as a track
 # that was lost takes its id back (re-identification): its own tentative id is then retired.
