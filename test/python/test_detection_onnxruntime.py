@@ -151,7 +151,8 @@ def test_dcn_models_run_onnxruntime_deformconv_with_torch_outputs(model, task, s
     _assert_same_detections(ref.detect(frames), det.detect(frames), box_atol=5e-2)
 
 
-def test_without_onnxruntime_the_detector_runs_torchscript_and_says_why(monkeypatch):
+def _without_onnxruntime(monkeypatch):
+    """From now on in this test, `import onnxruntime` fails as on a machine without it."""
     real_import = builtins.__import__
 
     def no_ort(name, *args, **kwargs):
@@ -160,6 +161,10 @@ def test_without_onnxruntime_the_detector_runs_torchscript_and_says_why(monkeypa
         return real_import(name, *args, **kwargs)
 
     monkeypatch.setattr(builtins, '__import__', no_ort)
+
+
+def test_without_onnxruntime_the_detector_runs_torchscript_and_says_why(monkeypatch):
+    _without_onnxruntime(monkeypatch)
     torch.manual_seed(0)
     for runtime in ('onnxruntime', 'onnxruntime_int8'):
         det = CenterNetDetector(CenterNetConfig(model='mobilenetv2', input_size=64, num_threads=1, num_classes=1,
@@ -265,16 +270,10 @@ def test_bench_pipeline_refuses_an_onnxruntime_row_that_would_run_torch(monkeypa
     from map_tracking.runtime.bench_pipeline import default_setups, runtime_problem
     setups = default_setups()
     assert runtime_problem(setups['torchscript']) == ''
-    real_import = builtins.__import__
-
-    def no_ort(name, *args, **kwargs):
-        if name == 'onnxruntime':
-            raise ImportError('No module named onnxruntime (test)')
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, '__import__', no_ort)
-    assert 'fall back to torch' in runtime_problem(setups['onnxruntime'])
-    monkeypatch.setattr(builtins, '__import__', real_import)
+    with monkeypatch.context() as m:
+        _without_onnxruntime(m)
+        assert 'fall back to torch' in runtime_problem(setups['onnxruntime'])
+        assert 'fall back to torch' in runtime_problem(setups['torchscript_ort_reid'])
     if HAVE_ORT:
         missing = setups['onnxruntime_int8']
         missing.weights = str(tmp_path / 'w.pth')
@@ -326,14 +325,7 @@ def test_reid_export_is_keyed_by_the_weights(cache, tmp_path):
 
 def test_without_onnxruntime_the_reid_cnn_runs_torch_and_says_why(monkeypatch):
     from map_tracking.detection.embedding import CnnEmbedder
-    real_import = builtins.__import__
-
-    def no_ort(name, *args, **kwargs):
-        if name == 'onnxruntime' or name.startswith('onnxruntime.'):
-            raise ImportError('No module named onnxruntime (test)')
-        return real_import(name, *args, **kwargs)
-
-    monkeypatch.setattr(builtins, '__import__', no_ort)
+    _without_onnxruntime(monkeypatch)
     emb = CnnEmbedder(str(SHIPPED_REID), runtime='onnxruntime')
     assert emb.runtime == 'torch' and emb.onnx_path is None
     assert 'onnxruntime is not importable' in emb.runtime_note and 'make build' in emb.runtime_note

@@ -17,6 +17,7 @@ package and the placeholders renamed to ``DeformConv``. Without torchvision, ``o
 onnxruntime is not a Debian package: ``make build`` installs it (with ``onnx``) into the workspace's private
 folder (tools/install_pydeps.sh); see docs/runtime.md.
 """
+import contextlib
 import hashlib
 import json
 import os
@@ -120,11 +121,39 @@ def _dcn_to_opset19(path: str) -> None:
     onnx.save(model, path)
 
 
+@contextlib.contextmanager
+def _written_beside(path: str):
+    """A temporary file in path's folder, renamed to path when the block succeeds and removed either way:
+    a concurrent reader (two nodes starting at once) never sees half a file."""
+    folder = os.path.dirname(os.path.abspath(path))
+    os.makedirs(folder, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(suffix='.onnx.tmp', dir=folder)
+    os.close(fd)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    finally:
+        if os.path.exists(tmp):
+            os.remove(tmp)
+
+
+def _cached(prefix: str, key: Dict[str, object], folder: Optional[str], export) -> Tuple[str, bool]:
+    """(path of the cache file named by prefix and a hash of key, whether it was there); export(path) makes it
+    when absent, with a .json beside it saying what it was made from (for a person looking at the cache)."""
+    name = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
+    path = os.path.join(folder or cache_dir(), f'{prefix}_{name}.onnx')
+    if os.path.isfile(path):
+        return path, True
+    export(path)
+    with open(path + '.json', 'w') as f:
+        json.dump(key, f, indent=1, sort_keys=True)
+    return path, False
+
+
 def export_onnx(model: torch.nn.Module, input_size: int, path: str) -> None:
     """Export `model` (eval mode, CPU, NCHW) for a dynamic batch of input_size x input_size images to `path`.
 
-    Writes to a temporary file in the same folder first and renames it, so a concurrent reader (two nodes
-    starting at once) never sees half a file."""
+    Writes to a temporary file in the same folder first and renames it (_written_beside)."""
     names = list(model.heads)
     dcn = has_dcn(model)
     if dcn:
@@ -135,10 +164,6 @@ def export_onnx(model: torch.nn.Module, input_size: int, path: str) -> None:
         _register_dcn_symbolic()
         dcn_layers = [m for m in model.modules() if isinstance(m, DCN)]
         backends = [m.backend for m in dcn_layers]
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix='.onnx.tmp', dir=folder)
-    os.close(fd)
     was_training = model.training
     try:
         if dcn:   # trace torchvision's op: it has the symbolic above (the pure-torch sampling would be inlined)
@@ -146,22 +171,19 @@ def export_onnx(model: torch.nn.Module, input_size: int, path: str) -> None:
                 m.backend = 'torchvision'
         wrapper = _Heads(model, names).eval()
         dynamic = {'input': {0: 'batch'}, **{n: {0: 'batch'} for n in names}}
-        with torch.no_grad(), warnings.catch_warnings():
+        with _written_beside(path) as tmp, torch.no_grad(), warnings.catch_warnings():
             warnings.simplefilter('ignore')   # tracer warnings about shape checks turned constants: intended
             torch.onnx.export(wrapper, torch.zeros(1, 3, input_size, input_size), tmp, opset_version=OPSET,
                               input_names=['input'], output_names=names, dynamic_axes=dynamic,
                               do_constant_folding=True,
                               custom_opsets={_DCN_DOMAIN: 1} if dcn else None)
-        if dcn:
-            _dcn_to_opset19(tmp)
-        os.replace(tmp, path)
+            if dcn:
+                _dcn_to_opset19(tmp)
     finally:
         if dcn:
             for m, b in zip(dcn_layers, backends):
                 m.backend = b
         model.train(was_training)
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def cache_key(model: torch.nn.Module, arch: str, task: str, num_classes: int, input_size: int,
@@ -176,38 +198,24 @@ def cached_export(model: torch.nn.Module, arch: str, task: str, num_classes: int
     """(path of the exported fp32 network, whether it came from the cache). Exports when absent."""
     ort = import_onnxruntime()
     key = cache_key(model, arch, task, num_classes, input_size, ort.__version__, digest)
-    name = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
-    folder = folder or cache_dir()
-    path = os.path.join(folder, f'centernet_{arch}_{task}_{input_size}_{name}.onnx')
-    if os.path.isfile(path):
-        return path, True
-    export_onnx(model, input_size, path)
-    with open(path + '.json', 'w') as f:   # what the file was made from, for a person looking at the cache
-        json.dump(key, f, indent=1, sort_keys=True)
-    return path, False
+    return _cached(f'centernet_{arch}_{task}_{input_size}', key, folder,
+                   lambda path: export_onnx(model, input_size, path))
 
 
 def export_embedder(model: torch.nn.Module, height: int, width: int, path: str) -> None:
     """Export a re-ID network (crops [N, 3, height, width] -> 'embedding' [N, D]) with a dynamic batch, written
-    to a temporary file first and renamed (as export_onnx)."""
-    folder = os.path.dirname(os.path.abspath(path))
-    os.makedirs(folder, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(suffix='.onnx.tmp', dir=folder)
-    os.close(fd)
+    to a temporary file first and renamed (_written_beside)."""
     was_training = model.training
     try:
         model.eval()
-        with torch.no_grad(), warnings.catch_warnings():
+        with _written_beside(path) as tmp, torch.no_grad(), warnings.catch_warnings():
             warnings.simplefilter('ignore')
             torch.onnx.export(model, torch.zeros(1, 3, height, width), tmp, opset_version=OPSET,
                               input_names=['input'], output_names=['embedding'],
                               dynamic_axes={'input': {0: 'batch'}, 'embedding': {0: 'batch'}},
                               do_constant_folding=True)
-        os.replace(tmp, path)
     finally:
         model.train(was_training)
-        if os.path.exists(tmp):
-            os.remove(tmp)
 
 
 def cached_embedder_export(model: torch.nn.Module, arch: str, height: int, width: int,
@@ -217,14 +225,8 @@ def cached_embedder_export(model: torch.nn.Module, arch: str, height: int, width
     key = {'kind': 'reid', 'arch': arch, 'input': [int(height), int(width)], 'weights_sha256': weights_digest(model),
            'opset': OPSET, 'torch': torch.__version__, 'onnxruntime': ort.__version__,
            'export_version': EXPORT_VERSION}
-    name = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()[:24]
-    path = os.path.join(folder or cache_dir(), f'reid_{arch}_{height}x{width}_{name}.onnx')
-    if os.path.isfile(path):
-        return path, True
-    export_embedder(model, height, width, path)
-    with open(path + '.json', 'w') as f:
-        json.dump(key, f, indent=1, sort_keys=True)
-    return path, False
+    return _cached(f'reid_{arch}_{height}x{width}', key, folder,
+                   lambda path: export_embedder(model, height, width, path))
 
 
 def session_options(ort, threads: int):
