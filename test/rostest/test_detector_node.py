@@ -140,6 +140,20 @@ class TestDetectorNode(unittest.TestCase):
             self.assertEqual((d.crop.width, d.crop.height, d.crop.encoding), (32, 64, 'rgb8'))
             self.assertFalse(d.has_orientation)   # ctdet: no keypoints, no torso
 
+    def test_0_diagnostics_say_what_runs_the_network(self):
+        # config/detector.yaml's runtime (onnxruntime; resdcn18's deformable convolutions through its DeformConv),
+        # or, on a machine without onnxruntime, the torchscript fallback the node announced
+        try:
+            import onnx  # noqa: F401  (the DCN export converts the graph with it)
+            import onnxruntime  # noqa: F401
+            expected = 'onnxruntime'
+        except ImportError:
+            expected = 'torchscript'
+        with self.collector.lock:
+            diag = dict(self.collector.diag)
+        self.assertEqual(diag.get('runtime'), expected)
+        self.assertEqual(diag.get('embedder_runtime'), '', 'the histogram embedder has no network')
+
     def test_1_two_cameras_in_one_window_one_message_each(self):
         batches0 = self.collector.counter('batches')
         a = make_frame('cam_a', self.stamp(), 3.0, '32FC1')

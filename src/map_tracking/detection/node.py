@@ -105,6 +105,7 @@ class DetectorNode:
         cnn = getattr(embedder, 'cnn', embedder)   # a fused embedder's CNN
         if getattr(cnn, 'runtime_note', ''):   # ~embedder_runtime onnxruntime fell back to torch
             rospy.logwarn('%s: %s', self.name, cnn.runtime_note)
+        self.embedder_runtime = getattr(cnn, 'runtime', '')   # what runs the re-ID CNN; '' without one
         self.pipeline = DetectionPipeline(self.detector, p.pipeline, embedder)
 
         self._tf_buffer = None
@@ -140,7 +141,7 @@ class DetectorNode:
         rospy.loginfo('%s: %s/%s on %s (%s), input %d, batch window %.3f s, embedder %s%s, listening on %s',
                       self.name, p.centernet['model'], p.centernet['task'], p.centernet['device'],
                       self.detector.runtime, p.centernet['input_size'], p.batch_timeout, p.embedder,
-                      f' ({cnn.runtime})' if hasattr(cnn, 'runtime') else '',
+                      f' ({self.embedder_runtime})' if self.embedder_runtime else '',
                       rospy.resolve_name('~rgbd'))
 
     def _update_subscription(self, peers: Optional[Dict[str, int]] = None) -> None:
@@ -372,7 +373,8 @@ class DetectorNode:
                           f"{counters['frames_superseded']} superseded")
         values = [(k, str(v)) for k, v in counters.items()]
         values += [('frames_waiting', str(waiting)), ('last_batch_size', str(self.last_batch_size)),
-                   ('last_problem', self.last_problem)]
+                   ('last_problem', self.last_problem), ('runtime', self.detector.runtime),
+                   ('embedder_runtime', self.embedder_runtime)]
         values += [(f'last_{k}_ms', f'{1000.0 * v:.2f}') for k, v in sorted(self.last_timing.items())]
         values += [(f'total_{k}_ms', f'{1000.0 * v:.3f}') for k, v in self.total_timing.items()]
         status.values = [KeyValue(k, v) for k, v in values]
