@@ -13,11 +13,16 @@
   <arg name="weights" default=""/>
   <!-- cpu, cuda or cuda:N; "" keeps the yaml value. -->
   <arg name="device" default=""/>
+  <!-- Forward pass (eager | torchscript | onnxruntime | onnxruntime_int8); "" keeps the yaml value, except that
+       device:=cuda... runs torchscript (onnxruntime, the yaml's, is the CPU build here). -->
+  <arg name="runtime" default=""/>
 
   <node pkg="map_tracking" type="detector" name="$(arg name)" output="screen" required="false">
     <rosparam command="load" file="$(arg config)"/>
     <rosparam if="$(eval overlay != '')" command="load" file="$(arg overlay)"/>
     <param if="$(eval weights != '')" name="weights" value="$(arg weights)"/>
     <param if="$(eval device != '')" name="device" value="$(arg device)"/>
+    <param if="$(eval runtime != '')" name="runtime" value="$(arg runtime)"/>
+    <param if="$(eval runtime == '' and device.startswith('cuda'))" name="runtime" value="torchscript"/>
   </node>
 </launch>

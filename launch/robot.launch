@@ -25,6 +25,9 @@
   <arg name="labels" default=""/>
   <!-- cpu, cuda or cuda:N. -->
   <arg name="device" default="cpu"/>
+  <!-- Forward pass: eager | torchscript | onnxruntime | onnxruntime_int8; "" keeps the yaml's (onnxruntime, CPU
+       only) on the CPU and runs torchscript on a GPU. -->
+  <arg name="runtime" default=""/>
   <!-- 3D lift: depth | ground_plane | auto (auto: the floor for cameras the gate forwards without depth, i.e.
        depth: "" in the gate overlay); "" keeps the yaml's (depth). The floor is z = 0 of ground_frame. -->
   <arg name="lift_mode" default=""/>
@@ -44,6 +47,8 @@
     <param if="$(eval task != '')" name="task" value="$(arg task)"/>
     <rosparam if="$(eval labels != '')" param="labels" subst_value="true">$(arg labels)</rosparam>
     <param name="device" value="$(arg device)"/>
+    <param if="$(eval runtime != '')" name="runtime" value="$(arg runtime)"/>
+    <param if="$(eval runtime == '' and device.startswith('cuda'))" name="runtime" value="torchscript"/>
     <param if="$(eval lift_mode != '')" name="lift_mode" value="$(arg lift_mode)"/>
     <param if="$(eval ground_frame != '')" name="ground_frame" value="$(arg ground_frame)"/>
   </node>

@@ -98,3 +98,35 @@ def test_the_detector_without_its_yaml_differs_only_in_the_declared_shipped_keys
 def test_the_costmap_core_defaults_are_its_config_dataclass():
     from map_tracking.navigation.costmap import CostmapConfig, costmap_config_from_params
     assert costmap_config_from_params({}) == CostmapConfig()
+
+
+def _launch_params(launch, *args):
+    """The parameters `roslaunch --dump-params map_tracking <launch> <args>` would set (no master needed)."""
+    import shutil
+    import subprocess
+    if shutil.which('roslaunch') is None:
+        pytest.skip('roslaunch not on PATH: source devel/setup.bash (make test does)')
+    out = subprocess.run(['roslaunch', '--dump-params', 'map_tracking', launch, *args], capture_output=True,
+                         text=True, timeout=60)
+    assert out.returncode == 0, out.stderr
+    return yaml.safe_load(out.stdout)
+
+
+@pytest.mark.parametrize('args, runtime', [((), 'onnxruntime'), (('device:=cuda',), 'torchscript'),
+                                           (('device:=cuda:1', 'runtime:=eager'), 'eager'),
+                                           (('runtime:=onnxruntime_int8',), 'onnxruntime_int8')])
+def test_robot_launch_gives_the_detector_a_runtime_its_device_can_run(args, runtime):
+    # the yaml's onnxruntime is the CPU build: device:=cuda alone must not make a configuration the node refuses
+    from map_tracking.detection.pipeline import detector_params
+    dumped = _launch_params('robot.launch', *args)
+    params = {k.split('/')[-1]: v for k, v in dumped.items() if k.startswith('/bbox_detector/')}
+    assert params['runtime'] == runtime
+    p = detector_params(params, str(REPO))
+    assert p.centernet['runtime'] == runtime and p.centernet['device'] == params['device']
+    assert p.embedder_runtime == ('onnxruntime' if runtime.startswith('onnxruntime') else 'torch')
+    if params['device'] != 'cpu':   # negative control: the yaml's runtime on that device is refused, saying why
+        from map_tracking.detection.pipeline import ConfigError
+        with pytest.raises(ConfigError, match='runs on the CPU here'):
+            detector_params({**params, 'runtime': 'onnxruntime'}, str(REPO))
+    detector = _launch_params('detector.launch', *args)
+    assert detector['/bbox_detector/runtime'] == runtime

@@ -479,6 +479,10 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
     if v['embedder'] in ('cnn', 'fused') and not v['embedder_weights']:
         raise ConfigError(f"~embedder_weights: required with ~embedder: {v['embedder']} (a weights file of the "
                           f"appearance CNN, e.g. models/reid_mot.pt); use ~embedder: histogram without weights")
+    if v['runtime'].startswith('onnxruntime') and v['device'] != 'cpu':
+        raise ConfigError(f"~runtime: {v['runtime']} runs on the CPU here (onnxruntime's CPU provider); use "
+                          f"torchscript with ~device {v['device']} (robot.launch and detector.launch do for "
+                          f"device:=cuda)")
     embedder_runtime = v['embedder_runtime']
     if embedder_runtime == 'auto':
         embedder_runtime = 'onnxruntime' if v['runtime'].startswith('onnxruntime') and v['device'] == 'cpu' \
