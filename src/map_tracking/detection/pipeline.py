@@ -484,9 +484,8 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
                           f"torchscript with ~device {v['device']} (robot.launch and detector.launch do for "
                           f"device:=cuda)")
     embedder_runtime = v['embedder_runtime']
-    if embedder_runtime == 'auto':
-        embedder_runtime = 'onnxruntime' if v['runtime'].startswith('onnxruntime') and v['device'] == 'cpu' \
-            else 'torch'
+    if embedder_runtime == 'auto':   # an onnxruntime detector is on the CPU (refused above otherwise)
+        embedder_runtime = 'onnxruntime' if v['runtime'].startswith('onnxruntime') else 'torch'
     elif embedder_runtime == 'onnxruntime' and v['device'] != 'cpu':
         raise ConfigError(f"~embedder_runtime: onnxruntime runs on the CPU here (its CPU provider); use torch "
                           f"with ~device {v['device']}")
