@@ -553,8 +553,9 @@ void Tracker::Impl::handleMisses(const DetectionBatch& batch)
     if (view)
     {
       const Eigen::Vector3d p = track.mean().head<3>();
-      hidden = occluded(batch.view, p, occluders);
-      seen = batch.view.sees(p) && !hidden;
+      const bool in_view = batch.view.sees(p);
+      hidden = (in_view || own_source) && occluded(batch.view, p, occluders);  // only where it is read
+      seen = in_view && !hidden;
     }
     if (track.isTentative())
     {
