@@ -481,6 +481,22 @@ def test_mosaic_training_batches_hold_more_smaller_people():
     assert torch.equal(mixed['input'], again['input'])                      # seeded
 
 
+def test_mosaic_grids_draw_three_by_three_mosaics_too():
+    def sample(k):
+        img, box, _ = _tile(96, 96, 200, (24, 12, 72, 84))
+        return tdata.Sample(boxes=box, image=img, source=f'S/{k:06d}')
+    pool = [sample(k) for k in range(9)]
+    one = np.array([1.0])
+    two = make_batch(pool, 96, np.random.default_rng(0), scales=one, mosaic_p=1.0, pool=pool)
+    three = make_batch(pool, 96, np.random.default_rng(0), scales=one, mosaic_p=1.0, pool=pool, mosaic_grids=(3,))
+    assert (two['reg_mask'].sum(1) <= 4).all() and (three['reg_mask'].sum(1) > 4).all()
+    height = lambda b: float(b['wh'][b['reg_mask'] > 0][:, 1].median())                # noqa: E731
+    assert height(three) < 0.8 * height(two)                                           # a third against a half
+    both = make_batch(pool * 4, 96, np.random.default_rng(1), scales=one, mosaic_p=1.0, pool=pool,
+                      mosaic_grids=(2, 3))
+    assert {int(n) for n in both['reg_mask'].sum(1)} - {4} and 4 in {int(n) for n in both['reg_mask'].sum(1)}
+
+
 def test_validation_split_gains_the_mosaics_of_its_real_frames(tmp_path):
     from map_tracking.training import train_detector as td
     lines = [f'{f},1,{2 + f},3,12,20,1,1,1.0' for f in range(1, 11)]

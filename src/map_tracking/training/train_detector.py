@@ -73,7 +73,8 @@ class TrainConfig:
     val_sim_seed: int = 5000             # their first world seed (disjoint from sim_seed's training worlds)
     val_mosaic: int = 0                  # also validate on grid x grid mosaics of the real validation frames
                                          # (data.mosaic_samples: small, far real people); 0 = none
-    mosaic: float = 0.0                  # probability that a training sample is a 2 x 2 mosaic of 4 samples
+    mosaic: float = 0.0                  # probability that a training sample is a mosaic of grid x grid samples
+    mosaic_grids: Sequence[int] = (2,)   # its grid, drawn uniformly from these (3: people at a third of their size)
 
 
 class ProgressBar:
@@ -135,17 +136,20 @@ def ctdet_loss(out: Dict[str, torch.Tensor], batch: Dict[str, torch.Tensor]) -> 
 
 def make_batch(samples: Sequence[Sample], input_size: int, rng: np.random.Generator, train: bool = True,
                scales: Optional[np.ndarray] = None, mosaic_p: float = 0.0,
-               pool: Sequence[Sample] = ()) -> Dict[str, torch.Tensor]:
-    """With probability mosaic_p a sample becomes a 2 x 2 mosaic (augment.mosaic) of itself and three samples
-    drawn from `pool`, before the augmentation's warp: people at half their size among real backgrounds."""
+               pool: Sequence[Sample] = (), mosaic_grids: Sequence[int] = (2,)) -> Dict[str, torch.Tensor]:
+    """With probability mosaic_p a sample becomes a g x g mosaic (augment.mosaic; g drawn from mosaic_grids) of
+    itself and g² - 1 samples drawn from `pool`, before the augmentation's warp: people at 1/g of their size among
+    real backgrounds."""
     out = input_size // DOWN_RATIO
     imgs, tg = [], []
     extra = {} if scales is None else {'scales': scales}
     for s in samples:
         img, boxes = s.load_rgb(), s.boxes
         if mosaic_p > 0 and pool and rng.random() < mosaic_p:
-            others = [pool[i] for i in rng.integers(0, len(pool), 3)]
-            img, boxes, _ = mosaic([(img, boxes, s.ignore)] + [(o.load_rgb(), o.boxes, o.ignore) for o in others])
+            grid = int(mosaic_grids[0] if len(mosaic_grids) == 1 else mosaic_grids[rng.integers(0, len(mosaic_grids))])
+            others = [pool[i] for i in rng.integers(0, len(pool), grid * grid - 1)]
+            img, boxes, _ = mosaic([(img, boxes, s.ignore)] + [(o.load_rgb(), o.boxes, o.ignore) for o in others],
+                                   grid)
         img, boxes, _ = augment(img, boxes, input_size, rng, train=train, **extra)
         imgs.append(normalize(img))
         tg.append(ctdet_targets(boxes / DOWN_RATIO, out, out))
@@ -360,7 +364,7 @@ def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None,
                 idx.append(order[pos])
                 pos += 1
             batch = make_batch([samples[i] for i in idx], cfg.input_size, rng, scales=scales, mosaic_p=cfg.mosaic,
-                               pool=samples)
+                               pool=samples, mosaic_grids=cfg.mosaic_grids)
             out = model(batch['input'])
             losses = ctdet_loss(out, batch)
             opt.zero_grad()
@@ -487,7 +491,9 @@ def main(argv=None) -> int:
     p.add_argument('--val-mosaic', type=int, default=d.val_mosaic, metavar='GRID',
                    help='also validate on GRID x GRID mosaics of the real validation frames (small, far real people)')
     p.add_argument('--mosaic', type=float, default=d.mosaic, metavar='P',
-                   help='probability that a training sample is a 2 x 2 mosaic of four samples (0 = never)')
+                   help='probability that a training sample is a mosaic of samples (0 = never)')
+    p.add_argument('--mosaic-grids', nargs='+', type=int, default=list(d.mosaic_grids), metavar='GRID',
+                   help='the mosaic is GRID x GRID samples, GRID drawn uniformly from these (default 2)')
     p.add_argument('--sim-views', default=d.sim_views, choices=VIEW_CHOICES,
                    help='camera placement of the renders: level (robot), varied (high, pitched down, crowds) or mixed '
                         '(half each)')
@@ -511,7 +517,9 @@ def main(argv=None) -> int:
                       fp16=not a.fp32, progress=not a.no_progress, scale_range=tuple(a.scale_range),
                       checkpoint_every=a.checkpoint_every, resume=a.resume, stop_after=a.stop_after,
                       val_split=a.val_split, val_sim=a.val_sim, sim_views=a.sim_views, val_mosaic=a.val_mosaic,
-                      mosaic=a.mosaic)
+                      mosaic=a.mosaic, mosaic_grids=tuple(a.mosaic_grids))
+    if any(g < 1 for g in cfg.mosaic_grids):
+        p.error(f'--mosaic-grids {list(cfg.mosaic_grids)}: expected grids >= 1')
     if cfg.input_size % 32:
         p.error(f'--input-size {cfg.input_size}: expected a multiple of 32')
     if a.evaluate:
