@@ -52,6 +52,12 @@ score_threshold: 0.5
 # max_detections: top-K detections per frame before the threshold. Default: 100 (official K).
 max_detections: 100
 
+# flip_test: true runs each frame and its mirror image in one forward pass and averages their heatmaps (as
+#   probabilities) and box sizes, as the official CenterNet --flip_test does; ctdet models only. It doubles the
+#   frames the network sees, so about twice the inference time: for a GPU, or a CPU with time to spare. On the
+#   train validation split it raised the shipped weights' AP (docs/detector.md). Default: false.
+flip_test: false
+
 # labels: class names to keep, e.g. [person, chair] (COCO names for the official ctdet model); [] = all classes.
 #   An unknown name stops the node with the list of the model's classes. Default: [].
 labels: []

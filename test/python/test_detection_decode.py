@@ -188,3 +188,52 @@ def test_pose_keypoints_mapped_back_to_original_pixels():
     assert kp.shape == (17, 3) and kp.dtype == np.float32
     assert kp[0].tolist() == pytest.approx(list(to_px(19.25, 13.5)) + [0.5], abs=1e-3)
     assert kp[1, :2].tolist() == pytest.approx(list(to_px(18, 13)), abs=1e-3)
+
+
+# ---------------------------------------------------------------- flip test (~flip_test)
+def test_flip_merge_averages_probabilities_and_sizes_with_the_mirror_and_keeps_the_offsets():
+    from map_tracking.detection.centernet import flip_merge
+    g = 8
+    hm = torch.full((2, 1, g, g), -20.0)
+    hm[0, 0, 2, 1] = logit(0.8)             # the frame: a peak at x = 1
+    hm[1, 0, 2, g - 2] = logit(0.4)         # its mirror image: the same place, mirrored (x = g - 2)
+    wh = torch.zeros(2, 2, g, g)
+    wh[0, :, 2, 1] = torch.tensor([4.0, 8.0])
+    wh[1, :, 2, g - 2] = torch.tensor([6.0, 10.0])
+    reg = torch.rand(2, 2, g, g)
+    out = flip_merge({'hm': hm, 'wh': wh, 'reg': reg}, 1)
+    assert float(out['hm'][0, 0, 2, 1].sigmoid()) == pytest.approx(0.6, abs=1e-5)
+    assert out['wh'][0, :, 2, 1].tolist() == [5.0, 9.0]
+    assert torch.equal(out['reg'], reg[:1])
+    # negative control: the mirror's peak is not left where it lies in the mirror image
+    assert float(out['hm'][0, 0, 2, g - 2].sigmoid()) < 1e-5
+
+
+def test_flip_test_detector_sees_a_frame_and_its_mirror_image_alike():
+    common = dict(model='mobilenetv2', input_size=128, score_threshold=0.0, num_threads=1, num_classes=1)
+    torch.manual_seed(0)
+    plain = CenterNetDetector(CenterNetConfig(**common))
+    flip = CenterNetDetector(CenterNetConfig(flip_test=True, **common))
+    with torch.no_grad():                     # a network whose heads respond to where things are
+        for param in plain.model.parameters():
+            param.add_(0.05 * torch.randn_like(param))
+    flip.model.load_state_dict(plain.model.state_dict())
+    x = torch.randn(2, 3, 128, 128)
+    hm = lambda det, t: det.forward(t)['hm'].sigmoid()                          # noqa: E731
+    merged = hm(flip, x)
+    expected = 0.5 * (hm(plain, x) + hm(plain, x.flip(3)).flip(3))
+    assert merged.shape == (2, 1, 32, 32) and torch.allclose(merged, expected, atol=1e-5)
+    assert torch.allclose(hm(flip, x.flip(3)), merged.flip(3), atol=1e-5)       # mirror-symmetric by construction
+    assert not torch.allclose(hm(plain, x.flip(3)), hm(plain, x).flip(3), atol=1e-3)   # the plain network is not
+    assert len(flip.detect([np.zeros((96, 128, 3), np.uint8)])) == 1
+
+
+def test_flip_test_is_refused_for_pose_models_at_config_and_parameter_time():
+    from map_tracking.detection.centernet import ConfigError
+    from map_tracking.detection.pipeline import ConfigError as ParamError, detector_params
+    with pytest.raises(ConfigError, match='flip_test'):
+        CenterNetDetector(CenterNetConfig(model='mobilenetv2', task='multi_pose', flip_test=True, num_threads=1))
+    with pytest.raises(ParamError, match='flip_test'):
+        detector_params({'weights': 'random', 'model': 'mobilenetv2', 'task': 'multi_pose', 'flip_test': True})
+    assert detector_params({'weights': 'random', 'model': 'mobilenetv2', 'flip_test': True}).centernet['flip_test']
+    assert not detector_params({'weights': 'random', 'model': 'mobilenetv2'}).centernet['flip_test']

@@ -112,6 +112,21 @@ def test_shipped_detector_gives_torch_detections_in_onnxruntime(cache):
 
 
 @needs_ort
+def test_flip_test_gives_torch_detections_in_onnxruntime(cache):
+    common = dict(model='mobilenetv2', weights=str(SHIPPED), input_size=384, num_threads=2, labels=['person'],
+                  score_threshold=0.05, flip_test=True)
+    ref = CenterNetDetector(CenterNetConfig(runtime='torchscript', channels_last=True, **common))
+    det = CenterNetDetector(CenterNetConfig(runtime='onnxruntime', **common))
+    frames = _frames()
+    flipped = det.detect(frames)
+    _assert_same_detections(ref.detect(frames), flipped)
+    plain = CenterNetDetector(CenterNetConfig(runtime='onnxruntime', **{**common, 'flip_test': False})).detect(frames)
+    assert sum(len(d) for d in flipped) > 0
+    assert any(abs(a.score - b.score) > 1e-3 for fa, fb in zip(plain, flipped) for a, b in zip(fa, fb)), \
+        'negative control: the flip test changes the scores'
+
+
+@needs_ort
 def test_export_is_cached_by_weights_and_input_size(cache):
     torch.manual_seed(0)
     cfg = dict(model='mobilenetv2', weights=None, num_classes=1, num_threads=1, runtime='onnxruntime')

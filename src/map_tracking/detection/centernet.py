@@ -58,6 +58,10 @@ class CenterNetConfig:
     onnx_cache: Optional[str] = None   # folder of the exported networks; None = onnx_backend.cache_dir()
     # int8 network (quantize_detector's output); None = int8_model_path(weights, input_size) beside the weights
     int8_model: Optional[str] = None
+    # Flip test (the official CenterNet --flip_test): each frame and its mirror image in one forward pass, their
+    # heatmaps (as probabilities) and sizes averaged, the offsets the frame's own; about twice the inference.
+    # ctdet only.
+    flip_test: bool = False
 
 
 RUNTIMES = ('eager', 'torchscript', 'onnxruntime', 'onnxruntime_int8')
@@ -106,6 +110,9 @@ def validate_config(config: CenterNetConfig) -> None:
     if config.runtime in ORT_RUNTIMES and config.device != 'cpu':
         raise ConfigError(f'runtime {config.runtime}: onnxruntime runs on the CPU here (its CPU provider); use '
                           f'torchscript on {config.device}')
+    if config.flip_test and config.task != 'ctdet':
+        raise ConfigError(f'flip_test: for ctdet models only (task {config.task!r}: the mirrored keypoints would '
+                          f'have to swap left and right)')
     if config.fp16 and not config.device.startswith('cuda'):
         raise ConfigError('fp16: half precision is for CUDA devices only (CPU half convolutions are slow or '
                           'missing); set device cuda or fp16 false')
@@ -119,6 +126,18 @@ def missing_weights_message(config: CenterNetConfig) -> str:
              f'there is no official {config.model}/{config.task} checkpoint: train one (e.g. the mobilenetv2 '
              f'training of issue 6) or pick one of the official configurations')
     return f'CenterNet weights file {config.weights!r} not found ({config.model}/{config.task}): {where}'
+
+
+def flip_merge(out: Dict[str, torch.Tensor], n: int) -> Dict[str, torch.Tensor]:
+    """Head outputs of 2n frames (n frames, then their mirror images) -> those of the n frames, as the official
+    flip test merges them: heatmap probabilities and sizes averaged with the mirror's (mirrored back), the
+    offsets the frame's own (a mirrored offset is not the frame's). The heatmap is returned as logits again."""
+    p = out['hm'][:n].sigmoid().add_(out['hm'][n:].flip(3).sigmoid()).mul_(0.5)
+    merged = {'hm': torch.logit(p, eps=1e-6), 'wh': 0.5 * (out['wh'][:n] + out['wh'][n:].flip(3))}
+    for key, value in out.items():
+        if key not in merged:
+            merged[key] = value[:n]
+    return merged
 
 
 class CenterNetDetector:
@@ -234,7 +253,14 @@ class CenterNetDetector:
         return self._traced[key]
 
     def forward(self, batch: torch.Tensor) -> Dict[str, torch.Tensor]:
-        """Raw head outputs (logits, float32) for a normalised NCHW batch."""
+        """Raw head outputs (logits, float32) for a normalised NCHW batch; with flip_test, those of the
+        frames and their mirror images merged (flip_merge)."""
+        if not self.config.flip_test:
+            return self._forward(batch)
+        with torch.no_grad():
+            return flip_merge(self._forward(torch.cat([batch, batch.flip(3)], 0)), batch.shape[0])
+
+    def _forward(self, batch: torch.Tensor) -> Dict[str, torch.Tensor]:
         if self._ort is not None:
             out = self._ort.forward(batch.detach().cpu().numpy())
             return {k: torch.from_numpy(v) for k, v in out.items()}

@@ -138,9 +138,10 @@ class DetectorNode:
         rospy.on_shutdown(self._join_worker)
         self._update_subscription()
         self.diag_timer = rospy.Timer(rospy.Duration(p.diagnostics_period), self._publish_diagnostics, reset=True)
-        rospy.loginfo('%s: %s/%s on %s (%s), input %d, batch window %.3f s, embedder %s%s, listening on %s',
+        rospy.loginfo('%s: %s/%s on %s (%s%s), input %d, batch window %.3f s, embedder %s%s, listening on %s',
                       self.name, p.centernet['model'], p.centernet['task'], p.centernet['device'],
-                      self.detector.runtime, p.centernet['input_size'], p.batch_timeout, p.embedder,
+                      self.detector.runtime, ', flip test' if p.centernet['flip_test'] else '',
+                      p.centernet['input_size'], p.batch_timeout, p.embedder,
                       f' ({self.embedder_runtime})' if self.embedder_runtime else '',
                       rospy.resolve_name('~rgbd'))
 
@@ -374,7 +375,8 @@ class DetectorNode:
         values = [(k, str(v)) for k, v in counters.items()]
         values += [('frames_waiting', str(waiting)), ('last_batch_size', str(self.last_batch_size)),
                    ('last_problem', self.last_problem), ('runtime', self.detector.runtime),
-                   ('embedder_runtime', self.embedder_runtime)]
+                   ('embedder_runtime', self.embedder_runtime),
+                   ('flip_test', str(bool(self.detector.config.flip_test)).lower())]
         values += [(f'last_{k}_ms', f'{1000.0 * v:.2f}') for k, v in sorted(self.last_timing.items())]
         values += [(f'total_{k}_ms', f'{1000.0 * v:.3f}') for k, v in self.total_timing.items()]
         status.values = [KeyValue(k, v) for k, v in values]

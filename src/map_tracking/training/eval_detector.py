@@ -146,7 +146,7 @@ def forward_time(detector, input_size: int, reps: int = 10) -> float:
 def run(data: str = '', weights: Optional[str] = None, model: str = 'mobilenetv2', input_size: int = 256,
         sequences: Sequence[str] = HELDOUT_SEQUENCES, sim_frames: int = 100, sim_seed: int = 1,
         public: bool = True, step: int = 1, threads: int = 1, score_threshold: float = 0.01,
-        runtime: str = 'eager', int8_model: Optional[str] = None) -> Dict:
+        runtime: str = 'eager', int8_model: Optional[str] = None, flip_test: bool = False) -> Dict:
     root = data_root(data)
     report: Dict = {'metric': 'AP@0.5, COCO 101-point interpolation (ap_voc: VOC all-point, for comparison)',
                     'sets': {}}
@@ -156,10 +156,11 @@ def run(data: str = '', weights: Optional[str] = None, model: str = 'mobilenetv2
         detector = CenterNetDetector(CenterNetConfig(model=model, weights=weights, input_size=input_size,
                                                      num_classes=1, score_threshold=score_threshold,
                                                      max_detections=100, num_threads=threads, runtime=runtime,
-                                                     int8_model=int8_model))
+                                                     int8_model=int8_model, flip_test=flip_test))
         if detector.runtime_note:
             print(f'eval_detector: {detector.runtime_note}', file=sys.stderr)
         report.update(weights=weights, model=model, input_size=input_size, runtime=detector.runtime,
+                      flip_test=flip_test,
                       forward_s_batch1=forward_time(detector, input_size), threads=threads)
     for seq in sequences:
         seq_dir = root / 'mot' / seq
@@ -189,7 +190,8 @@ def format_table(report: Dict) -> str:
                              f'{r["recall"]:6.3f} {r["num_gt"]:6d} {r["num_det"]:6d}')
     if 'forward_s_batch1' in report:
         size = report['input_size']
-        lines.append(f'forward time ({report["model"]}, {report.get("runtime", "eager")}, input {size}x{size}, '
+        flip = ', flip test' if report.get('flip_test') else ''
+        lines.append(f'forward time ({report["model"]}, {report.get("runtime", "eager")}{flip}, input {size}x{size}, '
                      f'batch 1, {report["threads"]} CPU thread(s)): {1000 * report["forward_s_batch1"]:.1f} ms')
     return '\n'.join(lines)
 
@@ -211,9 +213,12 @@ def main(argv=None) -> int:
     p.add_argument('--runtime', default='eager', choices=('eager', 'torchscript', 'onnxruntime', 'onnxruntime_int8'),
                    help='forward-pass runtime (onnxruntime_int8: the int8 network beside the weights, or --int8-model)')
     p.add_argument('--int8-model', default=None, help='int8 network of quantize_detector (default: beside the weights)')
+    p.add_argument('--flip-test', action='store_true',
+                   help='each frame and its mirror image, heatmaps and sizes averaged (the detector\'s ~flip_test)')
     a = p.parse_args(argv)
     rep = run(a.data, a.weights, a.model, a.input_size, a.sequences, a.sim_frames, a.sim_seed,
-              not a.no_public, a.step, a.threads, runtime=a.runtime, int8_model=a.int8_model)
+              not a.no_public, a.step, a.threads, runtime=a.runtime, int8_model=a.int8_model,
+              flip_test=a.flip_test)
     print(format_table(rep))
     if a.json:
         with open(a.json, 'w') as f:

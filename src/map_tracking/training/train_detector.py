@@ -226,10 +226,11 @@ def validation_sets(cfg: TrainConfig) -> Dict[str, List[Sample]]:
     return {k: v for k, v in sets.items() if v}
 
 
-def evaluate_weights(cfg: TrainConfig, weights: Sequence[str],
-                     sets: Optional[Dict[str, List[Sample]]] = None) -> Dict[str, Dict[str, float]]:
+def evaluate_weights(cfg: TrainConfig, weights: Sequence[str], sets: Optional[Dict[str, List[Sample]]] = None,
+                     flip_test: bool = False) -> Dict[str, Dict[str, float]]:
     """{weights file: {validation part or 'all': AP@0.5}} at cfg.input_size: the comparison by which a run's
-    model_best.pth may replace the shipped weights (both on the same split of the train data)."""
+    model_best.pth may replace the shipped weights (both on the same split of the train data); flip_test: the
+    detector's flip test on."""
     from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
     sets = validation_sets(cfg) if sets is None else sets
     parts = {**sets, 'all': [x for v in sets.values() for x in v]}
@@ -237,7 +238,7 @@ def evaluate_weights(cfg: TrainConfig, weights: Sequence[str],
     for w in weights:
         model = CenterNetDetector(CenterNetConfig(model=cfg.model, weights=w, num_classes=1,
                                                   num_threads=cfg.threads or None)).model
-        out[w] = {name: validation_ap(model, smp, cfg.input_size) for name, smp in parts.items()}
+        out[w] = {name: validation_ap(model, smp, cfg.input_size, flip_test) for name, smp in parts.items()}
     return out
 
 
@@ -250,12 +251,13 @@ def format_evaluation(result: Dict[str, Dict[str, float]], sets: Dict[str, int])
     return '\n'.join(lines)
 
 
-def validation_ap(model, samples: Sequence[Sample], input_size: int) -> float:
+def validation_ap(model, samples: Sequence[Sample], input_size: int, flip_test: bool = False) -> float:
     """AP@0.5 (eval_detector's COCO 101-point) of `model` on `samples`, eager, at input_size."""
     from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
     from map_tracking.training.eval_detector import eval_model
     det = CenterNetDetector(CenterNetConfig(model=getattr(model, 'arch_name', 'mobilenetv2'), num_classes=1,
-                                            input_size=input_size, score_threshold=0.01, num_threads=0))
+                                            input_size=input_size, score_threshold=0.01, num_threads=0,
+                                            flip_test=flip_test))
     was_training = model.training
     det.model = model.eval()
     try:
@@ -497,6 +499,7 @@ def main(argv=None) -> int:
     p.add_argument('--sim-views', default=d.sim_views, choices=VIEW_CHOICES,
                    help='camera placement of the renders: level (robot), varied (high, pitched down, crowds) or mixed '
                         '(half each)')
+    p.add_argument('--flip-test', action='store_true', help='with --evaluate: the detector\'s flip test on')
     p.add_argument('--evaluate', nargs='+', metavar='WEIGHTS',
                    help='train nothing: print the AP@0.5 of these weights on the validation split that --val-split, '
                         '--val-sim, --sim-views and --input-size make (per train sequence, the renders, all)')
@@ -526,7 +529,8 @@ def main(argv=None) -> int:
         if cfg.val_split <= 0 and cfg.val_sim <= 0:
             p.error('--evaluate needs a validation split: --val-split and/or --val-sim')
         sets = validation_sets(cfg)
-        print(format_evaluation(evaluate_weights(cfg, a.evaluate, sets), {k: len(v) for k, v in sets.items()}))
+        print(format_evaluation(evaluate_weights(cfg, a.evaluate, sets, a.flip_test),
+                                {k: len(v) for k, v in sets.items()}))
         return 0
     s = train(cfg)
     print(json.dumps(s, indent=1))
