@@ -58,6 +58,7 @@ detector:
   weights: models/centernet_mobilenetv2_person.pth
   input_size: 384          # config/detector.yaml's value for these weights
   score_threshold: 0.05    # decode threshold; min_score.ours filters afterwards
+  flip_test: false         # config/detector.yaml's ~flip_test
 
 # ---- Ground-plane positions (benchmark.mot_benchmark.RunConfig) ----------------------------------------------
 run:

@@ -16,6 +16,8 @@
   <!-- Forward pass (eager | torchscript | onnxruntime | onnxruntime_int8); "" keeps the yaml value, except that
        device:=cuda... runs torchscript (onnxruntime, the yaml's, is the CPU build here). -->
   <arg name="runtime" default=""/>
+  <!-- Flip test (true | false; about twice the detector's work); "" keeps the yaml value. -->
+  <arg name="flip_test" default=""/>
 
   <node pkg="map_tracking" type="detector" name="$(arg name)" output="screen" required="false">
     <rosparam command="load" file="$(arg config)"/>
@@ -24,5 +26,6 @@
     <param if="$(eval device != '')" name="device" value="$(arg device)"/>
     <param if="$(eval runtime != '')" name="runtime" value="$(arg runtime)"/>
     <param if="$(eval runtime == '' and device.startswith('cuda'))" name="runtime" value="torchscript"/>
+    <param if="$(eval flip_test != '')" name="flip_test" value="$(arg flip_test)"/>
   </node>
 </launch>

@@ -28,6 +28,9 @@
   <!-- Forward pass: eager | torchscript | onnxruntime | onnxruntime_int8; "" keeps the yaml's (onnxruntime, CPU
        only) on the CPU and runs torchscript on a GPU. -->
   <arg name="runtime" default=""/>
+  <!-- Flip test (true | false): each frame and its mirror image, about twice the detector's work; for a GPU or a
+       CPU with time to spare. "" keeps the yaml's (false). -->
+  <arg name="flip_test" default=""/>
   <!-- 3D lift: depth | ground_plane | auto (auto: the floor for cameras the gate forwards without depth, i.e.
        depth: "" in the gate overlay); "" keeps the yaml's (depth). The floor is z = 0 of ground_frame. -->
   <arg name="lift_mode" default=""/>
@@ -49,6 +52,7 @@
     <param name="device" value="$(arg device)"/>
     <param if="$(eval runtime != '')" name="runtime" value="$(arg runtime)"/>
     <param if="$(eval runtime == '' and device.startswith('cuda'))" name="runtime" value="torchscript"/>
+    <param if="$(eval flip_test != '')" name="flip_test" value="$(arg flip_test)"/>
     <param if="$(eval lift_mode != '')" name="lift_mode" value="$(arg lift_mode)"/>
     <param if="$(eval ground_frame != '')" name="ground_frame" value="$(arg ground_frame)"/>
   </node>

@@ -130,3 +130,13 @@ def test_robot_launch_gives_the_detector_a_runtime_its_device_can_run(args, runt
             detector_params({**params, 'runtime': 'onnxruntime'}, str(REPO))
     detector = _launch_params('detector.launch', *args)
     assert detector['/bbox_detector/runtime'] == runtime
+
+
+@pytest.mark.parametrize('args, flip', [((), False), (('flip_test:=true',), True), (('flip_test:=false',), False)])
+def test_launch_files_pass_the_flip_test_through(args, flip):
+    from map_tracking.detection.pipeline import detector_params
+    for launch in ('robot.launch', 'detector.launch'):
+        dumped = _launch_params(launch, *args)
+        params = {k.split('/')[-1]: v for k, v in dumped.items() if k.startswith('/bbox_detector/')}
+        assert params['flip_test'] is flip, launch
+        assert detector_params(params, str(REPO)).centernet['flip_test'] is flip

@@ -238,7 +238,8 @@ def run_sequence(name: str, seq_cfg: dict, cfg: dict, data: Path, out: Path, emb
         table, spent = mb.detect_sequence(seq, str(_resolve(detector_cfg['weights'], repo_root())),
                                           int(detector_cfg.get('input_size', 384)),
                                           float(detector_cfg.get('score_threshold', 0.05)),
-                                          detector_cfg.get('model', 'mobilenetv2'))
+                                          detector_cfg.get('model', 'mobilenetv2'),
+                                          flip_test=bool(detector_cfg.get('flip_test', False)))
         mb.write_det(table, cache)
         timings['detector_s'] = spent
         log(f'{name}: our detector on {seq.length} images in {time.perf_counter() - t0:.1f} s -> {cache}')
@@ -486,7 +487,8 @@ def cmd_tune(args) -> int:
         sweep = detector_sweep(data, str(_resolve(cfg['detector']['weights'], repo_root())),
                                [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], configured, embedder, args.cache,
                                int(cfg['detector'].get('input_size', 384)), metric=args.objective,
-                               new_track_min_scores=args.new_track_min_scores or ())
+                               new_track_min_scores=args.new_track_min_scores or (),
+                               flip_test=bool(cfg['detector'].get('flip_test', False)))
         best = max(sweep, key=lambda r: r['score'])
         report = {'min_score_ours': best['min_score'], 'sweep_ours': sweep}
         if 'new_track_min_score' in best:

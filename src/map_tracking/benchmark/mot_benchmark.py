@@ -350,12 +350,13 @@ def write_det(table: MotTable, path) -> None:
 
 
 def detect_sequence(seq: Sequence, weights: str, input_size: int = 384, score_threshold: float = 0.05,
-                    model: str = 'mobilenetv2', num_threads: int = 1) -> Tuple[MotTable, float]:
+                    model: str = 'mobilenetv2', num_threads: int = 1,
+                    flip_test: bool = False) -> Tuple[MotTable, float]:
     """Our CenterNet person detector on every image of the sequence -> (MOT det table, seconds spent)."""
     from ..detection.centernet import CenterNetConfig, CenterNetDetector
     det = CenterNetDetector(CenterNetConfig(model=model, weights=weights, input_size=input_size,
                                             score_threshold=score_threshold, num_threads=num_threads,
-                                            max_detections=100))
+                                            max_detections=100, flip_test=flip_test))
     frames, per_frame = [], []
     t0 = time.perf_counter()
     for f in seq.frames():

@@ -324,7 +324,7 @@ def objective(sets, config: RunConfig, metric: str = 'world', trials=()) -> Dict
 
 def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunConfig, embedder, cache_dir,
                    input_size: int = 384, log=print, metric: str = 'world',
-                   new_track_min_scores: Sequence[float] = ()) -> List[dict]:
+                   new_track_min_scores: Sequence[float] = (), flip_test: bool = False) -> List[dict]:
     """min_score of OUR detector on the train sequences (the detector runs once per sequence, cached in
     cache_dir as MOT det files); with ``new_track_min_scores``, each min_score with each of these tracker
     new_track_min_score values above it as well (a floor below the tracker's threshold feeds its low-score
@@ -335,7 +335,7 @@ def detector_sweep(data_root, weights: str, values: Sequence[float], base: RunCo
     for seq_name, _, focal in TRAIN_SETS['sort_frcnn']:
         seq = MotSequence.load(f'{data_root}/mot/{seq_name}')
         path = Path(cache_dir) / f'{seq_name}_ours.txt'
-        table, spent = detect_sequence(seq, weights, input_size, min(values))
+        table, spent = detect_sequence(seq, weights, input_size, min(values), flip_test=flip_test)
         write_det(table, path)
         log(f'our detector on {seq_name}: {spent:.1f} s -> {path}')
         from .mot_benchmark import ground_lift
