@@ -467,11 +467,15 @@ def test_mosaic_samples_join_frames_a_quarter_of_each_sequence_apart():
     np.testing.assert_allclose(out[1].boxes[:, 0], [1, 23, 5, 27])
 
 
+def _one_person_pool(n, side):
+    """n samples of side x side px, each one person a third of the side wide and three quarters high."""
+    box = (side // 4, side // 8, 3 * side // 4, 7 * side // 8)
+    return [tdata.Sample(boxes=_tile(side, side, 200, box)[1], image=_tile(side, side, 200, box)[0],
+                         source=f'S/{k:06d}') for k in range(n)]
+
+
 def test_mosaic_training_batches_hold_more_smaller_people():
-    def sample(k):
-        img, box, _ = _tile(64, 64, 200, (16, 8, 48, 56))
-        return tdata.Sample(boxes=box, image=img, source=f'S/{k:06d}')
-    pool = [sample(k) for k in range(4)]
+    pool = _one_person_pool(4, 64)
     one = np.array([1.0])
     plain = make_batch(pool, 64, np.random.default_rng(0), scales=one)
     mixed = make_batch(pool, 64, np.random.default_rng(0), scales=one, mosaic_p=1.0, pool=pool)
@@ -482,10 +486,7 @@ def test_mosaic_training_batches_hold_more_smaller_people():
 
 
 def test_mosaic_grids_draw_three_by_three_mosaics_too():
-    def sample(k):
-        img, box, _ = _tile(96, 96, 200, (24, 12, 72, 84))
-        return tdata.Sample(boxes=box, image=img, source=f'S/{k:06d}')
-    pool = [sample(k) for k in range(9)]
+    pool = _one_person_pool(9, 96)
     one = np.array([1.0])
     two = make_batch(pool, 96, np.random.default_rng(0), scales=one, mosaic_p=1.0, pool=pool)
     three = make_batch(pool, 96, np.random.default_rng(0), scales=one, mosaic_p=1.0, pool=pool, mosaic_grids=(3,))
