@@ -53,7 +53,8 @@ score_threshold: 0.5
 max_detections: 100
 
 # flip_test: true runs each frame and its mirror image in one forward pass and averages their heatmaps (as
-#   probabilities) and box sizes, as the official CenterNet --flip_test does; ctdet models only. It doubles the
+#   probabilities) and box sizes (multi_pose: and keypoints, left and right swapped), as the official CenterNet
+#   --flip_test does. It doubles the
 #   frames the network sees, so about twice the inference time: for a GPU, or a CPU with time to spare. On the
 #   train validation split it raised the shipped weights' AP (docs/detector.md). Default: false.
 flip_test: false

@@ -228,12 +228,52 @@ def test_flip_test_detector_sees_a_frame_and_its_mirror_image_alike():
     assert len(flip.detect([np.zeros((96, 128, 3), np.uint8)])) == 1
 
 
-def test_flip_test_is_refused_for_pose_models_at_config_and_parameter_time():
-    from map_tracking.detection.centernet import ConfigError
-    from map_tracking.detection.pipeline import ConfigError as ParamError, detector_params
-    with pytest.raises(ConfigError, match='flip_test'):
-        CenterNetDetector(CenterNetConfig(model='mobilenetv2', task='multi_pose', flip_test=True, num_threads=1))
-    with pytest.raises(ParamError, match='flip_test'):
-        detector_params({'weights': 'random', 'model': 'mobilenetv2', 'task': 'multi_pose', 'flip_test': True})
-    assert detector_params({'weights': 'random', 'model': 'mobilenetv2', 'flip_test': True}).centernet['flip_test']
+def test_flip_merge_mirrors_the_keypoints_and_swaps_left_and_right():
+    from map_tracking.detection.centernet import flip_merge
+    g, n = 8, 1
+    out = {'hm': torch.full((2, 1, g, g), -20.0), 'wh': torch.zeros(2, 2, g, g),
+           'hps': torch.zeros(2, 34, g, g), 'hm_hp': torch.full((2, 17, g, g), -20.0),
+           'reg': torch.zeros(2, 2, g, g), 'hp_offset': torch.rand(2, 2, g, g)}
+    out['hps'][1, 10:12, 2, g - 2] = torch.tensor([3.0, 2.0])     # the mirror: left shoulder (5) 3 px right, 2 down
+    out['hm_hp'][1, 5, 2, g - 2] = logit(0.8)
+    merged = flip_merge(out, n)
+    assert merged['hps'][0, 12:14, 2, 1].tolist() == [-1.5, 1.0]   # the frame's right shoulder (6): 3 px left
+    assert merged['hps'][0, 10:12, 2, 1].tolist() == [0.0, 0.0]
+    assert float(merged['hm_hp'][0, 6, 2, 1].sigmoid()) == pytest.approx(0.4, abs=1e-5)
+    assert float(merged['hm_hp'][0, 5, 2, 1].sigmoid()) < 1e-5
+    assert torch.equal(merged['hp_offset'], out['hp_offset'][:1])
+
+
+def test_flip_test_pose_detector_is_mirror_symmetric_in_its_keypoints():
+    from map_tracking.detection.labels import COCO_KEYPOINT_FLIP_PAIRS
+    common = dict(model='mobilenetv2', task='multi_pose', input_size=128, score_threshold=0.0, num_threads=1)
+    torch.manual_seed(1)
+    plain = CenterNetDetector(CenterNetConfig(**common))
+    with torch.no_grad():
+        for param in plain.model.parameters():
+            param.add_(0.05 * torch.randn_like(param))
+    flip = CenterNetDetector(CenterNetConfig(flip_test=True, **common))
+    flip.model.load_state_dict(plain.model.state_dict())
+    x = torch.randn(1, 3, 128, 128)
+    order = list(range(17))
+    for a, b in COCO_KEYPOINT_FLIP_PAIRS:
+        order[a], order[b] = order[b], order[a]
+
+    def mirrored(hps):                       # what a frame's keypoint displacements are in its mirror image
+        m = hps.flip(3).reshape(1, 17, 2, 32, 32)[:, order].clone()
+        m[:, :, 0] *= -1
+        return m.reshape(1, 34, 32, 32)
+    a, b = flip.forward(x), flip.forward(x.flip(3))
+    assert torch.allclose(b['hps'], mirrored(a['hps']), atol=1e-4)
+    assert torch.allclose(b['hm_hp'].sigmoid(), a['hm_hp'].sigmoid().flip(3)[:, order], atol=1e-5)
+    pa, pb = plain.forward(x), plain.forward(x.flip(3))
+    assert not torch.allclose(pb['hps'], mirrored(pa['hps']), atol=1e-2)   # negative control: the plain network
+    assert len(flip.detect([np.zeros((96, 128, 3), np.uint8)])[0]) > 0
+
+
+def test_flip_test_parameter_reaches_the_detector_config():
+    from map_tracking.detection.pipeline import detector_params
+    for task in ('ctdet', 'multi_pose'):
+        assert detector_params({'weights': 'random', 'model': 'mobilenetv2', 'task': task,
+                                'flip_test': True}).centernet['flip_test']
     assert not detector_params({'weights': 'random', 'model': 'mobilenetv2'}).centernet['flip_test']

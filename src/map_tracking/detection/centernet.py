@@ -20,7 +20,7 @@ import torch
 
 from . import checkpoint as ckpt
 from .decode import ctdet_decode, multi_pose_decode
-from .labels import COCO_CLASSES
+from .labels import COCO_CLASSES, COCO_KEYPOINT_FLIP_PAIRS
 from .models.registry import ARCHS, DOWN_RATIO, TASKS, build_model, official_weights
 from .preprocess import preprocess, transform_preds
 
@@ -59,8 +59,8 @@ class CenterNetConfig:
     # int8 network (quantize_detector's output); None = int8_model_path(weights, input_size) beside the weights
     int8_model: Optional[str] = None
     # Flip test (the official CenterNet --flip_test): each frame and its mirror image in one forward pass, their
-    # heatmaps (as probabilities) and sizes averaged, the offsets the frame's own; about twice the inference.
-    # ctdet only.
+    # heatmaps (as probabilities) and sizes averaged, the offsets the frame's own; for multi_pose the keypoints'
+    # displacements and heatmaps too, left and right swapped. About twice the inference.
     flip_test: bool = False
 
 
@@ -110,9 +110,6 @@ def validate_config(config: CenterNetConfig) -> None:
     if config.runtime in ORT_RUNTIMES and config.device != 'cpu':
         raise ConfigError(f'runtime {config.runtime}: onnxruntime runs on the CPU here (its CPU provider); use '
                           f'torchscript on {config.device}')
-    if config.flip_test and config.task != 'ctdet':
-        raise ConfigError(f'flip_test: for ctdet models only (task {config.task!r}: the mirrored keypoints would '
-                          f'have to swap left and right)')
     if config.fp16 and not config.device.startswith('cuda'):
         raise ConfigError('fp16: half precision is for CUDA devices only (CPU half convolutions are slow or '
                           'missing); set device cuda or fp16 false')
@@ -128,12 +125,32 @@ def missing_weights_message(config: CenterNetConfig) -> str:
     return f'CenterNet weights file {config.weights!r} not found ({config.model}/{config.task}): {where}'
 
 
+def _swap_joints(x: torch.Tensor, per_joint: int) -> torch.Tensor:
+    """Channels of 17 joints (per_joint channels each) with every left/right pair swapped."""
+    order = list(range(x.shape[1] // per_joint))
+    for a, b in COCO_KEYPOINT_FLIP_PAIRS:
+        order[a], order[b] = order[b], order[a]
+    index = torch.tensor([per_joint * j + c for j in order for c in range(per_joint)], device=x.device)
+    return x.index_select(1, index)
+
+
 def flip_merge(out: Dict[str, torch.Tensor], n: int) -> Dict[str, torch.Tensor]:
     """Head outputs of 2n frames (n frames, then their mirror images) -> those of the n frames, as the official
     flip test merges them: heatmap probabilities and sizes averaged with the mirror's (mirrored back), the
-    offsets the frame's own (a mirrored offset is not the frame's). The heatmap is returned as logits again."""
-    p = out['hm'][:n].sigmoid().add_(out['hm'][n:].flip(3).sigmoid()).mul_(0.5)
-    merged = {'hm': torch.logit(p, eps=1e-6), 'wh': 0.5 * (out['wh'][:n] + out['wh'][n:].flip(3))}
+    offsets the frame's own (a mirrored offset is not the frame's). Keypoints (multi_pose): the mirror's joint
+    displacements with x negated and its joint heatmaps, each with left and right swapped, averaged in too.
+    Heatmaps are returned as logits again."""
+    def mean_probability(key, mirror):
+        p = out[key][:n].sigmoid().add_(mirror.sigmoid()).mul_(0.5)
+        return torch.logit(p, eps=1e-6)
+    merged = {'hm': mean_probability('hm', out['hm'][n:].flip(3)),
+              'wh': 0.5 * (out['wh'][:n] + out['wh'][n:].flip(3))}
+    if 'hps' in out:
+        hps = _swap_joints(out['hps'][n:].flip(3), 2).clone()
+        hps[:, 0::2] *= -1.0
+        merged['hps'] = 0.5 * (out['hps'][:n] + hps)
+    if 'hm_hp' in out:
+        merged['hm_hp'] = mean_probability('hm_hp', _swap_joints(out['hm_hp'][n:].flip(3), 1))
     for key, value in out.items():
         if key not in merged:
             merged[key] = value[:n]

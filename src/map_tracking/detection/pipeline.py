@@ -340,8 +340,8 @@ DETECTOR_PARAMS = ParamTable('detector', 'config/detector.yaml', [
     Param('score_threshold', 'float', 0.3, 'detections below this score are dropped', low=0.0, high=1.0,
           shipped=0.5),
     Param('max_detections', 'int', 100, 'top-K detections per frame before the threshold', low=1),
-    Param('flip_test', 'bool', False, 'each frame and its mirror image in one pass, heatmaps and sizes averaged '
-                                      '(ctdet only; about twice the inference)'),
+    Param('flip_test', 'bool', False, 'each frame and its mirror image in one pass, heatmaps and sizes (and '
+                                      'keypoints) averaged; about twice the inference'),
     Param('labels', 'str_list', [], 'class names to keep; [] = all classes',
           check=lambda v: all(v), expect='a list of class names ([] = all classes)'),
     Param('device', 'str', 'cpu', 'torch device', check=lambda v: v == 'cpu' or v.startswith('cuda'),
@@ -470,9 +470,6 @@ def detector_params(params, base: Optional[str] = None) -> DetectorParams:
                      labels=list(v['labels']) or None, max_detections=v['max_detections'], device=v['device'],
                      num_threads=v['num_threads'] or None, runtime=v['runtime'], channels_last=v['channels_last'],
                      fp16=v['fp16'], flip_test=v['flip_test'])
-    if v['flip_test'] and v['task'] != 'ctdet':
-        raise ConfigError(f"~flip_test: true is for ctdet models only (~task {v['task']}: the mirrored keypoints "
-                          f"would have to swap left and right)")
     lift = LiftConfig(window_fraction=v['depth_window'], window_min=v['depth_window_min'],
                       window_max=v['depth_window_max'], keypoint_window=v['keypoint_window'],
                       min_depth=v['min_depth'], max_depth=v['max_depth'], noise_a=v['depth_noise_a'],
