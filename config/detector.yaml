@@ -54,9 +54,9 @@ max_detections: 100
 
 # flip_test: true runs each frame and its mirror image in one forward pass and averages their heatmaps (as
 #   probabilities) and box sizes (multi_pose: and keypoints, left and right swapped), as the official CenterNet
-#   --flip_test does. It doubles the
-#   frames the network sees, so about twice the inference time: for a GPU, or a CPU with time to spare. On the
-#   train validation split it raised the shipped weights' AP (docs/detector.md). Default: false.
+#   --flip_test does. It doubles the frames the network sees, so about twice the inference time: for a GPU, or
+#   a CPU with time to spare. On the train validation split it raised the shipped weights' AP (docs/detector.md).
+#   Default: false.
 flip_test: false
 
 # labels: class names to keep, e.g. [person, chair] (COCO names for the official ctdet model); [] = all classes.
