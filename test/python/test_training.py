@@ -469,9 +469,8 @@ def test_mosaic_samples_join_frames_a_quarter_of_each_sequence_apart():
 
 def _one_person_pool(n, side):
     """n samples of side x side px, each one person a third of the side wide and three quarters high."""
-    box = (side // 4, side // 8, 3 * side // 4, 7 * side // 8)
-    return [tdata.Sample(boxes=_tile(side, side, 200, box)[1], image=_tile(side, side, 200, box)[0],
-                         source=f'S/{k:06d}') for k in range(n)]
+    img, boxes, _ = _tile(side, side, 200, (side // 4, side // 8, 3 * side // 4, 7 * side // 8))
+    return [tdata.Sample(boxes=boxes, image=img, source=f'S/{k:06d}') for k in range(n)]
 
 
 def test_mosaic_training_batches_hold_more_smaller_people():

@@ -10,6 +10,7 @@ loaded model exported to ONNX, cached; ``onnxruntime_int8``: a statically quanti
 it lacks, no int8 file for these weights) the detector falls back -- to torchscript, or from int8 to fp32
 -- and says why in ``runtime_note``; ``runtime`` is then what actually runs.
 """
+import functools
 import os
 import time
 from dataclasses import dataclass
@@ -125,13 +126,17 @@ def missing_weights_message(config: CenterNetConfig) -> str:
     return f'CenterNet weights file {config.weights!r} not found ({config.model}/{config.task}): {where}'
 
 
-def _swap_joints(x: torch.Tensor, per_joint: int) -> torch.Tensor:
-    """Channels of 17 joints (per_joint channels each) with every left/right pair swapped."""
-    order = list(range(x.shape[1] // per_joint))
+@functools.lru_cache(maxsize=None)
+def _swapped_channels(channels: int, per_joint: int, device: str) -> torch.Tensor:
+    order = list(range(channels // per_joint))
     for a, b in COCO_KEYPOINT_FLIP_PAIRS:
         order[a], order[b] = order[b], order[a]
-    index = torch.tensor([per_joint * j + c for j in order for c in range(per_joint)], device=x.device)
-    return x.index_select(1, index)
+    return torch.tensor([per_joint * j + c for j in order for c in range(per_joint)], device=device)
+
+
+def _swap_joints(x: torch.Tensor, per_joint: int) -> torch.Tensor:
+    """Channels of 17 joints (per_joint channels each) with every left/right pair swapped (a new tensor)."""
+    return x.index_select(1, _swapped_channels(x.shape[1], per_joint, str(x.device)))
 
 
 def flip_merge(out: Dict[str, torch.Tensor], n: int) -> Dict[str, torch.Tensor]:
@@ -146,7 +151,7 @@ def flip_merge(out: Dict[str, torch.Tensor], n: int) -> Dict[str, torch.Tensor]:
     merged = {'hm': mean_probability('hm', out['hm'][n:].flip(3)),
               'wh': 0.5 * (out['wh'][:n] + out['wh'][n:].flip(3))}
     if 'hps' in out:
-        hps = _swap_joints(out['hps'][n:].flip(3), 2).clone()
+        hps = _swap_joints(out['hps'][n:].flip(3), 2)
         hps[:, 0::2] *= -1.0
         merged['hps'] = 0.5 * (out['hps'][:n] + hps)
     if 'hm_hp' in out:

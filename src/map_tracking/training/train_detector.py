@@ -146,7 +146,9 @@ def make_batch(samples: Sequence[Sample], input_size: int, rng: np.random.Genera
     for s in samples:
         img, boxes = s.load_rgb(), s.boxes
         if mosaic_p > 0 and pool and rng.random() < mosaic_p:
-            grid = int(mosaic_grids[0] if len(mosaic_grids) == 1 else mosaic_grids[rng.integers(0, len(mosaic_grids))])
+            # one grid: no draw, so that the random stream (and a seeded run) is what it was before the choice
+            grid = int(mosaic_grids[0] if len(mosaic_grids) == 1
+                       else mosaic_grids[rng.integers(0, len(mosaic_grids))])
             others = [pool[i] for i in rng.integers(0, len(pool), grid * grid - 1)]
             img, boxes, _ = mosaic([(img, boxes, s.ignore)] + [(o.load_rgb(), o.boxes, o.ignore) for o in others],
                                    grid)
@@ -252,7 +254,8 @@ def format_evaluation(result: Dict[str, Dict[str, float]], sets: Dict[str, int])
 
 
 def validation_ap(model, samples: Sequence[Sample], input_size: int, flip_test: bool = False) -> float:
-    """AP@0.5 (eval_detector's COCO 101-point) of `model` on `samples`, eager, at input_size."""
+    """AP@0.5 (eval_detector's COCO 101-point) of `model` on `samples`, eager, at input_size (flip_test: the
+    detector's flip test on)."""
     from map_tracking.detection.centernet import CenterNetConfig, CenterNetDetector
     from map_tracking.training.eval_detector import eval_model
     det = CenterNetDetector(CenterNetConfig(model=getattr(model, 'arch_name', 'mobilenetv2'), num_classes=1,
