@@ -509,3 +509,42 @@ def test_validation_split_gains_the_mosaics_of_its_real_frames(tmp_path):
     assert len(sets['mosaic'][0].boxes) == 4 and sets['mosaic'][0].image.shape == (96, 128, 3)
     assert [s.source for s in td.build_split(TrainConfig(**{**cfg.__dict__, 'sim_frames': 1}))[1]] == \
         [s.source for s in sets['MOT16-fake'] + sets['mosaic']]
+
+
+def test_weight_average_follows_the_recurrence_and_copies_integer_buffers():
+    from map_tracking.training.train_detector import WeightAverage
+    net = torch.nn.Sequential(torch.nn.Linear(2, 1, bias=False), torch.nn.BatchNorm1d(1))
+    with torch.no_grad():
+        net[0].weight.fill_(1.0)
+    avg = WeightAverage(net, 0.5)
+    expected = 1.0
+    for n, w in enumerate((3.0, 5.0, 9.0, 1.0)):
+        with torch.no_grad():
+            net[0].weight.fill_(w)
+        net[1].num_batches_tracked += 1
+        d = min(0.5, (1 + n) / (10 + n))
+        expected = d * expected + (1 - d) * w
+        avg.update(net)
+    assert avg.updates == 4
+    assert torch.allclose(avg.model[0].weight, torch.full((1, 2), expected))
+    assert float(avg.model[0].weight[0, 0]) != float(net[0].weight[0, 0])   # an average, not the last weights
+    assert int(avg.model[1].num_batches_tracked) == 4
+    assert not any(p.requires_grad for p in avg.model.parameters())
+    with pytest.raises(ValueError, match='decay'):
+        WeightAverage(net, 1.0)
+
+
+def test_a_run_with_a_weight_average_writes_and_validates_the_average_and_resumes_exactly(tmp_path):
+    whole = _run(tmp_path, 'whole', iters=6, checkpoint_every=3, ema=0.9)
+    assert all('val_ap_raw' in r for r in whole['validation'])
+    last = torch.load(tmp_path / 'whole' / 'model_last.pth', weights_only=True)['state_dict']
+    ck = torch.load(tmp_path / 'whole' / 'checkpoint.pth', weights_only=False)
+    convs = [k for k in last if k.endswith('weight') and last[k].dim() == 4]
+    assert all(torch.equal(last[k], ck['ema']['state_dict'][k]) for k in convs)
+    assert not all(torch.equal(last[k], ck['model_state'][k]) for k in convs)   # the raw weights differ
+    _run(tmp_path, 'parts', iters=6, checkpoint_every=3, ema=0.9, stop_after=3)
+    _run(tmp_path, 'parts', iters=6, checkpoint_every=3, ema=0.9, resume=True)
+    resumed = torch.load(tmp_path / 'parts' / 'model_last.pth', weights_only=True)['state_dict']
+    assert all(torch.equal(last[k], resumed[k]) for k in last)
+    plain = torch.load(tmp_path / 'parts' / 'checkpoint.pth', weights_only=False)
+    assert plain['ema']['updates'] == 6

@@ -17,6 +17,9 @@ data; a larger `iters` extends a finished run, and moves the learning-rate drop 
 With a validation split (`val_split`: the last fraction of each train sequence's frames, which are then not
 trained on; `val_sim` renders of other worlds) each checkpoint also scores AP@0.5 on it and keeps the best
 weights as model_best.pth. The validation split is train data: the held-out sequences are never used here.
+
+With `ema` > 0 the run also keeps an exponential moving average of the weights (WeightAverage); that average is
+what is validated, kept as model_best.pth and written as model_last.pth (the raw weights' AP is logged beside it).
 """
 import argparse
 import csv
@@ -75,6 +78,46 @@ class TrainConfig:
                                          # (data.mosaic_samples: small, far real people); 0 = none
     mosaic: float = 0.0                  # probability that a training sample is a mosaic of grid x grid samples
     mosaic_grids: Sequence[int] = (2,)   # its grid, drawn uniformly from these (3: people at a third of their size)
+    ema: float = 0.0                     # decay of the weights' moving average (e.g. 0.999); 0 = none
+
+
+class WeightAverage:
+    """Exponential moving average of a model's weights and buffers, updated after every optimizer step:
+    e <- d e + (1 - d) w with d = min(decay, (1 + n) / (10 + n)) at the n-th update (the ramp lets the first
+    updates move the average; later it spans about 1 / (1 - decay) steps). Integer buffers (BatchNorm's step
+    count) are copied. Averaging the last steps' weights smooths the step-to-step noise of the optimizer, which is
+    what makes neighbouring checkpoints of one run differ in validation AP."""
+
+    def __init__(self, model: torch.nn.Module, decay: float):
+        import copy
+        if not 0.0 < decay < 1.0:
+            raise ValueError(f'ema decay {decay}: expected 0 < decay < 1')
+        self.decay, self.updates = float(decay), 0
+        self.model = copy.deepcopy(model).eval()
+        for p in self.model.parameters():
+            p.requires_grad_(False)
+
+    def rate(self) -> float:
+        """d of the next update."""
+        return min(self.decay, (1.0 + self.updates) / (10.0 + self.updates))
+
+    @torch.no_grad()
+    def update(self, model: torch.nn.Module) -> None:
+        d = self.rate()
+        self.updates += 1
+        current = model.state_dict()
+        for k, e in self.model.state_dict().items():
+            if e.is_floating_point():
+                e.mul_(d).add_(current[k].detach(), alpha=1.0 - d)
+            else:
+                e.copy_(current[k])
+
+    def state(self) -> Dict:
+        return {'decay': self.decay, 'updates': self.updates, 'state_dict': self.model.state_dict()}
+
+    def load(self, state: Dict) -> None:
+        self.updates = int(state['updates'])
+        self.model.load_state_dict(state['state_dict'])
 
 
 class ProgressBar:
@@ -321,7 +364,11 @@ def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None,
     rows, val_rows, order, pos, epoch, done = [], [], rng.permutation(len(samples)), 0, 0, 0
     best = {'ap': -1.0, 'iter': 0}
     wall_before = 0.0
+    # A resumed run without an average (or a run started from a checkpoint) starts averaging where it stands.
+    average = WeightAverage(model, cfg.ema) if cfg.ema > 0 else None
     if resume is not None:
+        if average is not None and resume.get('ema') is not None:
+            average.load(resume['ema'])
         opt.load_state_dict(resume['optimizer'])
         rng.bit_generator.state = resume['numpy_rng']
         torch.set_rng_state(resume['torch_rng'])
@@ -340,18 +387,25 @@ def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None,
                 'pos': pos, 'epoch': epoch, 'rows': rows, 'val_rows': val_rows, 'best': best,
                 'wall_s': wall_before + time.time() - t0, 'samples': len(samples), 'model': cfg.model,
                 'input_size': cfg.input_size, 'init_tensors': n_init,
+                'ema': average.state() if average is not None else None,
                 'config': {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()}}
+
+    def product():   # the weights the run gives: the average where there is one
+        return average.model if average is not None else model
 
     def checkpoint() -> None:
         if saved[0] == it:
             return
         saved[0] = it
         if val_samples:
-            ap = validation_ap(model, val_samples, cfg.input_size)
-            val_rows.append({'iter': it, 'val_ap': ap, 'time_s': round(wall_before + time.time() - t0, 1)})
+            ap = validation_ap(product(), val_samples, cfg.input_size)
+            row = {'iter': it, 'val_ap': ap}
+            if average is not None:
+                row['val_ap_raw'] = validation_ap(model, val_samples, cfg.input_size)
+            val_rows.append({**row, 'time_s': round(wall_before + time.time() - t0, 1)})
             if ap > best['ap']:
                 best.update(ap=ap, iter=it)
-                save_weights(model, os.path.join(cfg.out_dir, 'model_best.pth'), epoch, cfg.fp16)
+                save_weights(product(), os.path.join(cfg.out_dir, 'model_best.pth'), epoch, cfg.fp16)
         save_checkpoint(ckpt_path, state())
 
     def on_term(signum, frame):   # a `kill` of a background run: stop like Ctrl-C, keeping the state
@@ -375,6 +429,8 @@ def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None,
             opt.zero_grad()
             losses['loss'].backward()
             opt.step()
+            if average is not None:
+                average.update(model)
             vals = {k: float(v) for k, v in losses.items()}
             if it % cfg.log_every == 0 or it == 1 or it == cfg.iters:
                 rows.append({'iter': it, 'epoch': epoch, **vals, 'lr': opt.param_groups[0]['lr'],
@@ -404,7 +460,7 @@ def train(cfg: TrainConfig, samples: Optional[List[Sample]] = None, model=None,
     wall = wall_before + time.time() - t0
     model.eval()
     path = os.path.join(cfg.out_dir, 'model_last.pth')
-    save_weights(model, path, epoch, cfg.fp16)
+    save_weights(product(), path, epoch, cfg.fp16)
     write_log(cfg.out_dir, rows)
     summary = {'config': {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()},
                'samples': len(samples), 'val_samples': len(val_samples), 'imagenet_tensors': n_init,
@@ -499,6 +555,9 @@ def main(argv=None) -> int:
                    help='probability that a training sample is a mosaic of samples (0 = never)')
     p.add_argument('--mosaic-grids', nargs='+', type=int, default=list(d.mosaic_grids), metavar='GRID',
                    help='the mosaic is GRID x GRID samples, GRID drawn uniformly from these (default 2)')
+    p.add_argument('--ema', type=float, default=d.ema, metavar='DECAY',
+                   help='keep a moving average of the weights with this decay (e.g. 0.999): it is what is validated '
+                        'and written (0 = none)')
     p.add_argument('--sim-views', default=d.sim_views, choices=VIEW_CHOICES,
                    help='camera placement of the renders: level (robot), varied (high, pitched down, crowds) or mixed '
                         '(half each)')
@@ -523,9 +582,11 @@ def main(argv=None) -> int:
                       fp16=not a.fp32, progress=not a.no_progress, scale_range=tuple(a.scale_range),
                       checkpoint_every=a.checkpoint_every, resume=a.resume, stop_after=a.stop_after,
                       val_split=a.val_split, val_sim=a.val_sim, sim_views=a.sim_views, val_mosaic=a.val_mosaic,
-                      mosaic=a.mosaic, mosaic_grids=tuple(a.mosaic_grids))
+                      mosaic=a.mosaic, mosaic_grids=tuple(a.mosaic_grids), ema=a.ema)
     if any(g < 1 for g in cfg.mosaic_grids):
         p.error(f'--mosaic-grids {list(cfg.mosaic_grids)}: expected grids >= 1')
+    if not 0.0 <= cfg.ema < 1.0:
+        p.error(f'--ema {cfg.ema}: expected 0 <= DECAY < 1')
     if cfg.input_size % 32:
         p.error(f'--input-size {cfg.input_size}: expected a multiple of 32')
     if a.evaluate:
