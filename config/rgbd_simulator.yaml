@@ -36,6 +36,15 @@ world:
   length: 14.0        # m, hallway along map x, centred on the map origin. Default: 14.0
   width: 5.0          # m, hallway across (map y), centred. Default: 5.0
   wall_height: 2.8    # m, walls and ceiling. Default: 2.8
+  # Surfaces. Colours: [r, g, b], 0..255. The wall panels' shade alternates between 0.95 and
+  #   0.95 - panel_contrast (0..0.95), the floor tiles' (a checker) between 1 and 1 - tile_contrast (0..1).
+  wall_color: [196, 190, 172]     # Default: [196, 190, 172]
+  floor_color: [120, 104, 86]     # Default: [120, 104, 86]
+  ceiling_color: [225, 225, 228]  # Default: [225, 225, 228]
+  panel_width: 1.2    # m, > 0. Default: 1.2
+  panel_contrast: 0.1 # Default: 0.1
+  tile_size: 0.6      # m, > 0. Default: 0.6
+  tile_contrast: 0.2  # Default: 0.2
 
 robot:
   # mode: parked (stays at start) or waypoints (drives start -> waypoints... -> start, in a loop, at

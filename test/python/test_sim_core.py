@@ -332,3 +332,44 @@ def test_pitched_camera_sees_people_smaller_and_farther_and_pitch_has_a_limit():
     assert 0 < high.depth[230, 160] < 8000
     with pytest.raises(ValueError, match='pitch'):
         Renderer(exact_camera(pitch=math.radians(70.0)), WORLD, APPEAR)
+
+
+def _empty_hallway(**world):
+    cfg = model_config(count=0)
+    for k, v in world.items():
+        setattr(cfg.world, k, v)
+    return Simulator(cfg).render('front', 1.0).color.astype(int)
+
+
+def test_surface_colours_and_textures_come_from_the_world_config():
+    default = _empty_hallway()
+    assert np.array_equal(default, _empty_hallway(wall_color=(196.0, 190.0, 172.0)))   # the defaults are the yaml's
+    img = _empty_hallway(wall_color=(255.0, 0.0, 0.0), floor_color=(0.0, 255.0, 0.0),
+                         ceiling_color=(0.0, 0.0, 255.0))
+    dominant = img.argmax(axis=2)
+    mid = dominant.shape[1] // 2
+    top, bottom = dominant[:5, mid - 10:mid + 10], dominant[-5:]
+    assert (bottom == 1).all() and (top == 2).all()            # the floor below, the ceiling above (level camera)
+    assert (dominant == 0).mean() > 0.2                        # the wall ahead: red
+    assert (img.max(axis=2) - np.sort(img, axis=2)[..., 1] > 20).all()   # every pixel one surface's pure colour
+    # The floor's shade in a row varies only with its tiles: flat without contrast, checkered with it.
+    flat = _empty_hallway(tile_contrast=0.0)[-3:, :, 1]
+    checker = _empty_hallway(tile_contrast=0.5, tile_size=0.3)[-3:, :, 1]
+    assert np.ptp(flat, axis=1).max() <= 2 < np.ptp(checker, axis=1).min()
+    with pytest.raises(ConfigError, match='wall_color'):
+        SimConfig.from_dict({'world': {'wall_color': [300, 0, 0]}})
+    with pytest.raises(ConfigError, match='tile_size'):
+        SimConfig.from_dict({'world': {'tile_size': 0}})
+
+
+def test_varied_surfaces_are_seeded_and_change_the_images_not_the_people():
+    from map_tracking.sim.world import vary_surfaces
+    from map_tracking.training.data import sim_samples
+    a, b = (vary_surfaces(WORLD, np.random.default_rng(s)) for s in (1, 2))
+    assert a == vary_surfaces(WORLD, np.random.default_rng(1)) and a != b
+    assert (a.length, a.width, a.wall_height) == (WORLD.length, WORLD.width, WORLD.wall_height)
+    plain, varied = sim_samples(4, 1000), sim_samples(4, 1000, surfaces=True)
+    for p, v in zip(plain, varied):
+        assert p.source == v.source and np.array_equal(p.boxes, v.boxes)
+        assert not np.array_equal(p.load_rgb(), v.load_rgb())
+    assert np.array_equal(plain[0].load_rgb(), sim_samples(1, 1000)[0].load_rgb())

@@ -548,3 +548,13 @@ def test_a_run_with_a_weight_average_writes_and_validates_the_average_and_resume
     assert all(torch.equal(last[k], resumed[k]) for k in last)
     plain = torch.load(tmp_path / 'parts' / 'checkpoint.pth', weights_only=False)
     assert plain['ema']['updates'] == 6
+
+
+def test_varied_surfaces_change_the_training_renders_only():
+    from map_tracking.training.train_detector import build_split
+    cfg = TrainConfig(sequences=(), sim_frames=2, val_sim=2)
+    (plain, plain_val), (varied, varied_val) = build_split(cfg), build_split(TrainConfig(**{**cfg.__dict__,
+                                                                                            'vary_surfaces': True}))
+    assert [s.source for s in plain] == [s.source for s in varied]
+    assert not any(np.array_equal(p.load_rgb(), v.load_rgb()) for p, v in zip(plain, varied))
+    assert all(np.array_equal(p.load_rgb(), v.load_rgb()) for p, v in zip(plain_val, varied_val))

@@ -184,7 +184,7 @@ class Renderer:
         self.v_of_row = v
         self._scale_y = sy
         self.appearances = appearances
-        lut = [(196, 190, 172), (120, 104, 86), (225, 225, 228)]
+        lut = [world.wall_color, world.floor_color, world.ceiling_color]
         for ap in appearances:
             lut += [ap.trousers, ap.shirt, ap.stripe_color, ap.skin]
         lut = np.array(lut, np.float64)
@@ -258,12 +258,13 @@ class Renderer:
         S = np.where(wall_px, _WALL, np.where(floor_row, _FLOOR, _CEIL)).astype(np.int32)
         # texture: wall panels, a skirting and a rail; floor tiles; light falls off with distance
         height = f32(pz) - D * b[:, None]
-        panel = (np.floor(along / f32(1.2)).astype(np.int32) % 2).astype(f32)
-        wall_mod = f32(0.85) + f32(0.1) * panel[None, :] - f32(0.25) * (height < 0.12) \
-            - f32(0.15) * ((height > 0.95) & (height < 1.05))
-        tiles = (np.floor((f32(o[0]) + D * hx[None, :]) / f32(0.6)).astype(np.int32)
-                 + np.floor((f32(o[1]) + D * hy[None, :]) / f32(0.6)).astype(np.int32)) % 2
-        floor_mod = f32(0.8) + f32(0.2) * tiles.astype(f32)
+        panel = (np.floor(along / f32(w.panel_width)).astype(np.int32) % 2).astype(f32)
+        wall_mod = f32(0.95 - w.panel_contrast) + f32(w.panel_contrast) * panel[None, :] \
+            - f32(0.25) * (height < 0.12) - f32(0.15) * ((height > 0.95) & (height < 1.05))
+        tile = f32(w.tile_size)
+        tiles = (np.floor((f32(o[0]) + D * hx[None, :]) / tile).astype(np.int32)
+                 + np.floor((f32(o[1]) + D * hy[None, :]) / tile).astype(np.int32)) % 2
+        floor_mod = f32(1.0 - w.tile_contrast) + f32(w.tile_contrast) * tiles.astype(f32)
         M = np.where(wall_px, wall_mod, np.where(floor_row, floor_mod, f32(1.0)))
         M /= f32(1.0) + f32(0.04) * np.minimum(D, f32(50.0))
         C = (S * SHADES + _shade_level(M)).astype(np.uint16)

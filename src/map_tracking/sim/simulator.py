@@ -65,6 +65,14 @@ class SimConfig:
         w = self.world
         if w.length <= 1.0 or w.width <= 1.0 or w.wall_height <= 1.0:
             raise ConfigError(f'world: length, width, wall_height must be > 1 m, got {w}')
+        colours = (w.wall_color, w.floor_color, w.ceiling_color)
+        if any(len(c) != 3 or not all(0.0 <= x <= 255.0 for x in c) for c in colours):
+            raise ConfigError(f'world: wall_color, floor_color, ceiling_color must be [r, g, b] in 0..255, got '
+                              f'{colours}')
+        if not (w.panel_width > 0.0 and w.tile_size > 0.0 and 0.0 <= w.panel_contrast <= 0.95
+                and 0.0 <= w.tile_contrast <= 1.0):
+            raise ConfigError(f'world: panel_width, tile_size must be > 0 m, panel_contrast in 0..0.95, tile_contrast '
+                              f'in 0..1; got {w}')
         if self.robot.mode not in ('parked', 'waypoints'):
             raise ConfigError(f"robot/mode: {self.robot.mode!r}; allowed: 'parked', 'waypoints'")
         if self.robot.mode == 'waypoints' and (not self.robot.waypoints or self.robot.speed <= 0):

@@ -25,6 +25,15 @@ class WorldConfig:
     length: float = 14.0        # m, hallway extent along map x (centred on the map origin)
     width: float = 5.0          # m, hallway extent along map y (centred)
     wall_height: float = 2.8    # m, also the ceiling height
+    # Surfaces: base colours (RGB 0..255) and two textures: wall panels whose shade alternates between 0.95 and
+    # 0.95 - panel_contrast, floor tiles (a checker) between 1 and 1 - tile_contrast.
+    wall_color: Tuple[float, float, float] = (196.0, 190.0, 172.0)
+    floor_color: Tuple[float, float, float] = (120.0, 104.0, 86.0)
+    ceiling_color: Tuple[float, float, float] = (225.0, 225.0, 228.0)
+    panel_width: float = 1.2    # m, wall panels
+    panel_contrast: float = 0.1
+    tile_size: float = 0.6      # m, floor tiles
+    tile_contrast: float = 0.2
 
 
 @dataclass
@@ -164,6 +173,20 @@ def _hsv_rgb(h: float, s: float, v: float) -> Tuple[int, int, int]:
     p, q, r = v * (1 - s), v * (1 - f * s), v * (1 - (1 - f) * s)
     rgb = [(v, r, p), (q, v, p), (p, v, r), (p, q, v), (r, p, v), (v, p, q)][i]
     return tuple(int(round(255 * c)) for c in rgb)
+
+
+def vary_surfaces(world: WorldConfig, rng: np.random.Generator) -> WorldConfig:
+    """`world` with other surfaces drawn from rng: colours of any hue (walls and ceiling from pale to dark and
+    mostly unsaturated, floors darker), panels 0.3-3 m wide and tiles 0.2-1.5 m, each from flat to strongly
+    contrasted. Training renders with one hallway's surfaces teach a detector that hallway's background."""
+    import dataclasses
+    return dataclasses.replace(
+        world,
+        wall_color=tuple(float(c) for c in _hsv_rgb(rng.uniform(), rng.uniform(0.0, 0.5), rng.uniform(0.3, 0.95))),
+        floor_color=tuple(float(c) for c in _hsv_rgb(rng.uniform(), rng.uniform(0.0, 0.6), rng.uniform(0.15, 0.7))),
+        ceiling_color=tuple(float(c) for c in _hsv_rgb(rng.uniform(), rng.uniform(0.0, 0.2), rng.uniform(0.6, 0.95))),
+        panel_width=float(rng.uniform(0.3, 3.0)), panel_contrast=float(rng.uniform(0.0, 0.4)),
+        tile_size=float(rng.uniform(0.2, 1.5)), tile_contrast=float(rng.uniform(0.0, 0.5)))
 
 
 def make_appearances(n: int, config: PeopleConfig, rng: np.random.Generator) -> List[Appearance]:

@@ -180,13 +180,14 @@ SIM_VIEWS = {'level': SimViews(),
 
 def sim_samples(count: int, seed: int, min_visible: float = 0.3, people: int = 6,
                 cameras: Sequence[str] = ('front', 'back'), dt: float = 0.7,
-                views: Optional[SimViews] = None) -> List[Sample]:
+                views: Optional[SimViews] = None, surfaces: bool = False) -> List[Sample]:
     """`count` simulator renders (RGB in memory) with person boxes from the per-camera ground truth.
 
     Objects with visible_fraction >= min_visible are people to detect; less visible ones (but > 0) are
     ignore boxes. Renders come from worlds seeded seed, seed+1, ... (10 frames each, `dt` s apart, both
     cameras), so disjoint seed ranges give disjoint train/eval renders. `views` (SimViews) draws each world's
     camera height, pitch and people count and sets its size and range; None: level cameras, `people` people.
+    `surfaces`: each world's wall, floor and ceiling colours and textures drawn too (sim.world.vary_surfaces).
     """
     from map_tracking.sim.simulator import SimConfig, Simulator
     out: List[Sample] = []
@@ -203,6 +204,9 @@ def sim_samples(count: int, seed: int, min_visible: float = 0.3, people: int = 6
             cfg.world.wall_height = max(cfg.world.wall_height, height + 0.5)   # the camera below the ceiling
             for c in cfg.cameras:
                 c.z, c.pitch, c.max_range = height, pitch, views.max_range
+        if surfaces:
+            from map_tracking.sim.world import vary_surfaces
+            cfg.world = vary_surfaces(cfg.world, np.random.default_rng([seed + world, 11]))
         sim = Simulator(cfg)
         for k in range(10):
             t = 1.0 + k * dt

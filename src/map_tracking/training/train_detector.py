@@ -79,6 +79,8 @@ class TrainConfig:
     mosaic: float = 0.0                  # probability that a training sample is a mosaic of grid x grid samples
     mosaic_grids: Sequence[int] = (2,)   # its grid, drawn uniformly from these (3: people at a third of their size)
     ema: float = 0.0                     # decay of the weights' moving average (e.g. 0.999); 0 = none
+    vary_surfaces: bool = False          # the training renders' walls, floors and ceilings vary per world
+                                         # (the validation renders keep the one hallway: comparable across runs)
 
 
 class WeightAverage:
@@ -223,16 +225,18 @@ VIEW_CHOICES = ('level', 'mixed', 'varied')
 MIXED_SEED_OFFSET = 500   # the varied half's worlds: seed + 500.. (each world gives 10 renders)
 
 
-def renders(count: int, seed: int, sim_views: str) -> List[Sample]:
-    """`count` simulator renders of worlds seeded from `seed`, with the cameras of `sim_views`."""
+def renders(count: int, seed: int, sim_views: str, surfaces: bool = False) -> List[Sample]:
+    """`count` simulator renders of worlds seeded from `seed`, with the cameras of `sim_views` (surfaces: each
+    world's surfaces drawn, data.sim_samples)."""
     if sim_views not in VIEW_CHOICES:
         raise ValueError(f'sim_views {sim_views!r}: expected one of {VIEW_CHOICES}')
     if count <= 0:
         return []
     if sim_views == 'mixed':
         level = count // 2
-        return renders(level, seed, 'level') + renders(count - level, seed + MIXED_SEED_OFFSET, 'varied')
-    return sim_samples(count, seed, views=None if sim_views == 'level' else SIM_VIEWS[sim_views])
+        return renders(level, seed, 'level', surfaces) + renders(count - level, seed + MIXED_SEED_OFFSET, 'varied',
+                                                                 surfaces)
+    return sim_samples(count, seed, views=None if sim_views == 'level' else SIM_VIEWS[sim_views], surfaces=surfaces)
 
 
 def build_samples(cfg: TrainConfig) -> List[Sample]:
@@ -252,7 +256,7 @@ def build_split(cfg: TrainConfig) -> Tuple[List[Sample], List[Sample]]:
     samples, val = split_validation(real, cfg.val_split)
     if cfg.val_mosaic > 0:
         val += mosaic_samples(val, cfg.val_mosaic)
-    samples += renders(cfg.sim_frames, cfg.sim_seed, cfg.sim_views)
+    samples += renders(cfg.sim_frames, cfg.sim_seed, cfg.sim_views, cfg.vary_surfaces)
     val += renders(cfg.val_sim, cfg.val_sim_seed, cfg.sim_views)
     if not samples:
         raise ValueError('no training samples (no sequences and sim_frames 0)')
@@ -558,6 +562,9 @@ def main(argv=None) -> int:
     p.add_argument('--ema', type=float, default=d.ema, metavar='DECAY',
                    help='keep a moving average of the weights with this decay (e.g. 0.999): it is what is validated '
                         'and written (0 = none)')
+    p.add_argument('--vary-surfaces', action='store_true',
+                   help="the training renders' wall, floor and ceiling colours and textures drawn per world "
+                        '(the validation renders keep the default hallway)')
     p.add_argument('--sim-views', default=d.sim_views, choices=VIEW_CHOICES,
                    help='camera placement of the renders: level (robot), varied (high, pitched down, crowds) or mixed '
                         '(half each)')
@@ -582,7 +589,8 @@ def main(argv=None) -> int:
                       fp16=not a.fp32, progress=not a.no_progress, scale_range=tuple(a.scale_range),
                       checkpoint_every=a.checkpoint_every, resume=a.resume, stop_after=a.stop_after,
                       val_split=a.val_split, val_sim=a.val_sim, sim_views=a.sim_views, val_mosaic=a.val_mosaic,
-                      mosaic=a.mosaic, mosaic_grids=tuple(a.mosaic_grids), ema=a.ema)
+                      mosaic=a.mosaic, mosaic_grids=tuple(a.mosaic_grids), ema=a.ema,
+                      vary_surfaces=a.vary_surfaces)
     if any(g < 1 for g in cfg.mosaic_grids):
         p.error(f'--mosaic-grids {list(cfg.mosaic_grids)}: expected grids >= 1')
     if not 0.0 <= cfg.ema < 1.0:
