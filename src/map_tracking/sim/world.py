@@ -7,7 +7,7 @@ whatever the sequence of queried times (a query earlier than the last one re-sim
 """
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Dict, List, Tuple
 
 import numpy as np
@@ -179,8 +179,7 @@ def vary_surfaces(world: WorldConfig, rng: np.random.Generator) -> WorldConfig:
     """`world` with other surfaces drawn from rng: colours of any hue (walls and ceiling from pale to dark and
     mostly unsaturated, floors darker), panels 0.3-3 m wide and tiles 0.2-1.5 m, each from flat to strongly
     contrasted. Training renders with one hallway's surfaces teach a detector that hallway's background."""
-    import dataclasses
-    return dataclasses.replace(
+    return replace(
         world,
         wall_color=tuple(float(c) for c in _hsv_rgb(rng.uniform(), rng.uniform(0.0, 0.5), rng.uniform(0.3, 0.95))),
         floor_color=tuple(float(c) for c in _hsv_rgb(rng.uniform(), rng.uniform(0.0, 0.6), rng.uniform(0.15, 0.7))),

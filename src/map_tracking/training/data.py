@@ -190,6 +190,7 @@ def sim_samples(count: int, seed: int, min_visible: float = 0.3, people: int = 6
     `surfaces`: each world's wall, floor and ceiling colours and textures drawn too (sim.world.vary_surfaces).
     """
     from map_tracking.sim.simulator import SimConfig, Simulator
+    from map_tracking.sim.world import vary_surfaces
     out: List[Sample] = []
     world = 0
     while len(out) < count:
@@ -205,7 +206,6 @@ def sim_samples(count: int, seed: int, min_visible: float = 0.3, people: int = 6
             for c in cfg.cameras:
                 c.z, c.pitch, c.max_range = height, pitch, views.max_range
         if surfaces:
-            from map_tracking.sim.world import vary_surfaces
             cfg.world = vary_surfaces(cfg.world, np.random.default_rng([seed + world, 11]))
         sim = Simulator(cfg)
         for k in range(10):
